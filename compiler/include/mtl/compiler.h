@@ -1,0 +1,75 @@
+/*
+ * mtl/compiler.h - compile .mtl text into flat PxrSurface blocks.
+ *
+ * One mtl_compiler holds the sources, arena and diagnostics of one compile at a
+ * time; call mtl_compiler_reset between compiles to reuse it (batch pipelines).
+ * Diagnostics are data: the library never prints; callers print them with
+ * mtl_diags_print (mtl/lang.h). Thread safety: a compiler is used by one thread
+ * at a time; distinct compilers are independent.
+ */
+#ifndef MTL_COMPILER_H
+#define MTL_COMPILER_H
+
+#include <stdint.h>
+
+#include "mtl/block.h"
+#include "mtl/lang.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Options; all-zero is valid and means the defaults written per field. */
+typedef struct mtl_compile_options {
+    const char *const *import_dirs; /* searched after the importing file's folder */
+    uint32_t import_dir_count;
+    const char *stdlib_dir;  /* NULL: $MTL_STDLIB_DIR, else the installed library,
+                                else the source tree's stdlib_materials/ */
+    const char *ocio_config; /* NULL: $OCIO, else the config.ocio mtl ships */
+    uint32_t max_errors;     /* errors kept per compile; 0: 20 */
+    int warnings_as_errors;  /* non-zero: a warning fails the compile */
+} mtl_compile_options;
+
+typedef struct mtl_compiler mtl_compiler;
+
+/* A new compiler, or NULL when out of memory. `opt` may be NULL; its strings
+ * are copied. */
+mtl_compiler *mtl_compiler_create(const mtl_compile_options *opt);
+
+/* Free the compiler and set *c to NULL (no-op on NULL). */
+void mtl_compiler_destroy(mtl_compiler **c);
+
+/* Forget the sources, diagnostics and arena of the previous compile. */
+void mtl_compiler_reset(mtl_compiler *c);
+
+/* Parse and check the file at `path` and everything it imports, and lower
+ * every surface in it (or its single material) without keeping the blocks.
+ * Returns 0 when there were no errors. */
+int mtl_compiler_check(mtl_compiler *c, const char *path);
+
+/* Compile one surface of the file at `path` into *out. `surface` names it; NULL
+ * takes the first surface of the file, or, when the file has no surface and
+ * exactly one material, a one-layer surface of that material. Returns 0 on
+ * success, -1 when there were errors (see mtl_compiler_diags). */
+int mtl_compiler_compile(mtl_compiler *c, const char *path, const char *surface,
+                         mtl_block *out);
+
+/* As mtl_compiler_compile, for text in memory; `name` is its path in
+ * diagnostics and imports resolve relative to the current folder. */
+int mtl_compiler_compile_text(mtl_compiler *c, const char *name, const char *text,
+                              size_t length, const char *surface, mtl_block *out);
+
+/* The diagnostics and the sources they point into, valid until the next reset. */
+const mtl_diags *mtl_compiler_diags(const mtl_compiler *c);
+const mtl_sources *mtl_compiler_sources(const mtl_compiler *c);
+
+/* Names of the surfaces the last compiled or checked main file defines, in
+ * source order; valid until the next reset. */
+uint32_t mtl_compiler_surface_count(const mtl_compiler *c);
+const char *mtl_compiler_surface_name(const mtl_compiler *c, uint32_t index);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MTL_COMPILER_H */

@@ -1,0 +1,20 @@
+mtl_compiler_sources = files(
+  'src/compiler.c',
+  'src/resolve.c',
+  'src/eval.c',
+  'src/lower.c',
+)
+mtl_compiler_lib = library('mtl_compiler', mtl_compiler_sources,
+  include_directories : inc_compiler,
+  c_args : common_defines,
+  dependencies : [mtl_lang_dep, mtl_runtime_dep],
+  install : true)
+mtl_compiler_dep = declare_dependency(link_with : mtl_compiler_lib,
+  include_directories : inc_compiler,
+  dependencies : [mtl_lang_dep, mtl_runtime_dep])
+install_headers('include/mtl/compiler.h', subdir : 'mtl')
+
+mtl_exe = executable('mtl', files('src/main.c'),
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep],
+  install : true)

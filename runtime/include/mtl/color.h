@@ -1,0 +1,3 @@
+#ifndef MTL_COLOR_H
+#define MTL_COLOR_H
+#endif

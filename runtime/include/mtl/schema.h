@@ -1,0 +1,312 @@
+/*
+ * mtl/schema.h - the PxrSurface parameter schema: the one contract between the
+ * compiler and the runtime.
+ *
+ * Every parameter a block carries is one row of MTL_PARAM_LIST below. The rows
+ * drive the parser's checks, the lowering, the block layout (struct mtl_params),
+ * the file format, the JSON names and the generated documentation; nothing is
+ * listed twice by hand. Thread safety: everything here is constant data.
+ */
+#ifndef MTL_SCHEMA_H
+#define MTL_SCHEMA_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The ten PxrSurface lobes, plus the surface-wide pseudo-lobe "global".
+ * X(ENUM_SUFFIX, name): `name` is the lobe's block name in .mtl text and its key
+ * in the JSON form. The order is the bit order of mtl_block.active_lobes. */
+#define MTL_LOBE_LIST(X)              \
+    X(DIFFUSE, diffuse)               \
+    X(BACK_DIFFUSE, backDiffuse)      \
+    X(SPECULAR, specular)             \
+    X(ROUGH_SPECULAR, roughSpecular)  \
+    X(CLEARCOAT, clearcoat)           \
+    X(IRIDESCENCE, iridescence)       \
+    X(FUZZ, fuzz)                     \
+    X(SUBSURFACE, subsurface)         \
+    X(SINGLE_SCATTER, singleScatter)  \
+    X(GLASS, glass)                   \
+    X(GLOBAL, global)
+
+typedef enum mtl_lobe {
+#define MTL_X_(e, n) MTL_LOBE_##e,
+    MTL_LOBE_LIST(MTL_X_)
+#undef MTL_X_
+    MTL_LOBE_COUNT
+} mtl_lobe;
+
+/* Number of real lobes (everything before MTL_LOBE_GLOBAL). */
+#define MTL_LOBE_REAL_COUNT ((int)MTL_LOBE_GLOBAL)
+
+/* Value types of parameters. */
+typedef enum mtl_type {
+    MTL_TYPE_FLOAT, /* one 32-bit float */
+    MTL_TYPE_COLOR, /* three 32-bit floats, scene-linear working space (lin_rec709) */
+    MTL_TYPE_ENUM   /* one int32 index into the parameter's enum word set */
+} mtl_type;
+
+/* How two layers' values of a parameter combine under "over" (lang/SPEC.md).
+ * With a = mask * lobe presence of the upper layer, A the coverage the lobe had
+ * below, A' = a + (1 - a) A, and w = a / A':
+ *   WEIGHT: premultiplied linear, v' = a v_up + (1 - a) v_below; a lobe no layer
+ *           covered has weight 0. Gains and Fresnel colours, which scale a lobe.
+ *   LINEAR: v' = lerp(v_below, v_up, w).
+ *   SLOPE_VARIANCE: roughness r; blends alpha^2 = r^4 linearly with w.
+ *   F0:     an IOR n; blends normal-incidence reflectance ((n-1)/(n+1))^2 with w.
+ *   LOG:    a length; blends log(max(v, 1e-6)) with w.
+ *   NONE:   surface-wide choice, never blended (two layers that set it differently
+ *           are an error). */
+typedef enum mtl_blend {
+    MTL_BLEND_WEIGHT,
+    MTL_BLEND_LINEAR,
+    MTL_BLEND_SLOPE_VARIANCE,
+    MTL_BLEND_F0,
+    MTL_BLEND_LOG,
+    MTL_BLEND_NONE
+} mtl_blend;
+
+/* Hard validity of a value; outside it the value is impossible (an error), while
+ * outside the documented range [lo, hi] it is only unusual (warning, clamped). */
+typedef enum mtl_hard {
+    MTL_HARD_NONE,     /* any finite value */
+    MTL_HARD_NONNEG,   /* >= 0 */
+    MTL_HARD_POSITIVE  /* > 0 */
+} mtl_hard;
+
+/* Enum word sets. X(ENUM_SUFFIX, "word0 word1 ...") */
+#define MTL_ENUMSET_LIST(X)                          \
+    X(NONE, "")                                      \
+    X(FRESNEL, "artistic physical")                  \
+    X(NDF, "beckmann ggx")                           \
+    X(SUBSURFACE, "jensen deon burley pathTraced")   \
+    X(IRIDESCENCE, "artistic physical")
+
+typedef enum mtl_enumset {
+#define MTL_X_(e, w) MTL_ENUMSET_##e,
+    MTL_ENUMSET_LIST(MTL_X_)
+#undef MTL_X_
+    MTL_ENUMSET_COUNT
+} mtl_enumset;
+
+/* Enum values, named for use in runtime code. */
+enum { MTL_FRESNEL_ARTISTIC = 0, MTL_FRESNEL_PHYSICAL = 1 };
+enum { MTL_NDF_BECKMANN = 0, MTL_NDF_GGX = 1 };
+enum { MTL_SSS_JENSEN = 0, MTL_SSS_DEON = 1, MTL_SSS_BURLEY = 2, MTL_SSS_PATH_TRACED = 3 };
+enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
+
+/* The specular families share their rows; P is the PxrSurface prefix. */
+#define MTL_SPECULAR_ROWS(X, P, L, rough)                                                  \
+    X(P##FresnelMode, ENUM, L, NONE, 0, 0, 0, 0, 1, NONE, FRESNEL,                        \
+      "Fresnel mode: artistic (face/edge colours and shape) or physical (complex IOR).")    \
+    X(P##FaceColor, COLOR, L, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                           \
+      "Artistic: reflectance at normal incidence. Physical: tint that scales the "         \
+      "Fresnel reflectance. Zero in both colours turns the lobe off.")                     \
+    X(P##EdgeColor, COLOR, L, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                           \
+      "Artistic: reflectance at grazing incidence. Unused in physical mode.")              \
+    X(P##FresnelShape, FLOAT, L, LINEAR, 5, 0, 0, 0, 20, NONNEG, NONE,                       \
+      "Artistic: exponent p of F = face + (edge - face)(1 - mu)^p.")                       \
+    X(P##Ior, COLOR, L, F0, 1.5f, 1.5f, 1.5f, 0.01f, 5, POSITIVE, NONE,                      \
+      "Physical: real part n of the index of refraction per channel.")                     \
+    X(P##ExtinctionCoeff, COLOR, L, LINEAR, 0, 0, 0, 0, 10, NONNEG, NONE,                    \
+      "Physical: imaginary part k of the index of refraction per channel (0: dielectric).")\
+    X(P##Roughness, FLOAT, L, SLOPE_VARIANCE, rough, 0, 0, 0, 1, NONE, NONE,                 \
+      "Perceptual roughness r; the microfacet width is alpha = r^2.")                      \
+    X(P##Anisotropy, FLOAT, L, LINEAR, 0, 0, 0, -1, 1, NONE, NONE,                           \
+      "Anisotropy in [-1, 1]; positive stretches highlights along the tangent.")           \
+    X(P##ModelType, ENUM, L, NONE, 1, 0, 0, 0, 1, NONE, NDF,                                 \
+      "Microfacet distribution: beckmann or ggx.")
+
+/*
+ * The parameter table.
+ * X(name, TYPE, LOBE, BLEND, d0, d1, d2, lo, hi, HARD, ENUMSET, doc)
+ *   name     PxrSurface's camelCase name; also the C field, JSON key and .mtl name
+ *   TYPE     FLOAT, COLOR or ENUM (mtl_type)
+ *   LOBE     the lobe the parameter belongs to (mtl_lobe suffix)
+ *   BLEND    blend domain under "over" (mtl_blend suffix)
+ *   d0..d2   default (a float uses d0, an enum the index d0, a colour all three)
+ *   lo, hi   documented range: outside it the compiler warns and clamps
+ *   HARD     impossible values (mtl_hard suffix): the compiler and reader refuse them
+ *   ENUMSET  the enum's word set, NONE for numbers
+ *   doc      meaning and units
+ */
+#define MTL_PARAM_LIST(X)                                                                  \
+    X(diffuseGain, FLOAT, DIFFUSE, WEIGHT, 1, 0, 0, 0, 1, NONNEG, NONE,                      \
+      "Scale of the diffuse lobe.")                                                        \
+    X(diffuseColor, COLOR, DIFFUSE, LINEAR, 0.18f, 0.18f, 0.18f, 0, 1, NONNEG, NONE,         \
+      "Diffuse albedo.")                                                                   \
+    X(diffuseRoughness, FLOAT, DIFFUSE, LINEAR, 0, 0, 0, 0, 1, NONE, NONE,                   \
+      "Oren-Nayar roughness: 0 is Lambert, continuous above.")                             \
+    X(diffuseBackGain, FLOAT, BACK_DIFFUSE, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,             \
+      "Scale of the back diffuse (lampshade) transmission lobe.")                          \
+    X(diffuseBackColor, COLOR, BACK_DIFFUSE, LINEAR, 0.18f, 0.18f, 0.18f, 0, 1, NONNEG, NONE,\
+      "Albedo of the back diffuse transmission.")                                          \
+    MTL_SPECULAR_ROWS(X, specular, SPECULAR, 0.2f)                                         \
+    MTL_SPECULAR_ROWS(X, roughSpecular, ROUGH_SPECULAR, 0.6f)                              \
+    MTL_SPECULAR_ROWS(X, clearcoat, CLEARCOAT, 0)                                          \
+    X(clearcoatThickness, FLOAT, CLEARCOAT, LINEAR, 0, 0, 0, 0, 10, NONNEG, NONE,            \
+      "Coat thickness for absorption, in scene units (0: no absorption).")                \
+    X(clearcoatAbsorptionTint, COLOR, CLEARCOAT, LINEAR, 0, 0, 0, 0, 1, NONNEG, NONE,        \
+      "Absorption coefficient per unit thickness of the coat.")                           \
+    X(iridescenceFaceGain, FLOAT, IRIDESCENCE, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,          \
+      "Iridescence strength at normal incidence.")                                         \
+    X(iridescenceEdgeGain, FLOAT, IRIDESCENCE, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,          \
+      "Iridescence strength at grazing incidence.")                                        \
+    X(iridescenceFresnelShape, FLOAT, IRIDESCENCE, LINEAR, 5, 0, 0, 0, 20, NONNEG, NONE,     \
+      "Exponent of the face-to-edge gain blend.")                                          \
+    X(iridescenceMode, ENUM, IRIDESCENCE, NONE, 0, 0, 0, 0, 1, NONE, IRIDESCENCE,            \
+      "artistic (primary/secondary colour ramp) or physical (thin-film interference).")   \
+    X(iridescencePrimaryColor, COLOR, IRIDESCENCE, LINEAR, 1, 0, 0, 0, 1, NONNEG, NONE,      \
+      "Artistic: colour at normal incidence.")                                             \
+    X(iridescenceSecondaryColor, COLOR, IRIDESCENCE, LINEAR, 0, 0, 1, 0, 1, NONNEG, NONE,    \
+      "Artistic: colour at grazing incidence.")                                            \
+    X(iridescenceCurve, FLOAT, IRIDESCENCE, LINEAR, 1, 0, 0, 0, 10, NONNEG, NONE,            \
+      "Artistic: exponent of the primary-to-secondary ramp.")                              \
+    X(iridescenceScale, FLOAT, IRIDESCENCE, LINEAR, 1, 0, 0, 0, 10, NONNEG, NONE,            \
+      "Artistic: number of ramp repeats from face to edge.")                               \
+    X(iridescenceThickness, FLOAT, IRIDESCENCE, LINEAR, 500, 0, 0, 0, 3000, NONNEG, NONE,    \
+      "Physical: film thickness in nanometres.")                                           \
+    X(iridescenceFilmIor, FLOAT, IRIDESCENCE, F0, 1.33f, 0, 0, 1, 3, POSITIVE, NONE,         \
+      "Physical: index of refraction of the film.")                                        \
+    X(iridescenceSubstrateIor, FLOAT, IRIDESCENCE, F0, 1.5f, 0, 0, 1, 5, POSITIVE, NONE,     \
+      "Physical: index of refraction beneath the film.")                                   \
+    X(iridescenceRoughness, FLOAT, IRIDESCENCE, SLOPE_VARIANCE, 0.2f, 0, 0, 0, 1, NONE, NONE,\
+      "Roughness of the iridescent lobe (alpha = r^2).")                                   \
+    X(fuzzGain, FLOAT, FUZZ, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                            \
+      "Scale of the fuzz (fibre sheen) lobe.")                                             \
+    X(fuzzColor, COLOR, FUZZ, LINEAR, 1, 1, 1, 0, 1, NONNEG, NONE,                           \
+      "Colour of the fuzz.")                                                               \
+    X(fuzzConeAngle, FLOAT, FUZZ, LINEAR, 8, 0, 0, 1, 89, POSITIVE, NONE,                    \
+      "Longitudinal width of the fibre highlight, in degrees.")                            \
+    X(subsurfaceType, ENUM, SUBSURFACE, NONE, 2, 0, 0, 0, 3, NONE, SUBSURFACE,               \
+      "Subsurface model: jensen, deon, burley or pathTraced.")                             \
+    X(subsurfaceGain, FLOAT, SUBSURFACE, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                \
+      "Scale of the subsurface lobe.")                                                     \
+    X(subsurfaceColor, COLOR, SUBSURFACE, LINEAR, 0.83f, 0.79f, 0.75f, 0, 1, NONNEG, NONE,   \
+      "Multiple-scattering albedo the subsurface model is inverted for.")                 \
+    X(subsurfaceDmfp, FLOAT, SUBSURFACE, LOG, 10, 0, 0, 0, 10000, NONNEG, NONE,              \
+      "Diffuse mean free path, in scene units.")                                           \
+    X(subsurfaceDmfpColor, COLOR, SUBSURFACE, LINEAR, 0.851f, 0.557f, 0.395f, 0, 1, NONNEG,   \
+      NONE, "Per-channel scale of subsurfaceDmfp.")                                        \
+    X(subsurfaceDirectionality, FLOAT, SUBSURFACE, LINEAR, 0, 0, 0, -0.99f, 0.99f, NONE, NONE,\
+      "Phase function anisotropy g (path-traced model).")                                  \
+    X(subsurfaceBleed, FLOAT, SUBSURFACE, LINEAR, 0, 0, 0, 0, 1, NONNEG, NONE,               \
+      "Non-exponential free-flight profile; 0 is exponential.")                            \
+    X(subsurfaceIor, FLOAT, SUBSURFACE, F0, 1.4f, 0, 0, 1, 3, POSITIVE, NONE,                \
+      "Index of refraction of the scattering medium.")                                     \
+    X(singlescatterGain, FLOAT, SINGLE_SCATTER, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,         \
+      "Scale of the single-scattering lobe.")                                              \
+    X(singlescatterColor, COLOR, SINGLE_SCATTER, LINEAR, 0.83f, 0.79f, 0.75f, 0, 1, NONNEG,  \
+      NONE, "Single-scattering albedo of the medium.")                                     \
+    X(singlescatterMfp, FLOAT, SINGLE_SCATTER, LOG, 10, 0, 0, 0, 10000, NONNEG, NONE,        \
+      "Mean free path, in scene units.")                                                   \
+    X(singlescatterMfpColor, COLOR, SINGLE_SCATTER, LINEAR, 1, 1, 1, 0, 1, NONNEG, NONE,     \
+      "Per-channel scale of singlescatterMfp.")                                            \
+    X(singlescatterDirectionality, FLOAT, SINGLE_SCATTER, LINEAR, 0, 0, 0, -0.99f, 0.99f,    \
+      NONE, NONE, "Henyey-Greenstein anisotropy g of the medium.")                         \
+    X(singlescatterIor, FLOAT, SINGLE_SCATTER, F0, 1.3f, 0, 0, 1, 3, POSITIVE, NONE,         \
+      "Index of refraction of the boundary above the medium.")                             \
+    X(reflectionGain, FLOAT, GLASS, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                     \
+      "Scale of the glass lobe's reflection.")                                             \
+    X(refractionGain, FLOAT, GLASS, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                     \
+      "Scale of the glass lobe's refraction.")                                             \
+    X(refractionColor, COLOR, GLASS, LINEAR, 1, 1, 1, 0, 1, NONNEG, NONE,                    \
+      "Tint of the refracted light.")                                                      \
+    X(glassRoughness, FLOAT, GLASS, SLOPE_VARIANCE, 0.1f, 0, 0, 0, 1, NONE, NONE,            \
+      "Roughness of the glass interface (alpha = r^2).")                                   \
+    X(glassAnisotropy, FLOAT, GLASS, LINEAR, 0, 0, 0, -1, 1, NONE, NONE,                     \
+      "Anisotropy of the glass interface.")                                                \
+    X(glassIor, FLOAT, GLASS, F0, 1.5f, 0, 0, 1, 4, POSITIVE, NONE,                          \
+      "The one index of refraction used for both reflection and refraction.")             \
+    X(presence, FLOAT, GLOBAL, LINEAR, 1, 0, 0, 0, 1, NONNEG, NONE,                          \
+      "Geometric presence (cut-out opacity) of the whole surface.")                        \
+    X(specularEnergyCompensation, FLOAT, GLOBAL, LINEAR, 0, 0, 0, 0, 1, NONNEG, NONE,        \
+      "Strength of the speculars' energy compensation (0 off, 1 full).")                  \
+    X(clearcoatEnergyCompensation, FLOAT, GLOBAL, LINEAR, 0, 0, 0, 0, 1, NONNEG, NONE,       \
+      "Strength of the clearcoat's energy compensation (0 off, 1 full).")
+
+/* Parameter ids: MTL_P_diffuseGain, ... */
+typedef enum mtl_param_id {
+#define MTL_X_(name, ...) MTL_P_##name,
+    MTL_PARAM_LIST(MTL_X_)
+#undef MTL_X_
+    MTL_PARAM_COUNT
+} mtl_param_id;
+
+/* An RGB triple in the scene-linear working space. */
+typedef struct mtl_rgb {
+    float r, g, b;
+} mtl_rgb;
+
+#define MTL_FIELD_FLOAT_(name) float name;
+#define MTL_FIELD_COLOR_(name) mtl_rgb name;
+#define MTL_FIELD_ENUM_(name) int32_t name;
+
+/* The flat parameter record. Every field is named, typed, documented and
+ * defaulted by its row of MTL_PARAM_LIST above. All members are 4-byte words
+ * with no padding, so the record is also an array of 32-bit slots. */
+typedef struct mtl_params {
+#define MTL_X_(name, type, ...) MTL_FIELD_##type##_(name)
+    MTL_PARAM_LIST(MTL_X_)
+#undef MTL_X_
+} mtl_params;
+
+/* Number of 32-bit slots in mtl_params. */
+#define MTL_PARAM_SLOTS ((int)(sizeof(mtl_params) / 4))
+
+/* One parameter's description, a row of the table in data form. */
+typedef struct mtl_param_info {
+    const char *name;     /* PxrSurface name */
+    mtl_type type;
+    mtl_lobe lobe;
+    mtl_blend blend;
+    float def[3];         /* default; an enum's index is def[0] */
+    float lo, hi;         /* documented range */
+    mtl_hard hard;        /* impossible values */
+    mtl_enumset enumset;  /* word set of an enum */
+    uint32_t slot;        /* first 32-bit slot in mtl_params */
+    uint32_t slots;       /* 1, or 3 for a colour */
+    const char *doc;
+} mtl_param_info;
+
+/* The row for `id`; id must be < MTL_PARAM_COUNT. */
+const mtl_param_info *mtl_param_get(mtl_param_id id);
+
+/* The id of the parameter called `name` (length `len`), or -1. */
+int mtl_param_find(const char *name, uint32_t len);
+
+/* The lobe's name ("diffuse", ..., "global"), or NULL for an invalid lobe. */
+const char *mtl_lobe_name(mtl_lobe lobe);
+
+/* The lobe called `name` (length `len`), or -1. */
+int mtl_lobe_find(const char *name, uint32_t len);
+
+/* Number of words in an enum set, and word `index` (NULL when out of range).
+ * The word is returned with its length in *len (words are not NUL-terminated). */
+int mtl_enum_word_count(mtl_enumset set);
+const char *mtl_enum_word(mtl_enumset set, int index, uint32_t *len);
+
+/* Index of `word` in `set`, or -1. */
+int mtl_enum_find(mtl_enumset set, const char *word, uint32_t len);
+
+/* Write every parameter's default into *p. */
+void mtl_params_default(mtl_params *p);
+
+/* Generic access by id. mtl_params_get writes the value into out[0..slots-1]
+ * (an enum as its index in float form); mtl_params_set stores v[0..slots-1]
+ * (an enum from the index in v[0], which the caller has validated). */
+void mtl_params_get(const mtl_params *p, mtl_param_id id, float out[3]);
+void mtl_params_set(mtl_params *p, mtl_param_id id, const float v[3]);
+
+/* A CRC-32 of the table's names, types and order: two builds whose schemas
+ * differ in any way have different hashes. */
+uint32_t mtl_schema_hash(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MTL_SCHEMA_H */

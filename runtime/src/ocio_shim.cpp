@@ -1,0 +1,1 @@
+/* placeholder */ extern int mtl_ocio_placeholder; int mtl_ocio_placeholder;

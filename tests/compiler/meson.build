@@ -1,0 +1,1 @@
+# compiler tests are added here.

@@ -1,0 +1,1 @@
+# lang tests are added here.

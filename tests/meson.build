@@ -1,0 +1,4 @@
+inc_tests = include_directories('.')
+subdir('lang')
+subdir('runtime')
+subdir('compiler')

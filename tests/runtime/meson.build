@@ -1,0 +1,1 @@
+# runtime tests are added here.
