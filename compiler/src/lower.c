@@ -1,1 +1,265 @@
-/* placeholder: being written */
+/*
+ * compiler/src/lower.c - flattening a surface's layer stack into one block.
+ *
+ * Per lobe L, bottom to top (lang/SPEC.md, "over"): a layer that speaks for L
+ * with a = mask * presence_L takes the lobe's coverage A to A' = a + (1 - a) A.
+ * WEIGHT parameters are premultiplied: v' = a v_layer + (1 - a) v_below, from 0
+ * below the bottom layer. Every other blendable parameter mixes with
+ * w = a / A' in its blend domain (schema.h). Surface-wide enums are not
+ * blended: the layers that set one must agree.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "internal.h"
+
+/* Floor of a length before its logarithm is taken (LOG domain). */
+#define LOG_DOMAIN_FLOOR 1e-6
+
+typedef struct stack {
+    mtl_params params;
+    double coverage[MTL_LOBE_COUNT];
+    const mtl_binding *enum_setter[MTL_PARAM_COUNT]; /* who set a surface-wide choice */
+    const mtl_layer *enum_layer[MTL_PARAM_COUNT];
+    uint8_t lobe_params[MTL_LOBE_COUNT][MTL_PARAM_COUNT]; /* param ids of each lobe */
+    uint32_t lobe_param_count[MTL_LOBE_COUNT];
+} stack;
+
+/* ------------------------------------------------------ blend domains -- */
+
+static double mix(double a, double b, double w) { return a + (b - a) * w; }
+
+/* Roughness through slope variance: alpha^2 = r^4 mixes linearly. */
+static double blend_slope_variance(double below, double up, double w)
+{
+    double v = mix(below * below * below * below, up * up * up * up, w);
+    return v > 0 ? sqrt(sqrt(v)) : 0;
+}
+
+/* An IOR through its normal-incidence reflectance F0 = s^2, s = (n-1)/(n+1).
+ * Both on one side of 1: F0 mixes and s keeps the common sign. Across 1, F0
+ * is not monotonic in n, so the signed amplitude s mixes instead. */
+static double blend_f0(double below, double up, double w)
+{
+    double sb = (below - 1) / (below + 1), su = (up - 1) / (up + 1), s;
+    if ((sb >= 0) == (su >= 0)) {
+        double f0 = mix(sb * sb, su * su, w);
+        s = (sb >= 0 ? 1 : -1) * sqrt(f0);
+    } else {
+        s = mix(sb, su, w);
+    }
+    double n = (1 + s) / (1 - s);
+    return isfinite(n) && n > 0 ? n : (w < 0.5 ? below : up);
+}
+
+static double blend_log(double below, double up, double w)
+{
+    if (below == up) return below;
+    double lb = log(below > LOG_DOMAIN_FLOOR ? below : LOG_DOMAIN_FLOOR);
+    double lu = log(up > LOG_DOMAIN_FLOOR ? up : LOG_DOMAIN_FLOOR);
+    return exp(mix(lb, lu, w));
+}
+
+static float blend(mtl_blend domain, double below, double up, double a, double w)
+{
+    switch (domain) {
+    case MTL_BLEND_WEIGHT: return (float)(a * up + (1 - a) * below);
+    case MTL_BLEND_LINEAR: return (float)mix(below, up, w);
+    case MTL_BLEND_SLOPE_VARIANCE: return (float)blend_slope_variance(below, up, w);
+    case MTL_BLEND_F0: return (float)blend_f0(below, up, w);
+    case MTL_BLEND_LOG: return (float)blend_log(below, up, w);
+    default: return (float)up;
+    }
+}
+
+/* -------------------------------------------------------------- spans -- */
+
+static void record_span(mtl_compiler *c, mtl_block *out, mtl_param_id id, mtl_span span)
+{
+    const mtl_source *src = &c->sources.items[span.source];
+    uint32_t line, col;
+    mtl_sources_position(&c->sources, span.source, span.offset, &line, &col);
+    uint32_t off = mtl_block_intern(out, src->path);
+    mtl_span_ref *r = &out->spans[id];
+    if (off == MTL_SPAN_NONE) {
+        memset(r, 0, sizeof *r);
+        r->source = MTL_SPAN_NONE;
+        return;
+    }
+    r->source = off;
+    r->line = line;
+    r->column = col;
+    r->length = span.length;
+}
+
+/* ------------------------------------------------- surface-wide enums -- */
+
+static void enum_word_text(const mtl_param_info *info, float index, char *buf, size_t cap)
+{
+    uint32_t len = 0;
+    const char *w = mtl_enum_word(info->enumset, (int)index, &len);
+    snprintf(buf, cap, "%.*s", (int)len, w ? w : "?");
+}
+
+static int set_surface_wide(mtl_compiler *c, stack *st, mtl_param_id id, const mtl_binding *b,
+                            const mtl_layer *layer, float value)
+{
+    float now[3];
+    mtl_params_get(&st->params, id, now);
+    const mtl_param_info *info = mtl_param_get(id);
+    if (st->enum_setter[id] && now[0] != value) {
+        char mine[32], theirs[32];
+        enum_word_text(info, value, mine, sizeof mine);
+        enum_word_text(info, now[0], theirs, sizeof theirs);
+        mtl_diag *g = mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->span,
+                                      "layers disagree on surface-wide '%s': '%s' here (layer "
+                                      "'%s')", info->name, mine, layer->material.text);
+        mtl_diag_note_add(g, st->enum_setter[id]->span, "'%s' set here (layer '%s')", theirs,
+                          st->enum_layer[id]->material.text);
+        return -1;
+    }
+    float v[3] = {value, value, value};
+    mtl_params_set(&st->params, id, v);
+    st->enum_setter[id] = b;
+    st->enum_layer[id] = layer;
+    return 0;
+}
+
+/* ------------------------------------------------------------- layers -- */
+
+/* The layer's own value of parameter id: its binding folded, or the schema default. */
+static int layer_value(mtl_compiler *c, const material_sym *m, const param_env *env,
+                       mtl_param_id id, float out[3])
+{
+    const mtl_param_info *info = mtl_param_get(id);
+    if (!m->binding[id]) {
+        for (int i = 0; i < 3; i++) out[i] = info->def[info->slots == 3 ? i : 0];
+        return 0;
+    }
+    return eval_to_schema(c, m->binding[id]->value, env, id, out);
+}
+
+typedef struct layer_ctx {
+    const material_sym *m;
+    const param_env *env;
+    const mtl_layer *layer;
+    double mask;
+} layer_ctx;
+
+static void blend_param(stack *st, mtl_param_id id, const float up[3], double a, double w)
+{
+    const mtl_param_info *info = mtl_param_get(id);
+    float below[3], v[3];
+    mtl_params_get(&st->params, id, below);
+    for (uint32_t i = 0; i < info->slots; i++) v[i] = blend(info->blend, below[i], up[i], a, w);
+    mtl_params_set(&st->params, id, v);
+}
+
+static int lower_lobe(mtl_compiler *c, stack *st, const layer_ctx *lc, mtl_lobe lobe,
+                      mtl_block *out)
+{
+    double presence = 1;
+    if (lc->m->presence[lobe] &&
+        eval_unit_float(c, lc->m->presence[lobe]->value, lc->env, "presence", &presence) != 0)
+        return -1;
+    double a = lc->mask * presence, below = st->coverage[lobe];
+    double cover = a + (1 - a) * below, w = cover > 0 ? a / cover : 0;
+    int status = 0;
+    for (uint32_t k = 0; k < st->lobe_param_count[lobe]; k++) {
+        mtl_param_id id = (mtl_param_id)st->lobe_params[lobe][k];
+        const mtl_param_info *info = mtl_param_get(id);
+        float up[3];
+        if (layer_value(c, lc->m, lc->env, id, up) != 0) {
+            status = -1;
+            continue;
+        }
+        const mtl_binding *b = lc->m->binding[id];
+        if (info->blend == MTL_BLEND_NONE) {
+            if (b && set_surface_wide(c, st, id, b, lc->layer, up[0]) != 0) status = -1;
+            if (b) record_span(c, out, id, b->span);
+            continue;
+        }
+        blend_param(st, id, up, a, w);
+        if (a > 0) record_span(c, out, id, b ? b->span : lc->layer->span);
+    }
+    st->coverage[lobe] = cover;
+    return status;
+}
+
+static material_sym *layer_material(mtl_compiler *c, const mtl_layer *layer)
+{
+    const mtl_name *n = &layer->material;
+    material_sym *m = compiler_find_material(c, n->text, n->length);
+    if (m) return m;
+    const char *hint = compiler_suggest_material(c, n->text, n->length);
+    mtl_diag_report(&c->diags, MTL_SEV_ERROR, n->span, "unknown material '%s'%s%s%s", n->text,
+                    hint ? "; did you mean '" : "", hint ? hint : "", hint ? "'?" : "");
+    return NULL;
+}
+
+static int lower_layer(mtl_compiler *c, stack *st, const mtl_layer *layer, mtl_block *out)
+{
+    material_sym *m = layer_material(c, layer);
+    if (!m || resolve_material(c, m) != 0) return -1;
+    param_env env;
+    layer_ctx lc = {m, &env, layer, 1.0};
+    int status = env_build(c, m, layer, &env);
+    if (layer->mask && eval_unit_float(c, layer->mask, NULL, "mask", &lc.mask) != 0) status = -1;
+    if (status != 0) return -1;
+    for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++)
+        if (m->lobe_block[lobe] >= 0 && lower_lobe(c, st, &lc, (mtl_lobe)lobe, out) != 0)
+            status = -1;
+    return status;
+}
+
+/* ------------------------------------------------------------ surface -- */
+
+/* Defaults, with every real lobe's weights at 0 and no coverage: nothing is
+ * below the bottom layer. The global pseudo-lobe starts fully covered. */
+static void stack_init(stack *st)
+{
+    memset(st, 0, sizeof *st);
+    mtl_params_default(&st->params);
+    static const float zero[3] = {0, 0, 0};
+    for (int id = 0; id < MTL_PARAM_COUNT; id++) {
+        const mtl_param_info *info = mtl_param_get((mtl_param_id)id);
+        st->lobe_params[info->lobe][st->lobe_param_count[info->lobe]++] = (uint8_t)id;
+        if (info->blend == MTL_BLEND_WEIGHT && info->lobe != MTL_LOBE_GLOBAL)
+            mtl_params_set(&st->params, (mtl_param_id)id, zero);
+    }
+    st->coverage[MTL_LOBE_GLOBAL] = 1;
+}
+
+static int surface_header(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
+{
+    mtl_block_init(out);
+    if (s->name.length >= MTL_BLOCK_NAME_MAX) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, s->name.span,
+                        "surface name is %u bytes long; the limit is %d", s->name.length,
+                        MTL_BLOCK_NAME_MAX - 1);
+        return -1;
+    }
+    memcpy(out->surface, s->name.text, s->name.length);
+    out->surface[s->name.length] = 0;
+    if (s->layer_count == 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, s->name.span, "surface '%s' has no layers",
+                        s->name.text);
+        return -1;
+    }
+    return 0;
+}
+
+/* Flatten surface s into *out. Returns 0, or -1 after diagnostics. */
+int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
+{
+    if (surface_header(c, s, out) != 0) return -1;
+    stack *st = mtl_arena_alloc(&c->arena, sizeof *st);
+    if (!st) return -1;
+    stack_init(st);
+    int status = 0;
+    for (uint32_t i = 0; i < s->layer_count; i++)
+        if (lower_layer(c, st, &s->layers[i], out) != 0) status = -1;
+    out->params = st->params;
+    out->active_lobes = mtl_block_compute_active(&out->params);
+    return status;
+}

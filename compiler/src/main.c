@@ -1,3 +1,151 @@
-/* placeholder */
-int main(void);
-int main(void) { return 2; }
+/*
+ * compiler/src/main.c - `mtl`, the command-line driver: the table of
+ * subcommands, the top-level help and version, and dispatch.
+ *
+ *   mtl check FILE...        parse, check and lower every surface
+ *   mtl compile FILE [opts]  compile one surface to a block (.mtlb or JSON)
+ *   mtl info FILE.mtlb       print a block file as JSON
+ *   mtl help [COMMAND]       usage
+ *
+ * Every command's help, accepted options and handler come from the one table
+ * below, so the help text and the dispatch cannot drift apart.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "mtl/block.h"
+
+#ifndef MTL_VERSION
+#define MTL_VERSION "unknown"
+#endif
+
+/* Options every command that compiles text accepts. */
+#define COMPILE_INPUT_OPTIONS                                                        \
+    (CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_INCLUDE) | CLI_OPT_BIT(CLI_OPT_STDLIB) | \
+     CLI_OPT_BIT(CLI_OPT_WERROR))
+
+static const cli_command command_table[] = {
+    {"check", "parse and check files, lowering every surface", "FILE... [options]",
+     "Parse and type-check each FILE and everything it imports, and lower every\n"
+     "surface it defines (or its single material) without writing anything.\n"
+     "Diagnostics go to stderr; nothing is printed on success.",
+     "FILE", 1, 0, COMPILE_INPUT_OPTIONS, cli_run_check},
+    {"compile", "compile one surface into a block (.mtlb file or JSON)", "FILE [options]",
+     "Compile one surface of FILE (the first, or the one --surface names; a file\n"
+     "with no surface and one material compiles as a one-layer surface of it) into\n"
+     "one flat PxrSurface parameter block. With -o the block is written to a file\n"
+     "(atomically; on any error the file is not touched); with --json, or with\n"
+     "neither, the block is printed as JSON. --set overrides apply in order after\n"
+     "lowering: a value outside a parameter's documented range is clamped with a\n"
+     "warning, an impossible one is an error.",
+     "FILE", 1, 1,
+     COMPILE_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_SURFACE) | CLI_OPT_BIT(CLI_OPT_OUTPUT) |
+         CLI_OPT_BIT(CLI_OPT_JSON) | CLI_OPT_BIT(CLI_OPT_SET),
+     cli_run_compile},
+    {"info", "print a block file (.mtlb) as JSON", "FILE.mtlb",
+     "Read and validate the block file FILE.mtlb (format version, schema,\n"
+     "checksum, values) and print it as JSON.",
+     "FILE.mtlb", 1, 1, CLI_OPT_BIT(CLI_OPT_HELP), cli_run_info},
+    {"help", "show the usage of mtl or of one command", "[COMMAND]",
+     "Show the list of commands, or the usage of COMMAND.",
+     "COMMAND", 0, 1, CLI_OPT_BIT(CLI_OPT_HELP), cli_run_help},
+};
+
+#define COMMAND_COUNT (sizeof command_table / sizeof command_table[0])
+
+static const cli_command *find_command(const char *name)
+{
+    for (size_t i = 0; i < COMMAND_COUNT; i++)
+        if (strcmp(command_table[i].name, name) == 0) return &command_table[i];
+    return NULL;
+}
+
+static int unknown_command(const char *name)
+{
+    for (size_t i = 0; i < COMMAND_COUNT; i++)
+        if (cli_is_close(name, command_table[i].name))
+            return cli_usage_error(NULL, "unknown command '%s'; did you mean '%s'?", name,
+                                   command_table[i].name);
+    return cli_usage_error(NULL, "unknown command '%s'", name);
+}
+
+static void print_main_help(FILE *out)
+{
+    fputs("Usage: mtl COMMAND [options] [FILE...]\n\n"
+          "Compile .mtl material-layering files into flat PxrSurface parameter blocks.\n\n"
+          "Commands:\n",
+          out);
+    for (size_t i = 0; i < COMMAND_COUNT; i++)
+        fprintf(out, "  %-10s%s\n", command_table[i].name, command_table[i].summary);
+    fputs("\nOptions:\n"
+          "  -h, --help  show this help and exit\n"
+          "  --version   show the version and exit\n\n"
+          "Run 'mtl help COMMAND' or 'mtl COMMAND --help' for the options of a command.\n"
+          "Environment: MTL_STDLIB_DIR names the standard material folder (--stdlib\n"
+          "overrides it); OCIO names the OpenColorIO config used by srgb().\n"
+          "Exit status: 0 success, 1 bad input, 2 bad usage.\n",
+          out);
+}
+
+static void print_version(FILE *out)
+{
+    fprintf(out, "mtl %s (block format %u, schema %08x)\n", MTL_VERSION, MTL_BLOCK_VERSION,
+            (unsigned)mtl_schema_hash());
+}
+
+/* `mtl help [COMMAND]`: the usage of mtl, or of COMMAND, on stdout. */
+int cli_run_help(const cli_command *cmd, const cli_args *args)
+{
+    if (args->file_count == 0) {
+        print_main_help(stdout);
+        return CLI_EXIT_OK;
+    }
+    const cli_command *topic = find_command(args->files[0]);
+    if (!topic) return unknown_command(args->files[0]);
+    cli_print_command_help(topic, stdout);
+    return CLI_EXIT_OK;
+}
+
+static int run_command(const cli_command *cmd, int argc, char **argv)
+{
+    cli_args args;
+    int rc = cli_args_parse(cmd, argc, argv, 2, &args);
+    if (rc == CLI_EXIT_OK && args.help)
+        cli_print_command_help(cmd, stdout);
+    else if (rc == CLI_EXIT_OK)
+        rc = cmd->run(cmd, &args);
+    cli_args_free(&args);
+    return rc;
+}
+
+static int finish(int rc)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fputs("mtl: error: cannot write standard output\n", stderr);
+        return rc == CLI_EXIT_OK ? CLI_EXIT_INPUT : rc;
+    }
+    return rc;
+}
+
+/* Entry point: dispatch on argv[1]; see print_main_help for the commands. */
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        print_main_help(stderr);
+        return CLI_EXIT_USAGE;
+    }
+    const char *name = argv[1];
+    if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0) {
+        print_main_help(stdout);
+        return finish(CLI_EXIT_OK);
+    }
+    if (strcmp(name, "--version") == 0) {
+        print_version(stdout);
+        return finish(CLI_EXIT_OK);
+    }
+    if (name[0] == '-') return cli_usage_error(NULL, "unknown option '%s'", name);
+    const cli_command *cmd = find_command(name);
+    if (!cmd) return unknown_command(name);
+    return finish(run_command(cmd, argc, argv));
+}

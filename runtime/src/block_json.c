@@ -1,1 +1,243 @@
-/* placeholder: being written */
+/*
+ * block_json.c - the JSON form of a block (mtl/block.h), for people and tools.
+ *
+ * Output is pretty-printed with two-space indents and a fixed key order, so two
+ * equal blocks always print identically. Floats print in the fewest digits that
+ * read back as the same float (at most nine, "%.9g"); a non-finite value, which
+ * a valid block never holds, prints as null so the output stays valid JSON.
+ * Strings are escaped; bytes that are not valid UTF-8 print as \u00XX.
+ */
+#include "mtl/block.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A growable output buffer; once an allocation fails it stops growing and the
+ * result is NULL. */
+typedef struct json_out {
+    char *data;
+    size_t len, cap;
+    int failed;
+} json_out;
+
+static void put(json_out *j, const char *s, size_t n)
+{
+    if (j->failed)
+        return;
+    if (j->len + n + 1 > j->cap) {
+        size_t cap = j->cap ? j->cap : 4096;
+        while (j->len + n + 1 > cap)
+            cap *= 2;
+        char *grown = realloc(j->data, cap);
+        if (!grown) {
+            j->failed = 1;
+            return;
+        }
+        j->data = grown;
+        j->cap = cap;
+    }
+    memcpy(j->data + j->len, s, n);
+    j->len += n;
+    j->data[j->len] = '\0';
+}
+
+static void put_text(json_out *j, const char *s)
+{
+    put(j, s, strlen(s));
+}
+
+static void put_indent(json_out *j, int level)
+{
+    static const char spaces[] = "            ";
+    put(j, spaces, (size_t)(2 * level) < sizeof spaces - 1 ? (size_t)(2 * level)
+                                                          : sizeof spaces - 1);
+}
+
+/* Length of the valid UTF-8 sequence at s (1 to 4), or 0 when it is not one. */
+static int utf8_length(const unsigned char *s)
+{
+    int n = s[0] < 0x80 ? 1 : s[0] >= 0xc2 && s[0] <= 0xdf ? 2
+            : (s[0] & 0xf0) == 0xe0                        ? 3
+            : s[0] >= 0xf0 && s[0] <= 0xf4                 ? 4
+                                                           : 0;
+    for (int i = 1; i < n; i++) {
+        if ((s[i] & 0xc0) != 0x80)
+            return 0;
+    }
+    if (n == 3 && ((s[0] == 0xe0 && s[1] < 0xa0) || (s[0] == 0xed && s[1] >= 0xa0)))
+        return 0; /* overlong, or a UTF-16 surrogate */
+    if (n == 4 && ((s[0] == 0xf0 && s[1] < 0x90) || (s[0] == 0xf4 && s[1] >= 0x90)))
+        return 0; /* overlong, or past U+10FFFF */
+    return n;
+}
+
+static void put_string(json_out *j, const char *s)
+{
+    const unsigned char *p = (const unsigned char *)s;
+    put(j, "\"", 1);
+    while (*p) {
+        int n = utf8_length(p);
+        char esc[8];
+        if (*p == '"' || *p == '\\') {
+            esc[0] = '\\';
+            esc[1] = (char)*p;
+            put(j, esc, 2);
+        } else if (n == 0 || *p < 0x20 || *p == 0x7f) {
+            snprintf(esc, sizeof esc, "\\u%04x", (unsigned)*p);
+            put(j, esc, 6);
+        } else {
+            put(j, (const char *)p, (size_t)n);
+            p += n;
+            continue;
+        }
+        p++;
+    }
+    put(j, "\"", 1);
+}
+
+/* The shortest "%.Ng" that reads back as v; JSON null for NaN and infinities. */
+static void put_float(json_out *j, float v)
+{
+    char text[32];
+    if (!isfinite(v)) {
+        put_text(j, "null");
+        return;
+    }
+    for (int digits = 1; digits <= 9; digits++) {
+        snprintf(text, sizeof text, "%.*g", digits, (double)v);
+        if (strtof(text, NULL) == v)
+            break;
+    }
+    for (char *c = text; *c; c++) {
+        if (*c == ',')
+            *c = '.'; /* a locale with a decimal comma */
+    }
+    put_text(j, text);
+}
+
+static void put_value(json_out *j, const mtl_params *p, mtl_param_id id)
+{
+    const mtl_param_info *row = mtl_param_get(id);
+    float v[3] = {0.0f, 0.0f, 0.0f};
+    mtl_params_get(p, id, v);
+    if (row->type == MTL_TYPE_COLOR) {
+        put(j, "[", 1);
+        for (int c = 0; c < 3; c++) {
+            put_float(j, v[c]);
+            put_text(j, c < 2 ? ", " : "]");
+        }
+    } else if (row->type == MTL_TYPE_ENUM) {
+        uint32_t len = 0;
+        const char *word = mtl_enum_word(row->enumset, (int)v[0], &len);
+        char buf[64];
+        snprintf(buf, sizeof buf, "%.*s", (int)len, word ? word : "");
+        if (word)
+            put_string(j, buf);
+        else
+            put_text(j, "null");
+    } else {
+        put_float(j, v[0]);
+    }
+}
+
+/* `"name": value` lines for every parameter of `lobe`, after `first` lines
+ * already written at this level (0 or 1, for the comma). */
+static void put_lobe_params(json_out *j, const mtl_params *p, mtl_lobe lobe, int level, int first)
+{
+    int written = first;
+    for (int i = 0; i < MTL_PARAM_COUNT; i++) {
+        const mtl_param_info *row = mtl_param_get((mtl_param_id)i);
+        if (row->lobe != lobe)
+            continue;
+        put_text(j, written++ ? ",\n" : "\n");
+        put_indent(j, level);
+        put_string(j, row->name);
+        put_text(j, ": ");
+        put_value(j, p, (mtl_param_id)i);
+    }
+    put_text(j, "\n");
+}
+
+static void put_active_list(json_out *j, uint32_t mask)
+{
+    int written = 0;
+    put_text(j, "  \"activeLobes\": [");
+    for (int lobe = 0; lobe < MTL_LOBE_REAL_COUNT; lobe++) {
+        if (!(mask & (1u << lobe)))
+            continue;
+        put_text(j, written++ ? ", " : "");
+        put_string(j, mtl_lobe_name((mtl_lobe)lobe));
+    }
+    put_text(j, "],\n");
+}
+
+static void put_lobes(json_out *j, const mtl_block *b)
+{
+    put_text(j, "  \"lobes\": {\n");
+    for (int lobe = 0; lobe < MTL_LOBE_REAL_COUNT; lobe++) {
+        put_indent(j, 2);
+        put_string(j, mtl_lobe_name((mtl_lobe)lobe));
+        put_text(j, ": {\n      \"active\": ");
+        put_text(j, (b->active_lobes & (1u << lobe)) ? "true" : "false");
+        put_lobe_params(j, &b->params, (mtl_lobe)lobe, 3, 1);
+        put_indent(j, 2);
+        put_text(j, lobe + 1 < MTL_LOBE_REAL_COUNT ? "},\n" : "}\n");
+    }
+    put_text(j, "  },\n");
+}
+
+static void put_sources(json_out *j, const mtl_block *b)
+{
+    int written = 0;
+    put_text(j, "  \"sources\": {");
+    for (int i = 0; i < MTL_PARAM_COUNT; i++) {
+        const mtl_span_ref *s = &b->spans[i];
+        if (s->source == MTL_SPAN_NONE)
+            continue;
+        const char *file = mtl_block_string(b, s->source);
+        size_t cap = (file ? strlen(file) : 1) + 32;
+        char *where = malloc(cap);
+        if (!where) {
+            j->failed = 1;
+            return;
+        }
+        snprintf(where, cap, "%s:%lu:%lu", file ? file : "?", (unsigned long)s->line,
+                 (unsigned long)s->column);
+        put_text(j, written++ ? ",\n    " : "\n    ");
+        put_string(j, mtl_param_get((mtl_param_id)i)->name);
+        put_text(j, ": ");
+        put_string(j, where);
+        free(where);
+    }
+    put_text(j, written ? "\n  }\n" : "}\n");
+}
+
+/* The block as a JSON document (see mtl/block.h); NULL when out of memory. */
+char *mtl_block_to_json(const mtl_block *b)
+{
+    json_out j = {NULL, 0, 0, 0};
+    char surface[MTL_BLOCK_NAME_MAX];
+    char version[32];
+    snprintf(surface, sizeof surface, "%.*s", MTL_BLOCK_NAME_MAX - 1, b->surface);
+    snprintf(version, sizeof version, "%u", MTL_BLOCK_VERSION);
+    put_text(&j, "{\n  \"format\": \"mtl-block\",\n  \"version\": ");
+    put_text(&j, version);
+    put_text(&j, ",\n  \"surface\": ");
+    put_string(&j, surface);
+    put_text(&j, ",\n");
+    put_active_list(&j, b->active_lobes);
+    put_lobes(&j, b);
+    put_text(&j, "  \"surfaceWide\": {");
+    put_lobe_params(&j, &b->params, MTL_LOBE_GLOBAL, 2, 0);
+    put_text(&j, "  },\n");
+    put_sources(&j, b);
+    put_text(&j, "}\n");
+    if (j.failed) {
+        free(j.data);
+        return NULL;
+    }
+    return j.data;
+}

@@ -1,0 +1,116 @@
+/*
+ * compiler/src/cli.h - internals of the `mtl` command-line driver (not
+ * installed): the option table, the parsed command line, the subcommand
+ * record and the handlers.
+ *
+ * Unlike the libraries, the driver prints (diagnostics and usage errors to
+ * stderr, results and help to stdout) and decides the exit status.
+ */
+#ifndef MTL_CLI_H
+#define MTL_CLI_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+/* Exit statuses of `mtl`. */
+enum {
+    CLI_EXIT_OK = 0,    /* success */
+    CLI_EXIT_INPUT = 1, /* bad input: an error diagnostic, an unreadable or invalid file */
+    CLI_EXIT_USAGE = 2  /* bad usage: unknown command or option, missing argument */
+};
+
+/* X(ID, long name, short letter or 0, value name or NULL, help). One table
+ * drives parsing, the --help text and the did-you-mean suggestions. */
+#define CLI_OPTION_LIST(X)                                                           \
+    X(HELP, "help", 'h', NULL, "show this help and exit")                             \
+    X(SURFACE, "surface", 0, "NAME", "compile surface NAME instead of the file's first") \
+    X(OUTPUT, "output", 'o', "OUT.mtlb", "write the block to OUT.mtlb (atomically)")  \
+    X(JSON, "json", 0, NULL, "print the block as JSON on stdout (the default without -o)") \
+    X(INCLUDE, "include", 'I', "DIR", "search DIR for imports (after the file's folder; repeatable)") \
+    X(STDLIB, "stdlib", 0, "DIR", "take the standard materials from DIR")             \
+    X(SET, "set", 0, "NAME=VALUE", "override a block parameter after lowering (repeatable)") \
+    X(WERROR, "Werror", 0, NULL, "treat warnings as errors")
+
+typedef enum cli_option_id {
+#define CLI_X_(id, ...) CLI_OPT_##id,
+    CLI_OPTION_LIST(CLI_X_)
+#undef CLI_X_
+    CLI_OPT_COUNT
+} cli_option_id;
+
+/* Bit of an option in cli_command.options. */
+#define CLI_OPT_BIT(id) (1u << (unsigned)(id))
+
+/* A parsed command line; every string points into argv. */
+typedef struct cli_args {
+    const char **files;       /* positional arguments, in order */
+    uint32_t file_count;
+    const char **import_dirs; /* every -I, in order */
+    uint32_t import_dir_count;
+    const char **sets;        /* every --set NAME=VALUE, in order */
+    uint32_t set_count;
+    const char *surface;      /* --surface; NULL: the file's default */
+    const char *output;       /* -o; NULL: no file */
+    const char *stdlib_dir;   /* --stdlib; NULL: the library's default */
+    int json;                 /* --json given */
+    int warnings_as_errors;   /* --Werror given */
+    int help;                 /* --help given: print the command's usage, nothing else */
+} cli_args;
+
+typedef struct cli_command cli_command;
+
+/* One subcommand: what `mtl --help` lists, what `mtl NAME --help` prints, what
+ * the parser accepts, and the handler that runs it. */
+struct cli_command {
+    const char *name;        /* "compile" */
+    const char *summary;     /* one line for the command list */
+    const char *synopsis;    /* after "mtl NAME ": "FILE [options]" */
+    const char *description; /* paragraph(s) printed by --help, '\n'-separated */
+    const char *operand;     /* name of a positional argument in messages: "FILE" */
+    uint32_t min_operands;   /* fewest positional arguments */
+    uint32_t max_operands;   /* most positional arguments; 0: no limit */
+    uint32_t options;        /* CLI_OPT_BIT of every accepted option */
+    int (*run)(const cli_command *cmd, const cli_args *args); /* returns the exit status */
+};
+
+/* Parse argv[first..argc) for `cmd` into *out (which cli_args_free releases
+ * in every case). Returns CLI_EXIT_OK, or CLI_EXIT_USAGE after printing the
+ * error and a "Try 'mtl NAME --help'." hint to stderr. Stops at --help. */
+int cli_args_parse(const cli_command *cmd, int argc, char **argv, int first, cli_args *out);
+
+/* Free the arrays of *a and zero it. */
+void cli_args_free(cli_args *a);
+
+/* Print the usage text of `cmd` (synopsis, description, its options). */
+void cli_print_command_help(const cli_command *cmd, FILE *out);
+
+/* Print "mtl: error: <message>" and the "Try 'mtl NAME --help'." hint (or
+ * "Try 'mtl --help'." when cmd is NULL) to stderr; returns CLI_EXIT_USAGE. */
+int cli_usage_error(const cli_command *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Print "mtl: error: <message>" to stderr; returns CLI_EXIT_INPUT. */
+int cli_input_error(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+
+/* Optimal-string-alignment edit distance between a and b (insertions,
+ * deletions, substitutions and adjacent transpositions each cost 1). Strings
+ * longer than 63 bytes count as infinitely far (SIZE_MAX). */
+size_t cli_edit_distance(const char *a, const char *b);
+
+/* Whether `candidate` is close enough to `typed` to suggest it. */
+int cli_is_close(const char *typed, const char *candidate);
+
+/* The subcommand handlers (cli_commands.c and main.c). */
+int cli_run_check(const cli_command *cmd, const cli_args *args);
+int cli_run_compile(const cli_command *cmd, const cli_args *args);
+int cli_run_info(const cli_command *cmd, const cli_args *args);
+int cli_run_help(const cli_command *cmd, const cli_args *args);
+
+#endif /* MTL_CLI_H */

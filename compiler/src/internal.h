@@ -1,0 +1,117 @@
+/*
+ * compiler/src/internal.h - shared state of the compiler's phases.
+ *
+ * compiler.c loads files and imports, resolve.c checks material definitions
+ * against the schema, eval.c folds expressions to constants, lower.c flattens a
+ * surface's layer stack into one block by per-lobe "over".
+ */
+#ifndef MTL_COMPILER_INTERNAL_H
+#define MTL_COMPILER_INTERNAL_H
+
+#include "mtl/block.h"
+#include "mtl/color.h"
+#include "mtl/compiler.h"
+#include "mtl/lang.h"
+#include "mtl/schema.h"
+
+/* Type of a folded value. */
+typedef enum value_type {
+    VALUE_ERROR,  /* evaluation failed; a diagnostic was reported */
+    VALUE_FLOAT,
+    VALUE_COLOR,
+    VALUE_WORD,   /* an enum word */
+    VALUE_STRING
+} value_type;
+
+/* A folded constant. */
+typedef struct value {
+    value_type type;
+    double v[3];       /* FLOAT: v[0]; COLOR: all three */
+    const char *text;  /* WORD / STRING: the text (not NUL-terminated for words) */
+    uint32_t length;
+} value;
+
+/* What an expression is expected to produce, for enum words and messages. */
+typedef struct expect {
+    value_type type;         /* VALUE_FLOAT, VALUE_COLOR (accepts float), VALUE_WORD */
+    mtl_enumset schema_set;  /* WORD from a schema enum, or MTL_ENUMSET_NONE */
+    const mtl_param_decl *param; /* WORD from a material's enum param, or NULL */
+} expect;
+
+/* Values of one material instance's parameters (overrides applied). */
+typedef struct param_env {
+    const mtl_material_decl *material;
+    value *values; /* one per material->params */
+} param_env;
+
+/* The documented range of a material parameter. */
+typedef struct param_range {
+    int present;
+    double lo, hi;
+} param_range;
+
+/* A material definition known to the compile. */
+typedef struct material_sym {
+    const mtl_material_decl *decl;
+    int checked;   /* resolve_material ran */
+    int ok;        /* no errors in the definition */
+    /* index of the lobe block per lobe, -1 when the material does not speak for it */
+    int lobe_block[MTL_LOBE_COUNT];
+    /* the binding of each schema parameter, NULL when unbound */
+    const mtl_binding *binding[MTL_PARAM_COUNT];
+    /* the per-lobe `presence` binding, NULL when unbound (presence 1) */
+    const mtl_binding *presence[MTL_LOBE_COUNT];
+    value *defaults;     /* folded default of every material param */
+    param_range *ranges; /* documented range of every material param */
+} material_sym;
+
+/* A loaded file. */
+typedef struct loaded_file {
+    char *real_path;   /* canonical path, for de-duplication and cycles */
+    uint32_t source;
+    mtl_file *ast;
+    int in_progress;   /* on the import stack */
+} loaded_file;
+
+struct mtl_compiler {
+    mtl_compile_options opt;
+    char **import_dirs;  /* copies of opt.import_dirs */
+    char *stdlib_dir;
+    char *ocio_config;
+    mtl_arena arena;
+    mtl_sources sources;
+    mtl_diags diags;
+    mtl_color_config *color;  /* created on first srgb() */
+    int color_failed;
+    loaded_file *files;
+    uint32_t file_count, file_capacity;
+    material_sym **materials; /* hash table by name, open addressing */
+    uint32_t material_slots, material_count;
+    int main_file;            /* index in files, -1 before a load */
+    uint32_t quiet_warnings;  /* > 0: warnings are not reported (definition checks) */
+};
+
+/* compiler.c */
+material_sym *compiler_find_material(mtl_compiler *c, const char *name, uint32_t len);
+const char *compiler_suggest(const char *word, uint32_t len, const char *const *candidates,
+                             uint32_t count);
+const char *compiler_suggest_material(mtl_compiler *c, const char *name, uint32_t len);
+
+/* resolve.c */
+int resolve_material(mtl_compiler *c, material_sym *m);
+int resolve_file_materials(mtl_compiler *c, const mtl_file *f);
+
+/* eval.c */
+value eval_expr(mtl_compiler *c, const mtl_expr *e, const param_env *env, expect want);
+int eval_to_schema(mtl_compiler *c, const mtl_expr *e, const param_env *env, mtl_param_id id,
+                   float out[3]);
+int eval_unit_float(mtl_compiler *c, const mtl_expr *e, const param_env *env, const char *what,
+                    double *out);
+int coerce_param(mtl_compiler *c, value v, const mtl_param_decl *p, const param_range *r,
+                 mtl_span span, value *out);
+int env_build(mtl_compiler *c, material_sym *m, const mtl_layer *layer, param_env *env);
+
+/* lower.c */
+int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out);
+
+#endif /* MTL_COMPILER_INTERNAL_H */

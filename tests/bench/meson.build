@@ -1,0 +1,8 @@
+# Benchmarks: executables that print numbers, not tests. Run them by hand,
+# e.g. `build/tests/bench/bench_compile`, or all with `meson test --benchmark`.
+bench_compile = executable('bench_compile', files('compile_bench.c'),
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep],
+  build_by_default : true,
+  install : false)
+benchmark('compile', bench_compile, timeout : 1200)

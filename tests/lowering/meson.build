@@ -1,0 +1,3 @@
+test('lowering', executable('test_lower', 'test_lower.c',
+    include_directories : inc_tests, dependencies : [mtl_compiler_dep, m_dep]),
+  suite : 'compiler')

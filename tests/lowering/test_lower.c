@@ -1,0 +1,190 @@
+/*
+ * tests/lowering/test_lower.c - the per-lobe "over" of the lowering, checked
+ * against the formulas of lang/SPEC.md computed here independently.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "harness.h"
+#include "mtl/compiler.h"
+
+static mtl_compiler *cc;
+static mtl_block blk;
+
+/* Compile `text`; returns 0 on success. Prints diagnostics on failure. */
+static int compile(const char *text, const char *surface)
+{
+    int rc = mtl_compiler_compile_text(cc, "test.mtl", text, strlen(text), surface, &blk);
+    if (rc != 0 && getenv("MTL_TEST_VERBOSE"))
+        mtl_diags_print(mtl_compiler_diags(cc), mtl_compiler_sources(cc), stderr);
+    return rc;
+}
+
+static int has_message(const char *needle)
+{
+    const mtl_diags *d = mtl_compiler_diags(cc);
+    for (uint32_t i = 0; i < d->count; i++)
+        if (strstr(d->items[i].message, needle)) return 1;
+    return 0;
+}
+
+static uint32_t bit(mtl_lobe l) { return 1u << l; }
+
+#define TWO_SPECULARS                                                                   \
+    "material Low { specular { specularFaceColor = rgb(0.2); specularRoughness = 0.2;"  \
+    " specularIor = rgb(1.5); } clearcoat { clearcoatFaceColor = rgb(0.04);"            \
+    " clearcoatEdgeColor = rgb(1); clearcoatRoughness = 0.05; } }\n"                    \
+    "material High { specular { specularFaceColor = rgb(0.6); specularRoughness = 0.8;" \
+    " specularIor = rgb(2.0); } diffuse { diffuseColor = rgb(0.5, 0.4, 0.3);"           \
+    " diffuseGain = 0.8; } }\n"
+
+static void test_single_layer(void)
+{
+    CHECK_EQ_INT(compile("material P { diffuse { diffuseColor = rgb(0.5); }"
+                         " specular { specularFaceColor = rgb(0.04); specularEdgeColor = rgb(1); } }",
+                         NULL), 0);
+    CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_DIFFUSE) | bit(MTL_LOBE_SPECULAR));
+    CHECK_NEAR(blk.params.diffuseColor.g, 0.5, 0);
+    CHECK_NEAR(blk.params.diffuseGain, 1, 0); /* schema default inside a named lobe */
+    CHECK_NEAR(blk.params.specularRoughness, 0.2f, 0);
+    CHECK_NEAR(blk.params.clearcoatFaceColor.r, 0, 0); /* unnamed lobe: weight 0 */
+    CHECK_STR(blk.surface, "P");
+}
+
+static void test_over_formulas(void)
+{
+    const double m = 0.3;
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = High mask 0.3 over Low;", NULL), 0);
+    /* WEIGHT: premultiplied; LINEAR family with w = a / A' = 0.3 (A = 1 below). */
+    CHECK_NEAR(blk.params.specularFaceColor.r, m * 0.6 + (1 - m) * 0.2, 1e-6);
+    double r4 = (1 - m) * pow(0.2, 4) + m * pow(0.8, 4);
+    CHECK_NEAR(blk.params.specularRoughness, pow(r4, 0.25), 1e-6);
+    double f_lo = pow(0.5 / 2.5, 2), f_hi = pow(1.0 / 3.0, 2);
+    double s = sqrt((1 - m) * f_lo + m * f_hi);
+    CHECK_NEAR(blk.params.specularIor.g, (1 + s) / (1 - s), 1e-5);
+    /* Nothing below for diffuse: colour is the top layer's, the gain is scaled. */
+    CHECK_NEAR(blk.params.diffuseColor.b, 0.3, 1e-7);
+    CHECK_NEAR(blk.params.diffuseGain, m * 0.8, 1e-7);
+    /* High does not speak for the clearcoat: it passes through untouched. */
+    CHECK_NEAR(blk.params.clearcoatFaceColor.r, 0.04f, 0);
+    CHECK_NEAR(blk.params.clearcoatRoughness, 0.05f, 0);
+    CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_DIFFUSE) | bit(MTL_LOBE_SPECULAR) |
+                                        bit(MTL_LOBE_CLEARCOAT));
+}
+
+static void test_layers_form_equals_over(void)
+{
+    mtl_block a;
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = High mask 0.3 over Low;", NULL), 0);
+    a = blk;
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S { layers { Low; High mask 0.3; } }", NULL), 0);
+    CHECK(memcmp(&a.params, &blk.params, sizeof a.params) == 0);
+    CHECK_EQ_INT(a.active_lobes, blk.active_lobes);
+}
+
+static void test_kill_and_mask_zero(void)
+{
+    CHECK_EQ_INT(compile(TWO_SPECULARS
+                         "material Kill { clearcoat { clearcoatFaceColor = 0; clearcoatEdgeColor = 0; } }\n"
+                         "surface S = Kill over Low;", NULL), 0);
+    CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_SPECULAR));
+    mtl_block a;
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = Low;", NULL), 0);
+    a = blk;
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = High mask 0 over Low;", NULL), 0);
+    CHECK(memcmp(&a.params, &blk.params, sizeof a.params) == 0);
+}
+
+static void test_presence_and_log(void)
+{
+    CHECK_EQ_INT(compile("material A { subsurface { subsurfaceGain = 1; subsurfaceDmfp = 1; } }\n"
+                         "material B { subsurface { subsurfaceGain = 1; subsurfaceDmfp = 100;"
+                         " presence = 0.5; } }\n"
+                         "surface S = B over A;", NULL), 0);
+    CHECK_NEAR(blk.params.subsurfaceDmfp, 10, 1e-4); /* log-space midpoint of 1 and 100 */
+    CHECK_NEAR(blk.params.subsurfaceGain, 1, 1e-7);
+    CHECK(blk.active_lobes & bit(MTL_LOBE_SUBSURFACE));
+}
+
+static void test_surface_wide_conflict(void)
+{
+    CHECK(compile("material A { specular { specularFaceColor = 1; specularModelType = beckmann; } }\n"
+                  "material B { specular { specularFaceColor = 1; specularModelType = ggx; } }\n"
+                  "material C { specular { specularFaceColor = 1; } }\n"
+                  "surface S = B over A;", NULL) != 0);
+    CHECK(has_message("disagree"));
+    CHECK_EQ_INT(compile("material A { specular { specularFaceColor = 1; specularModelType = beckmann; } }\n"
+                         "material C { specular { specularFaceColor = 1; } }\n"
+                         "surface S = C over A;", NULL), 0);
+    CHECK_EQ_INT(blk.params.specularModelType, MTL_NDF_BECKMANN);
+}
+
+static void test_values_and_errors(void)
+{
+    CHECK_EQ_INT(compile("material A { diffuse { diffuseColor = srgb(0.5); } }", NULL), 0);
+    CHECK_NEAR(blk.params.diffuseColor.r, 0.214041, 1e-5);
+    CHECK_EQ_INT(compile("material A { diffuse { diffuseGain = 1.5; } }", NULL), 0);
+    CHECK_NEAR(blk.params.diffuseGain, 1, 0);
+    CHECK_EQ_INT(mtl_compiler_diags(cc)->warnings, 1);
+    CHECK(compile("material A { specular { specularIor = 0; } }", NULL) != 0);
+    CHECK(has_message("must be > 0"));
+    CHECK(compile("material A { diffuse { diffuseGain = 1 / 0; } }", NULL) != 0);
+    CHECK(has_message("division by zero"));
+    CHECK(compile("material A { diffuse { diffuseGain = pow(-1, 0.5); } }", NULL) != 0);
+    CHECK(has_message("not a number"));
+    CHECK(compile("material A { diffuse { diffuseRoughnes = 0.5; } }", NULL) != 0);
+    CHECK(has_message("did you mean 'diffuseRoughness'"));
+    CHECK(compile("material A { diffuse { specularRoughness = 0.5; } }", NULL) != 0);
+    CHECK(has_message("belongs to lobe 'specular'"));
+}
+
+static void test_params_select_and_surfaces(void)
+{
+    const char *text =
+        "material M { param enum(gold, iron) preset = gold;\n"
+        " param float rough = 0.3 [0, 1];\n"
+        " specular { specularFresnelMode = physical; specularFaceColor = 1;\n"
+        "  specularIor = select(preset, gold: rgb(0.2, 0.4, 1.3), iron: rgb(2.9));\n"
+        "  specularRoughness = rough; } }\n"
+        "surface First = M;\n"
+        "surface Second = M { preset: iron, rough: 2 };\n";
+    CHECK_EQ_INT(compile(text, NULL), 0);
+    CHECK_STR(blk.surface, "First");
+    CHECK_NEAR(blk.params.specularIor.b, 1.3f, 0);
+    CHECK_EQ_INT(compile(text, "Second"), 0);
+    CHECK_NEAR(blk.params.specularIor.b, 2.9f, 0);
+    CHECK_NEAR(blk.params.specularRoughness, 1, 0); /* override clamped to [0, 1] */
+    CHECK_EQ_INT(blk.params.specularFresnelMode, MTL_FRESNEL_PHYSICAL);
+    CHECK(compile(text, "Third") != 0);
+}
+
+static void test_reset_is_repeatable(void)
+{
+    mtl_block a;
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = High mask 0.3 over Low;", NULL), 0);
+    a = blk;
+    for (int i = 0; i < 50; i++) compile(TWO_SPECULARS "surface S = High mask 0.3 over Low;", NULL);
+    CHECK(memcmp(&a, &blk, sizeof a) == 0);
+    mtl_error err;
+    CHECK_EQ_INT(mtl_block_validate(&blk, &err), 0);
+}
+
+int main(void)
+{
+    cc = mtl_compiler_create(NULL);
+    CHECK(cc != NULL);
+    if (!cc) return test_summary("lowering");
+    test_single_layer();
+    test_over_formulas();
+    test_layers_form_equals_over();
+    test_kill_and_mask_zero();
+    test_presence_and_log();
+    test_surface_wide_conflict();
+    test_values_and_errors();
+    test_params_select_and_surfaces();
+    test_reset_is_repeatable();
+    mtl_compiler_destroy(&cc);
+    CHECK(cc == NULL);
+    return test_summary("lowering");
+}

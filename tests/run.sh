@@ -1,0 +1,57 @@
+#!/bin/sh
+# Run the whole mtl test suite: install missing packages, build, run every
+# meson suite in a normal build and in an AddressSanitizer + UBSan build, and
+# print a closing line "N passed, N failed".
+#   tests/run.sh              both builds
+#   tests/run.sh --quick      the normal build only
+set -eu
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+cd "$ROOT"
+sh .ci/deps.sh
+BUILDS="build"
+[ "${1:-}" = "--quick" ] || BUILDS="build build-sanitize"
+set --
+passed=0
+failed=0
+skipped=0
+for b in $BUILDS; do
+    if [ ! -f "$b/build.ninja" ]; then
+        if [ "$b" = build-sanitize ]; then
+            meson setup "$b" -Db_sanitize=address,undefined -Db_lundef=false >/dev/null
+        else
+            meson setup "$b" >/dev/null
+        fi
+    fi
+    ninja -C "$b" >/dev/null
+    # OIIO 2.4's TextureSystem::destroy trips new-delete-type-mismatch (an OIIO bug).
+    ASAN_OPTIONS="new_delete_type_mismatch=0:detect_leaks=0:abort_on_error=1" \
+    UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+        meson test -C "$b" --print-errorlogs --num-processes 2 || true
+    counts=$(python3 - "$b/meson-logs/testlog.json" <<'PY'
+import json, sys
+ok = bad = skip = 0
+for line in open(sys.argv[1]):
+    line = line.strip()
+    if not line:
+        continue
+    r = json.loads(line).get("result")
+    if r in ("OK", "EXPECTEDFAIL"):
+        ok += 1
+    elif r == "SKIP":
+        skip += 1
+    else:
+        bad += 1
+print(ok, bad, skip)
+PY
+)
+    set -- $counts
+    passed=$((passed + $1))
+    failed=$((failed + $2))
+    skipped=$((skipped + $3))
+done
+if [ "$skipped" -gt 0 ]; then
+    echo "$passed passed, $failed failed, $skipped skipped"
+else
+    echo "$passed passed, $failed failed"
+fi
+[ "$failed" -eq 0 ]
