@@ -1,2 +1,2 @@
 install_subdir('.', install_dir : get_option('datadir') / 'mtl' / 'stdlib',
-  exclude_files : ['meson.build'])
+  exclude_files : ['meson.build'], strip_directory : true)

@@ -21,14 +21,14 @@ enum {
 
 /* X(ID, long name, short letter or 0, value name or NULL, help). One table
  * drives parsing, the --help text and the did-you-mean suggestions. */
-#define CLI_OPTION_LIST(X)                                                           \
-    X(HELP, "help", 'h', NULL, "show this help and exit")                             \
-    X(SURFACE, "surface", 0, "NAME", "compile surface NAME instead of the file's first") \
-    X(OUTPUT, "output", 'o', "OUT.mtlb", "write the block to OUT.mtlb (atomically)")  \
-    X(JSON, "json", 0, NULL, "print the block as JSON on stdout (the default without -o)") \
-    X(INCLUDE, "include", 'I', "DIR", "search DIR for imports (after the file's folder; repeatable)") \
-    X(STDLIB, "stdlib", 0, "DIR", "take the standard materials from DIR")             \
-    X(SET, "set", 0, "NAME=VALUE", "override a block parameter after lowering (repeatable)") \
+#define CLI_OPTION_LIST(X)                                                                  \
+    X(HELP, "help", 'h', NULL, "show this help and exit")                                   \
+    X(SURFACE, "surface", 0, "NAME", "compile surface NAME, not the file's first")          \
+    X(OUTPUT, "output", 'o', "OUT.mtlb", "write the block to OUT.mtlb (atomically)")        \
+    X(JSON, "json", 0, NULL, "print the block as JSON (the default without -o)")            \
+    X(INCLUDE, "include", 'I', "DIR", "also search DIR for imports (repeatable)")           \
+    X(STDLIB, "stdlib", 0, "DIR", "take the standard materials from DIR")                   \
+    X(SET, "set", 0, "NAME=VALUE", "set a block parameter after lowering (repeatable)")     \
     X(WERROR, "Werror", 0, NULL, "treat warnings as errors")
 
 typedef enum cli_option_id {

@@ -3,6 +3,7 @@
  * their imports (search order, de-duplication, cycles), the material table,
  * did-you-mean suggestions, and the public entry points.
  */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
 #include <limits.h>
 #include <stdlib.h>
@@ -97,25 +98,32 @@ const mtl_sources *mtl_compiler_sources(const mtl_compiler *c) { return &c->sour
 
 /* ------------------------------------------------------- suggestions -- */
 
+/* Optimal string alignment distance (Levenshtein plus adjacent
+ * transpositions), ignoring ASCII case; UINT32_MAX for names of 64 bytes or more. */
 static uint32_t edit_distance(const char *a, uint32_t la, const char *b, uint32_t lb)
 {
-    uint32_t row[64];
+    uint32_t rows[3][65];
     if (la >= 64 || lb >= 64) return UINT32_MAX;
-    for (uint32_t j = 0; j <= lb; j++) row[j] = j;
+    uint32_t *prev2 = rows[0], *prev = rows[1], *cur = rows[2];
+    for (uint32_t j = 0; j <= lb; j++) prev[j] = j;
     for (uint32_t i = 1; i <= la; i++) {
-        uint32_t diag = row[0];
-        row[0] = i;
+        cur[0] = i;
         for (uint32_t j = 1; j <= lb; j++) {
-            uint32_t up = row[j];
             uint32_t cost = (a[i - 1] | 32) == (b[j - 1] | 32) ? 0 : 1;
-            uint32_t best = diag + cost;
-            if (up + 1 < best) best = up + 1;
-            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
-            row[j] = best;
-            diag = up;
+            uint32_t best = prev[j - 1] + cost;
+            if (prev[j] + 1 < best) best = prev[j] + 1;
+            if (cur[j - 1] + 1 < best) best = cur[j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
+                prev2[j - 2] + 1 < best)
+                best = prev2[j - 2] + 1;
+            cur[j] = best;
         }
+        uint32_t *t = prev2;
+        prev2 = prev;
+        prev = cur;
+        cur = t;
     }
-    return row[lb];
+    return prev[lb];
 }
 
 /* The candidate closest to word (edit distance at most a third of its length,
@@ -507,6 +515,17 @@ int mtl_compiler_compile_text(mtl_compiler *c, const char *name, const char *tex
     if (!s || c->diags.errors) return -1;
     if (lower_surface(c, s, out) != 0) return -1;
     return finish(c);
+}
+
+/* The main file's surface called name, or NULL. */
+const mtl_surface_decl *compiler_find_surface(const mtl_compiler *c, const char *name,
+                                              uint32_t len)
+{
+    const mtl_file *f = main_ast(c);
+    for (uint32_t i = 0; f && i < f->surface_count; i++)
+        if (f->surfaces[i].name.length == len && memcmp(f->surfaces[i].name.text, name, len) == 0)
+            return &f->surfaces[i];
+    return NULL;
 }
 
 /* Surfaces of the main file. */

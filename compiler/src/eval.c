@@ -106,7 +106,7 @@ static value eval_ident(mtl_compiler *c, const mtl_expr *e, const param_env *env
         v.length = n->length;
         return v;
     }
-    const char *cands[256];
+    const char *cands[256] = {NULL};
     uint32_t count = 0;
     for (uint32_t k = 0; env && k < env->material->param_count && count < 256; k++)
         cands[count++] = env->material->params[k].name.text;
@@ -273,6 +273,9 @@ static value eval_pow(mtl_compiler *c, const mtl_expr *call, value *args)
     for (int i = 0; i < 3; i++) {
         double x = args[0].v[i], y = args[1].v[i];
         if (x == 0.0 && y < 0.0) return fail(c, call->span, "pow() of 0 to a negative power");
+        if (x < 0.0 && y != floor(y))
+            return fail(c, call->span,
+                        "pow() of a negative number to a fractional power is not a real number");
         out.v[i] = pow(x, y);
     }
     return check_finite(c, out, call->span, "pow()");

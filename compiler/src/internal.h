@@ -96,6 +96,8 @@ material_sym *compiler_find_material(mtl_compiler *c, const char *name, uint32_t
 const char *compiler_suggest(const char *word, uint32_t len, const char *const *candidates,
                              uint32_t count);
 const char *compiler_suggest_material(mtl_compiler *c, const char *name, uint32_t len);
+const mtl_surface_decl *compiler_find_surface(const mtl_compiler *c, const char *name,
+                                              uint32_t len);
 
 /* resolve.c */
 int resolve_material(mtl_compiler *c, material_sym *m);

@@ -102,14 +102,14 @@ static void enum_word_text(const mtl_param_info *info, float index, char *buf, s
 }
 
 static int set_surface_wide(mtl_compiler *c, stack *st, mtl_param_id id, const mtl_binding *b,
-                            const mtl_layer *layer, float value)
+                            const mtl_layer *layer, float choice)
 {
     float now[3];
     mtl_params_get(&st->params, id, now);
     const mtl_param_info *info = mtl_param_get(id);
-    if (st->enum_setter[id] && now[0] != value) {
+    if (st->enum_setter[id] && now[0] != choice) {
         char mine[32], theirs[32];
-        enum_word_text(info, value, mine, sizeof mine);
+        enum_word_text(info, choice, mine, sizeof mine);
         enum_word_text(info, now[0], theirs, sizeof theirs);
         mtl_diag *g = mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->span,
                                       "layers disagree on surface-wide '%s': '%s' here (layer "
@@ -118,7 +118,7 @@ static int set_surface_wide(mtl_compiler *c, stack *st, mtl_param_id id, const m
                           st->enum_layer[id]->material.text);
         return -1;
     }
-    float v[3] = {value, value, value};
+    float v[3] = {choice, choice, choice};
     mtl_params_set(&st->params, id, v);
     st->enum_setter[id] = b;
     st->enum_layer[id] = layer;
@@ -191,6 +191,14 @@ static material_sym *layer_material(mtl_compiler *c, const mtl_layer *layer)
     const mtl_name *n = &layer->material;
     material_sym *m = compiler_find_material(c, n->text, n->length);
     if (m) return m;
+    const mtl_surface_decl *s = compiler_find_surface(c, n->text, n->length);
+    if (s) {
+        mtl_diag *g = mtl_diag_report(&c->diags, MTL_SEV_ERROR, n->span,
+                                      "'%s' is a surface, not a material: layers are "
+                                      "instances of materials", n->text);
+        mtl_diag_note_add(g, s->name.span, "surface '%s' is defined here", n->text);
+        return NULL;
+    }
     const char *hint = compiler_suggest_material(c, n->text, n->length);
     mtl_diag_report(&c->diags, MTL_SEV_ERROR, n->span, "unknown material '%s'%s%s%s", n->text,
                     hint ? "; did you mean '" : "", hint ? hint : "", hint ? "'?" : "");

@@ -70,6 +70,17 @@ static int unknown_command(const char *name)
     return cli_usage_error(NULL, "unknown command '%s'", name);
 }
 
+static int unknown_main_option(const char *arg)
+{
+    static const char *const main_options[] = {"help", "version"};
+    const char *bare = arg + strspn(arg, "-");
+    for (size_t i = 0; i < sizeof main_options / sizeof main_options[0]; i++)
+        if (bare[0] && cli_is_close(bare, main_options[i]))
+            return cli_usage_error(NULL, "unknown option '%s'; did you mean '--%s'?", arg,
+                                   main_options[i]);
+    return cli_usage_error(NULL, "unknown option '%s'", arg);
+}
+
 static void print_main_help(FILE *out)
 {
     fputs("Usage: mtl COMMAND [options] [FILE...]\n\n"
@@ -144,7 +155,7 @@ int main(int argc, char **argv)
         print_version(stdout);
         return finish(CLI_EXIT_OK);
     }
-    if (name[0] == '-') return cli_usage_error(NULL, "unknown option '%s'", name);
+    if (name[0] == '-') return unknown_main_option(name);
     const cli_command *cmd = find_command(name);
     if (!cmd) return unknown_command(name);
     return finish(run_command(cmd, argc, argv));

@@ -233,7 +233,7 @@ int resolve_material(mtl_compiler *c, material_sym *m)
     for (uint32_t i = 0; i < m->decl->lobe_count; i++)
         if (check_lobe_block(c, m, i) != 0) status = -1;
     if (status == 0 && check_bindings_fold(c, m) != 0) status = -1;
-    if (status == 0 && m->decl->lobe_count == 0)
+    if (status == 0 && m->decl->lobe_count == 0 && c->diags.errors == 0)
         mtl_diag_report(&c->diags, MTL_SEV_WARNING, m->decl->name.span,
                         "material '%s' speaks for no lobe: it has no effect in a stack",
                         m->decl->name.text);

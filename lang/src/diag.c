@@ -15,8 +15,8 @@
 
 #include "mtl/lang.h"
 
-#define DIAG_DEFAULT_MAX_ERRORS 20u
-#define DIAG_DEFAULT_MAX_WARNINGS 50u
+#define DIAG_DEFAULT_MAX_ERRORS ((uint32_t)MTL_DIAG_DEFAULT_MAX_ERRORS)
+#define DIAG_DEFAULT_MAX_WARNINGS ((uint32_t)MTL_DIAG_DEFAULT_MAX_WARNINGS)
 
 static uint32_t max_errors(const mtl_diags *d)
 {
@@ -65,7 +65,7 @@ static mtl_diag *report(mtl_diags *d, mtl_severity sev, const mtl_span *span, co
     diag->severity = sev;
     if (span) diag->span = *span;
     diag->has_span = span != NULL;
-    vsnprintf(diag->message, sizeof diag->message, fmt ? fmt : "", ap);
+    if (fmt) vsnprintf(diag->message, sizeof diag->message, fmt, ap);
     return diag;
 }
 
@@ -101,7 +101,8 @@ void mtl_diag_note_add(mtl_diag *diag, mtl_span span, const char *fmt, ...)
     note->span = span;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(note->message, sizeof note->message, fmt ? fmt : "", ap);
+    if (fmt) vsnprintf(note->message, sizeof note->message, fmt, ap);
+    else note->message[0] = '\0';
     va_end(ap);
 }
 

@@ -196,30 +196,47 @@ static void check_escape(mtl_lexer *lx)
                         "invalid escape in string: '\\' followed by byte 0x%02x", c);
 }
 
+/* Where the string whose opening quote is at `start` ends: just after its
+ * closing quote (*closed = 1), or at the end of its line (*closed = 0). */
+static uint32_t string_end(const mtl_lexer *lx, uint32_t start, int *closed)
+{
+    uint32_t at = start + 1;
+    *closed = 0;
+    while (at < lx->length && lx->text[at] != '\n') {
+        char c = lx->text[at];
+        if (c == '"') {
+            *closed = 1;
+            return at + 1;
+        }
+        if (c == '\\' && at + 1 < lx->length && lx->text[at + 1] != '\n') at++;
+        at++;
+    }
+    return at;
+}
+
 /* STRING = '"' { any byte but '"', '\', newline | '\' ( '"' | '\' | "n" | "t" ) } '"'.
  * Unterminated on its line: diagnosed at the opening quote, and returned as
  * MTL_TOK_ERROR up to the end of the line. */
 static mtl_token lex_string(mtl_lexer *lx)
 {
-    uint32_t start = lx->pos++;
-    while (lx->pos < lx->length) {
-        int c = peek(lx, 0);
-        if (c == '"') {
-            lx->pos++;
-            return make(lx, MTL_TOK_STRING, start);
-        }
-        if (c == '\n') break;
-        if (c == '\\' && (lx->pos + 1 >= lx->length || peek(lx, 1) == '\n')) {
-            lx->pos++; /* the backslash belongs to the bad string */
-            break;
-        }
-        if (c == '\\') check_escape(lx);
-        lx->pos += c == '\\' ? 2 : 1;
+    uint32_t start = lx->pos;
+    int closed;
+    uint32_t end = string_end(lx, start, &closed);
+    if (!closed) {
+        mtl_diag_report(lx->diags, MTL_SEV_ERROR, span_at(lx, start, 1),
+                        "unterminated string literal");
+        lx->pos = end;
+        mtl_token t = make(lx, MTL_TOK_ERROR, start);
+        if (t.span.length > 1 && lx->text[end - 1] == '\r') t.span.length--;
+        return t;
     }
-    mtl_diag_report(lx->diags, MTL_SEV_ERROR, span_at(lx, start, 1), "unterminated string literal");
-    mtl_token t = make(lx, MTL_TOK_ERROR, start);
-    if (t.span.length > 1 && lx->text[lx->pos - 1] == '\r') t.span.length--;
-    return t;
+    for (lx->pos = start + 1; lx->pos < end - 1; lx->pos++) {
+        if (lx->text[lx->pos] != '\\') continue;
+        check_escape(lx);
+        lx->pos++; /* the escaped byte */
+    }
+    lx->pos = end;
+    return make(lx, MTL_TOK_STRING, start);
 }
 
 /* The kind of a one-byte punctuation token, or MTL_TOK_ERROR. */

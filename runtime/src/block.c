@@ -195,18 +195,17 @@ static int check_active(const mtl_block *b, mtl_error *err)
     uint32_t implied = mtl_block_compute_active(&b->params);
     if (b->active_lobes == implied)
         return 0;
-    for (int lobe = 0; lobe < 32; lobe++) {
-        uint32_t bit = 1u << lobe;
-        if ((b->active_lobes ^ implied) & bit) {
-            const char *name = mtl_lobe_name((mtl_lobe)lobe);
-            return mtl_error_set(err, "active-lobe mask 0x%lx marks %s%s%s %s, but its parameters "
-                                 "make it %s", (unsigned long)b->active_lobes,
-                                 name ? "lobe '" : "bit ", name ? name : "", name ? "'" : "",
-                                 (b->active_lobes & bit) ? "active" : "inactive",
-                                 (implied & bit) ? "active" : "inactive");
-        }
-    }
-    return -1; /* not reached: the masks differ in some bit */
+    int lobe = 0;
+    while (!((b->active_lobes ^ implied) & (1u << lobe)))
+        lobe++;
+    const char *marked = (b->active_lobes & (1u << lobe)) ? "active" : "inactive";
+    const char *made = (implied & (1u << lobe)) ? "active" : "inactive";
+    const char *name = mtl_lobe_name((mtl_lobe)lobe);
+    if (!name)
+        return mtl_error_set(err, "active-lobe mask 0x%lx marks bit %d %s, but there is no such lobe",
+                             (unsigned long)b->active_lobes, lobe, marked);
+    return mtl_error_set(err, "active-lobe mask 0x%lx marks lobe '%s' %s, but its parameters "
+                         "make it %s", (unsigned long)b->active_lobes, name, marked, made);
 }
 
 /* Check every field; the first problem found is reported. Values must lie in

@@ -2,8 +2,9 @@
  * block_json.c - the JSON form of a block (mtl/block.h), for people and tools.
  *
  * Output is pretty-printed with two-space indents and a fixed key order, so two
- * equal blocks always print identically. Floats print in the fewest digits that
- * read back as the same float (at most nine, "%.9g"); a non-finite value, which
+ * equal blocks always print identically. Integer-valued floats print as
+ * integers ("500"); others in the fewest significant digits that read back as
+ * the same float (at most nine, as "%.9g" would); a non-finite value, which
  * a valid block never holds, prints as null so the output stays valid JSON.
  * Strings are escaped; bytes that are not valid UTF-8 print as \u00XX.
  */
@@ -106,10 +107,14 @@ static void put_float(json_out *j, float v)
         put_text(j, "null");
         return;
     }
-    for (int digits = 1; digits <= 9; digits++) {
-        snprintf(text, sizeof text, "%.*g", digits, (double)v);
-        if (strtof(text, NULL) == v)
-            break;
+    if (v == floorf(v) && fabsf(v) < 1e15f) {
+        snprintf(text, sizeof text, "%.0f", (double)v); /* 500, not 5e+02 */
+    } else {
+        for (int digits = 1; digits <= 9; digits++) {
+            snprintf(text, sizeof text, "%.*g", digits, (double)v);
+            if (strtof(text, NULL) == v)
+                break;
+        }
     }
     for (char *c = text; *c; c++) {
         if (*c == ',')

@@ -12,14 +12,15 @@
  * 2. A synthetic stack, generated in memory, of 10, 100, 1,000 and 10,000
  *    layers (four materials alternating, with masks and overrides), compiled
  *    with mtl_compiler_compile_text: median milliseconds per compile, and two
- *    memory measures so that linearity is visible:
+ *    memory measures, each taken over one compile by a fresh compiler:
  *      heap: bytes the compile still holds when it returns (its arena, sources
  *            and diagnostics, freed by the next reset), sampled with glibc's
  *            mallinfo2 (uordblks + hblkhd) right before and after the compile;
  *      maxrss: growth of the process's peak resident set (getrusage
- *            ru_maxrss) over the first compile of that size; sizes run in
- *            increasing order, and 0 means the compile stayed below an
- *            earlier peak.
+ *            ru_maxrss) over that compile; sizes run in increasing order, and
+ *            0 means the compile stayed below an earlier peak.
+ *    The "d" columns divide the growth from one size to the next by the
+ *    layers added: constant columns mean time and memory are linear.
  */
 #include <stdarg.h>
 #include <stdint.h>
@@ -70,6 +71,8 @@ typedef struct stack_result {
     double median_ms;    /* per compile */
     double heap_bytes;   /* held after the compile (mallinfo2); < 0: unavailable */
     long maxrss_delta_kib;
+    double slope_us;     /* compile time per layer added since the previous size */
+    double slope_heap;   /* heap bytes per layer added since the previous size */
 } stack_result;
 
 /* A growable text buffer; `failed` records an allocation failure. */
@@ -286,6 +289,7 @@ static int bench_stack(mtl_compiler *c, const bench_options *o, text_buffer *t, 
                        stack_result *r)
 {
     double times[STACK_MAX_RUNS];
+    memset(r, 0, sizeof *r);
     mtl_block block;
     generate_stack(t, layers);
     if (t->failed) return -1;
@@ -315,33 +319,56 @@ static void append_command(text_buffer *t, int argc, char **argv)
     }
 }
 
+#if defined(__clang__)
+#define BUILT_WITH "clang " __clang_version__
+#elif defined(__GNUC__)
+#define BUILT_WITH "gcc " __VERSION__
+#else
+#define BUILT_WITH "an unknown C compiler"
+#endif
+#if defined(__OPTIMIZE__)
+#define BUILT_OPTIMISED "optimised"
+#else
+#define BUILT_OPTIMISED "NOT optimised"
+#endif
+
+/* Growth per added layer from the previous size to this one, so that a
+ * constant column means linear growth. The first size has no slope. */
+static void fill_slopes(stack_result *s, size_t count)
+{
+    for (size_t i = 1; i < count; i++) {
+        double added = (double)(s[i].layers - s[i - 1].layers);
+        s[i].slope_us = 1e3 * (s[i].median_ms - s[i - 1].median_ms) / added;
+        s[i].slope_heap = (s[i].heap_bytes - s[i - 1].heap_bytes) / added;
+    }
+}
+
+static void print_stack_row(const stack_result *r, int first)
+{
+    printf("%8u %9.1f %6u %11.3f %9.2f ", r->layers, (double)r->text_bytes / 1024, r->runs,
+           r->median_ms, 1e3 * r->median_ms / r->layers);
+    if (first) printf("%9s ", "-");
+    else printf("%9.2f ", r->slope_us);
+    if (r->heap_bytes < 0) printf("%10s %11s ", "n/a", "n/a");
+    else if (first) printf("%10.1f %11s ", r->heap_bytes / 1024, "-");
+    else printf("%10.1f %11.0f ", r->heap_bytes / 1024, r->slope_heap);
+    printf("%11ld\n", r->maxrss_delta_kib);
+}
+
 static void print_table(const char *command, const mcqueen_result *m, const stack_result *s,
                         size_t count)
 {
-    printf("# command: %s\n", command);
-    printf("# built with: %s%s\n", __VERSION__,
-#if defined(__OPTIMIZE__)
-           ", optimised"
-#else
-           ", NOT optimised"
-#endif
-    );
+    printf("# command: %s\n# built with %s, %s\n", command, BUILT_WITH, BUILT_OPTIMISED);
     printf("\nexamples/mcqueen.mtl: %u compiles in %u batches of %u\n", m->compiles,
            m->batches, m->batch_size);
     printf("  per compile: median %.1f us, p90 %.1f us, min %.1f us\n", m->median_us,
            m->p90_us, m->min_us);
-    printf("\nsynthetic stack (heap: mallinfo2 bytes held after the compile; "
-           "maxrss: ru_maxrss growth)\n");
-    printf("%8s %10s %6s %12s %10s %12s %10s %12s\n", "layers", "text KiB", "runs",
-           "ms/compile", "us/layer", "heap KiB", "heap B/lyr", "maxrss KiB");
-    for (size_t i = 0; i < count; i++) {
-        const stack_result *r = &s[i];
-        printf("%8u %10.1f %6u %12.3f %10.2f ", r->layers, (double)r->text_bytes / 1024,
-               r->runs, r->median_ms, 1e3 * r->median_ms / r->layers);
-        if (r->heap_bytes < 0) printf("%12s %10s ", "n/a", "n/a");
-        else printf("%12.1f %10.0f ", r->heap_bytes / 1024, r->heap_bytes / r->layers);
-        printf("%12ld\n", r->maxrss_delta_kib);
-    }
+    printf("\nsynthetic stack, mtl_compiler_compile_text; d = growth per added layer\n"
+           "  heap: bytes the compile holds when it returns (mallinfo2 uordblks + hblkhd)\n"
+           "  maxrss: growth of the peak resident set over the first compile (ru_maxrss)\n");
+    printf("%8s %9s %6s %11s %9s %9s %10s %11s %11s\n", "layers", "text KiB", "runs",
+           "ms/compile", "us/layer", "d us/lyr", "heap KiB", "d heap B/l", "maxrss KiB");
+    for (size_t i = 0; i < count; i++) print_stack_row(&s[i], i == 0);
 }
 
 static void print_json_string(const char *s)
@@ -361,6 +388,7 @@ static void print_json(const char *command, const mcqueen_result *m, const stack
 {
     printf("{\"command\": ");
     print_json_string(command);
+    printf(",\n \"built_with\": \"%s, %s\"", BUILT_WITH, BUILT_OPTIMISED);
     printf(",\n \"heap_measure\": \"mallinfo2 uordblks+hblkhd held after the compile\",\n");
     printf(" \"maxrss_measure\": \"getrusage ru_maxrss growth over the first compile\",\n");
     printf(" \"mcqueen\": {\"compiles\": %u, \"batches\": %u, \"batch_size\": %u, "
@@ -369,9 +397,13 @@ static void print_json(const char *command, const mcqueen_result *m, const stack
     for (size_t i = 0; i < count; i++) {
         const stack_result *r = &s[i];
         printf("%s\n  {\"layers\": %u, \"text_bytes\": %zu, \"runs\": %u, \"ms_per_compile\": "
-               "%.6f, \"heap_bytes\": %.0f, \"maxrss_delta_kib\": %ld}",
+               "%.6f, \"heap_bytes\": %.0f, \"maxrss_delta_kib\": %ld",
                i ? "," : "", r->layers, r->text_bytes, r->runs, r->median_ms, r->heap_bytes,
                r->maxrss_delta_kib);
+        if (i > 0)
+            printf(", \"us_per_added_layer\": %.4f, \"heap_bytes_per_added_layer\": %.1f",
+                   r->slope_us, r->slope_heap);
+        putchar('}');
     }
     printf("\n ]\n}\n");
 }
@@ -427,6 +459,7 @@ static int run_stacks(mtl_compiler *c, const bench_options *o, stack_result *s, 
         if (rc == 0) (*count)++;
     }
     free(text.data);
+    fill_slopes(s, *count);
     return rc;
 }
 

@@ -1,1 +1,7 @@
 # compiler tests are added here.
+
+# The command-line driver: exit statuses, help, -o/info round trips, --set.
+test('cli', find_program('sh'),
+  args : [files('cli_test.sh'), mtl_exe.full_path(), meson.project_source_root()],
+  depends : mtl_exe,
+  suite : 'compiler')

@@ -1,1 +1,21 @@
-# runtime tests are added here.
+# Runtime tests: schema table, block record and file form, JSON form, colour.
+foreach t : ['test_schema', 'test_block', 'test_json', 'test_color']
+  exe = executable(t, t + '.c',
+    include_directories : inc_tests,
+    c_args : common_defines,
+    dependencies : [mtl_runtime_dep])
+  test(t, exe, suite : 'runtime', timeout : 120)
+endforeach
+
+# libFuzzer target for the block reader (-Dfuzzers=true, clang only). The block
+# sources are compiled in, so that the fuzzer sees their coverage.
+if get_option('fuzzers') and cc.get_id() == 'clang'
+  executable('fuzz_block_decode', 'fuzz_block_decode.c',
+    files('../../runtime/src/error.c', '../../runtime/src/schema.c',
+          '../../runtime/src/block.c', '../../runtime/src/block_io.c',
+          '../../runtime/src/block_json.c'),
+    include_directories : inc_runtime,
+    c_args : ['-fsanitize=fuzzer'],
+    link_args : ['-fsanitize=fuzzer'],
+    dependencies : [zlib_dep, m_dep])
+endif

@@ -99,6 +99,10 @@ typedef struct mtl_diag {
     uint32_t note_count;
 } mtl_diag;
 
+/* The caps of a zero-filled mtl_diags. */
+#define MTL_DIAG_DEFAULT_MAX_ERRORS 20
+#define MTL_DIAG_DEFAULT_MAX_WARNINGS 50
+
 /* Diagnostics collected by one compile. Zero-filled is valid (default caps). */
 typedef struct mtl_diags {
     mtl_diag *items;
@@ -332,6 +336,10 @@ typedef struct mtl_file {
 /* Parser limits: deeper nesting or longer lists are diagnosed, not followed. */
 #define MTL_PARSE_MAX_DEPTH 256
 #define MTL_PARSE_MAX_ITEMS 100000
+/* No expression tree mtl_parse returns is deeper than this many nodes (a long
+ * operator chain such as 1+1+...+1 is diagnosed), so code that walks the AST
+ * may recurse over expressions. */
+#define MTL_PARSE_MAX_EXPR_HEIGHT 1024
 
 /* Parse source `source` of `s`. Always returns a file (possibly partial) unless
  * out of memory (NULL); syntax errors go to `d`, several per run, with recovery

@@ -75,7 +75,11 @@ uint32_t mtl_block_compute_active(const mtl_params *p);
 /* Check every field: finite values, hard ranges and enum indices of every
  * parameter (mtl/schema.h), a NUL-terminated name, span offsets inside the
  * string pool, and an active mask equal to mtl_block_compute_active. Returns 0,
- * or -1 with a message naming the first bad field. */
+ * or -1 with a message naming the first bad field.
+ * Values must also lie inside their documented range [lo, hi]: the compiler
+ * and mtl_block_set_param clamp to it, so a block holds only clamped values.
+ * The name may not hold control bytes; a span with a source has a 1-based
+ * line and column, one without has line and column 0. */
 int mtl_block_validate(const mtl_block *b, mtl_error *err);
 
 /* Append a NUL-terminated string to the pool and return its offset, reusing an
