@@ -257,6 +257,22 @@ static int surface_header(mtl_compiler *c, const mtl_surface_decl *s, mtl_block 
     return 0;
 }
 
+/* Blends of in-range values stay in range, up to float rounding (a cube root
+ * of a sum, a logarithm); snap what rounding pushed past the documented range
+ * so that every block the compiler writes validates. */
+static void snap_to_ranges(mtl_params *p)
+{
+    for (int id = 0; id < MTL_PARAM_COUNT; id++) {
+        const mtl_param_info *info = mtl_param_get((mtl_param_id)id);
+        if (info->type == MTL_TYPE_ENUM) continue;
+        float v[3];
+        mtl_params_get(p, (mtl_param_id)id, v);
+        for (uint32_t i = 0; i < info->slots; i++)
+            v[i] = v[i] < info->lo ? info->lo : (v[i] > info->hi ? info->hi : v[i]);
+        mtl_params_set(p, (mtl_param_id)id, v);
+    }
+}
+
 /* Flatten surface s into *out. Returns 0, or -1 after diagnostics. */
 int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
 {
@@ -267,6 +283,7 @@ int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
     int status = 0;
     for (uint32_t i = 0; i < s->layer_count; i++)
         if (lower_layer(c, st, &s->layers[i], out) != 0) status = -1;
+    snap_to_ranges(&st->params);
     out->params = st->params;
     out->active_lobes = mtl_block_compute_active(&out->params);
     return status;

@@ -112,11 +112,16 @@ static int skip_blank(mtl_lexer *lx)
     return 1;
 }
 
+/* 1 for the kinds spelled as they are written (keywords and punctuation):
+ * those between the described kinds STRING and ERROR of the token list. */
+static int is_spelled(int kind) { return kind > MTL_TOK_STRING && kind < MTL_TOK_ERROR; }
+
 /* The keyword kind spelled text[0..len), or MTL_TOK_IDENT. */
 static mtl_token_kind keyword(const char *text, uint32_t len)
 {
-    for (int k = MTL_TOK_KW_IMPORT; k <= MTL_TOK_KW_LAYERS; k++)
-        if (strlen(token_names[k]) == len && memcmp(token_names[k], text, len) == 0)
+    for (int k = 0; k < MTL_TOK_COUNT; k++)
+        if (is_spelled(k) && is_ident_start(token_names[k][0]) &&
+            strlen(token_names[k]) == len && memcmp(token_names[k], text, len) == 0)
             return (mtl_token_kind)k;
     return MTL_TOK_IDENT;
 }
@@ -242,23 +247,12 @@ static mtl_token lex_string(mtl_lexer *lx)
 /* The kind of a one-byte punctuation token, or MTL_TOK_ERROR. */
 static mtl_token_kind punctuation(int c)
 {
-    switch (c) {
-    case '{': return MTL_TOK_LBRACE;
-    case '}': return MTL_TOK_RBRACE;
-    case '(': return MTL_TOK_LPAREN;
-    case ')': return MTL_TOK_RPAREN;
-    case '[': return MTL_TOK_LBRACKET;
-    case ']': return MTL_TOK_RBRACKET;
-    case ',': return MTL_TOK_COMMA;
-    case ';': return MTL_TOK_SEMI;
-    case ':': return MTL_TOK_COLON;
-    case '=': return MTL_TOK_ASSIGN;
-    case '+': return MTL_TOK_PLUS;
-    case '-': return MTL_TOK_MINUS;
-    case '*': return MTL_TOK_STAR;
-    case '/': return MTL_TOK_SLASH;
-    default: return MTL_TOK_ERROR;
-    }
+    if (c <= ' ' || c >= 0x7f || is_ident_start(c) || is_digit(c)) return MTL_TOK_ERROR;
+    for (int k = 0; k < MTL_TOK_COUNT; k++)
+        if (is_spelled(k) && !is_ident_start(token_names[k][0]) &&
+            (unsigned char)token_names[k][0] == c && token_names[k][1] == '\0')
+            return (mtl_token_kind)k;
+    return MTL_TOK_ERROR;
 }
 
 /* 1 when a token, white space or a comment can start at pos. */

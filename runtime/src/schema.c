@@ -45,10 +45,15 @@ static const mtl_param_info param_rows[MTL_PARAM_COUNT] = {MTL_PARAM_LIST(ROW_)}
 static const uint8_t param_name_lengths[MTL_PARAM_COUNT] = {MTL_PARAM_LIST(LEN_)};
 #undef LEN_
 
-/* The "name:TYPE:LOBE:BLEND;" text of each row, hashed by mtl_schema_hash. */
-#define SIG_(name, type, lobe, blend, ...) #name ":" #type ":" #lobe ":" #blend ";"
-static const char schema_signature[] = MTL_PARAM_LIST(SIG_);
+/* The "name:TYPE:LOBE:BLEND:ENUMSET;" text of each row, then "SET=words;" of
+ * each enum set (so that reordering an enum's words changes the hash too),
+ * hashed by mtl_schema_hash. */
+#define SIG_(name, type, lobe, blend, d0, d1, d2, lo, hi, hard, enumset, ...) \
+    #name ":" #type ":" #lobe ":" #blend ":" #enumset ";"
+#define ENUM_SIG_(e, w) #e "=" w ";"
+static const char schema_signature[] = MTL_PARAM_LIST(SIG_) MTL_ENUMSET_LIST(ENUM_SIG_);
 #undef SIG_
+#undef ENUM_SIG_
 
 #define LOBE_NAME_(e, n) #n,
 static const char *const lobe_names[MTL_LOBE_COUNT] = {MTL_LOBE_LIST(LOBE_NAME_)};
@@ -194,7 +199,8 @@ void mtl_params_set(mtl_params *p, mtl_param_id id, const float v[3])
     memcpy(base, v, 4u * row->slots);
 }
 
-/* CRC-32 (zlib) of "name:TYPE:LOBE:BLEND;" for every row in table order. */
+/* CRC-32 (zlib) of the schema signature: every row's name, type, lobe, blend
+ * domain and enum set in table order, then every enum set's words. */
 uint32_t mtl_schema_hash(void)
 {
     uLong crc = crc32(0L, Z_NULL, 0);

@@ -132,7 +132,7 @@ static void test_values_and_errors(void)
     CHECK(compile("material A { diffuse { diffuseGain = 1 / 0; } }", NULL) != 0);
     CHECK(has_message("division by zero"));
     CHECK(compile("material A { diffuse { diffuseGain = pow(-1, 0.5); } }", NULL) != 0);
-    CHECK(has_message("not a number"));
+    CHECK(has_message("not a real number"));
     CHECK(compile("material A { diffuse { diffuseRoughnes = 0.5; } }", NULL) != 0);
     CHECK(has_message("did you mean 'diffuseRoughness'"));
     CHECK(compile("material A { diffuse { specularRoughness = 0.5; } }", NULL) != 0);

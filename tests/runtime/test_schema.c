@@ -198,11 +198,15 @@ static void test_params_access(void)
     CHECK_EQ_INT(p.specularModelType, -1);
 }
 
-/* The hash is the CRC-32 of "name:TYPE:LOBE:BLEND;" per row; a changed row
- * (here: two rows swapped) hashes differently. */
-#define SIG_(name, type, lobe, blend, ...) #name ":" #type ":" #lobe ":" #blend ";"
-static const char signature[] = MTL_PARAM_LIST(SIG_);
+/* The hash is the CRC-32 of "name:TYPE:LOBE:BLEND:ENUMSET;" per row, then
+ * "SET=words;" per enum set; a changed row (here: two rows swapped) hashes
+ * differently. */
+#define SIG_(name, type, lobe, blend, d0, d1, d2, lo, hi, hard, enumset, ...) \
+    #name ":" #type ":" #lobe ":" #blend ":" #enumset ";"
+#define ENUM_SIG_(e, w) #e "=" w ";"
+static const char signature[] = MTL_PARAM_LIST(SIG_) MTL_ENUMSET_LIST(ENUM_SIG_);
 #undef SIG_
+#undef ENUM_SIG_
 
 static uint32_t crc_of(const char *s, size_t n)
 {
@@ -215,9 +219,10 @@ static void test_hash(void)
     CHECK(h != 0);
     CHECK_EQ_INT(mtl_schema_hash(), h);
     CHECK_EQ_INT(crc_of(signature, strlen(signature)), h);
-    CHECK(strncmp(signature, "diffuseGain:FLOAT:DIFFUSE:WEIGHT;diffuseColor:COLOR:", 52) == 0);
-    const char *first = "diffuseGain:FLOAT:DIFFUSE:WEIGHT;";
-    const char *second = "diffuseColor:COLOR:DIFFUSE:LINEAR;";
+    CHECK(strncmp(signature, "diffuseGain:FLOAT:DIFFUSE:WEIGHT:NONE;diffuseColor:COLOR:", 57) == 0);
+    CHECK(strstr(signature, "NDF=beckmann ggx;") != NULL);
+    const char *first = "diffuseGain:FLOAT:DIFFUSE:WEIGHT:NONE;";
+    const char *second = "diffuseColor:COLOR:DIFFUSE:LINEAR:NONE;";
     size_t n1 = strlen(first), n2 = strlen(second), total = strlen(signature);
     char *swapped = malloc(total + 1);
     CHECK(swapped != NULL);

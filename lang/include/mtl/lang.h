@@ -207,7 +207,10 @@ typedef struct mtl_lexer {
 
 void mtl_lex_init(mtl_lexer *lx, const mtl_sources *s, uint32_t source, mtl_diags *d);
 /* The next token. Bad bytes are diagnosed once per run and skipped; the lexer
- * always makes progress and ends with MTL_TOK_EOF. */
+ * always makes progress and ends with MTL_TOK_EOF. A run of bad bytes and an
+ * unterminated string each come back as one MTL_TOK_ERROR token (already
+ * diagnosed: the parser gives it no second message); a number out of range
+ * comes back as the number 0; an unterminated block comment ends the text. */
 mtl_token mtl_lex_next(mtl_lexer *lx);
 
 /* ------------------------------------------------------------------ AST -- */
