@@ -38,14 +38,14 @@ subdir('lang')
 subdir('runtime')
 subdir('compiler')
 subdir('stdlib_materials')
-subdir('tests')
 subdir('examples')
+subdir('tests')
 
 pkg = import('pkgconfig')
 pkg.generate(
   name : 'mtl',
   description : 'material-layering compiler and runtime (PxrSurface-style blocks)',
-  libraries : [mtl_compiler_lib, mtl_lang_lib, mtl_runtime_lib],
+  libraries : [mtl_compiler_lib, mtl_lang_lib, mtl_runtime_lib, '-lstdc++'],
   subdirs : [],
 )
 

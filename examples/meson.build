@@ -1,1 +1,3 @@
-# Example programs that use only the public API are added here as they come.
+# Small C programs that use only the public API.
+batch_compile_exe = executable('batch_compile', 'batch_compile.c',
+  dependencies : [mtl_compiler_dep])

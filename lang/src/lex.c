@@ -16,7 +16,10 @@
 
 #include "mtl/lang.h"
 
-/* Spellings and descriptions, one per token kind, from the one token list. */
+/* Spellings and descriptions, one per token kind, from the one token list.
+ * The kinds after MTL_TOK_STRING and before MTL_TOK_ERROR are the keywords
+ * and punctuation, spelled as written; keyword and punctuation lookup scan
+ * them, so a token added to the list is lexed without another table. */
 static const char *const token_names[] = {
 #define MTL_X_(k, s) s,
     MTL_TOKEN_LIST(MTL_X_)
@@ -112,16 +115,12 @@ static int skip_blank(mtl_lexer *lx)
     return 1;
 }
 
-/* 1 for the kinds spelled as they are written (keywords and punctuation):
- * those between the described kinds STRING and ERROR of the token list. */
-static int is_spelled(int kind) { return kind > MTL_TOK_STRING && kind < MTL_TOK_ERROR; }
-
 /* The keyword kind spelled text[0..len), or MTL_TOK_IDENT. */
 static mtl_token_kind keyword(const char *text, uint32_t len)
 {
-    for (int k = 0; k < MTL_TOK_COUNT; k++)
-        if (is_spelled(k) && is_ident_start(token_names[k][0]) &&
-            strlen(token_names[k]) == len && memcmp(token_names[k], text, len) == 0)
+    for (int k = MTL_TOK_STRING + 1; k < MTL_TOK_ERROR; k++)
+        if (token_names[k][0] == text[0] && strncmp(token_names[k], text, len) == 0 &&
+            token_names[k][len] == '\0')
             return (mtl_token_kind)k;
     return MTL_TOK_IDENT;
 }
@@ -248,9 +247,8 @@ static mtl_token lex_string(mtl_lexer *lx)
 static mtl_token_kind punctuation(int c)
 {
     if (c <= ' ' || c >= 0x7f || is_ident_start(c) || is_digit(c)) return MTL_TOK_ERROR;
-    for (int k = 0; k < MTL_TOK_COUNT; k++)
-        if (is_spelled(k) && !is_ident_start(token_names[k][0]) &&
-            (unsigned char)token_names[k][0] == c && token_names[k][1] == '\0')
+    for (int k = MTL_TOK_STRING + 1; k < MTL_TOK_ERROR; k++)
+        if ((unsigned char)token_names[k][0] == c && token_names[k][1] == '\0')
             return (mtl_token_kind)k;
     return MTL_TOK_ERROR;
 }
