@@ -5,6 +5,17 @@ mtl_runtime_sources = files(
   'src/block_io.c',
   'src/block_json.c',
   'src/ocio_shim.cpp',
+  'src/bsdf.c',
+  'src/lobes/fresnel.c',
+  'src/lobes/microfacet.c',
+  'src/lobes/specular.c',
+  'src/lobes/glass.c',
+  'src/lobes/diffuse.c',
+  'src/lobes/back_diffuse.c',
+  'src/lobes/fuzz.c',
+  'src/lobes/iridescence.c',
+  'src/lobes/subsurface.c',
+  'src/lobes/single_scatter.c',
 )
 mtl_runtime_lib = library('mtl_runtime', mtl_runtime_sources,
   include_directories : inc_runtime,
@@ -16,5 +27,5 @@ mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   include_directories : inc_runtime,
   dependencies : [zlib_dep, ocio_dep, oiio_dep, m_dep, thread_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
-  'include/mtl/color.h', subdir : 'mtl')
+  'include/mtl/color.h', 'include/mtl/bsdf.h', subdir : 'mtl')
 install_data('config.ocio', install_dir : get_option('datadir') / 'mtl')

@@ -1,0 +1,133 @@
+/*
+ * mtl/bsdf.h - evaluating and sampling a compiled block at a shading point.
+ *
+ * mtl_bsdf_setup turns a block (mtl/block.h) and a shading frame into a BSDF
+ * that holds only the block's active lobes. eval, sample and pdf then work
+ * with world-space directions that point away from the surface (wo toward the
+ * viewer, wi toward the light). Values are BSDF values f, without the cosine.
+ *
+ * Lobe selection (course notes sec. 3.1): each active lobe gets an importance
+ * estimate from wo alone (an approximate Fresnel at the macro cosine); sample
+ * picks a lobe by it and, with one-sample MIS (default), returns the value and
+ * pdf of the whole BSDF for the sampled direction. Reverse pdfs recompute the
+ * selection from wi. Delta (perfectly smooth) lobes appear only in sample,
+ * flagged MTL_BSDF_SPECULAR, never in eval or pdf.
+ *
+ * No call here allocates, locks or touches global state; a block may be shared
+ * by any number of threads, and an mtl_bsdf belongs to the thread that set it up.
+ */
+#ifndef MTL_BSDF_H
+#define MTL_BSDF_H
+
+#include <stdint.h>
+
+#include "mtl/block.h"
+#include "mtl/schema.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct mtl_vec3 {
+    float x, y, z;
+} mtl_vec3;
+
+/* Which way light is carried along the path: radiance (camera paths; the
+ * default) or importance (light paths). Only refraction differs. */
+typedef enum mtl_transport {
+    MTL_TRANSPORT_RADIANCE = 0,
+    MTL_TRANSPORT_IMPORTANCE = 1
+} mtl_transport;
+
+/* Flags of a sampled direction. */
+enum {
+    MTL_BSDF_REFLECTION = 1u << 0,
+    MTL_BSDF_TRANSMISSION = 1u << 1,
+    MTL_BSDF_DIFFUSE = 1u << 2,
+    MTL_BSDF_GLOSSY = 1u << 3,
+    MTL_BSDF_SPECULAR = 1u << 4 /* a delta lobe: pdf is a discrete probability */
+};
+
+/* How sample() picks a lobe. */
+typedef enum mtl_lobe_selection {
+    MTL_SELECT_FRESNEL = 0, /* albedo with an approximate Fresnel from wo (default) */
+    MTL_SELECT_ALBEDO = 1,  /* albedo (gain x colour) only, no Fresnel */
+    MTL_SELECT_UNIFORM = 2  /* every active lobe equally */
+} mtl_lobe_selection;
+
+/* Options; zero-filled is the default. */
+typedef struct mtl_bsdf_options {
+    mtl_lobe_selection selection; /* default MTL_SELECT_FRESNEL */
+    int no_mis;                   /* non-zero: sample returns only the chosen lobe's value,
+                                     and its pdf times its selection probability */
+    mtl_transport mode;           /* default radiance */
+} mtl_bsdf_options;
+
+/* The shading point. */
+typedef struct mtl_shading_point {
+    mtl_vec3 normal;  /* shading normal, unit length (normalised if not) */
+    mtl_vec3 tangent; /* direction of anisotropy; made orthonormal to the normal;
+                         zero or parallel to the normal: any perpendicular vector */
+    float u, v;       /* surface coordinates (reserved for textured blocks) */
+    float footprint;  /* pixel footprint in scene units (reserved; 0: none) */
+} mtl_shading_point;
+
+/* Bytes of storage of a set-up BSDF. */
+#define MTL_BSDF_STORAGE 1536
+
+/* A BSDF set up at one shading point. Plain storage: put it on the stack. */
+typedef struct mtl_bsdf {
+    union {
+        unsigned char bytes[MTL_BSDF_STORAGE];
+        double align_; /* alignment only */
+    } opaque;
+} mtl_bsdf;
+
+/* The result of mtl_bsdf_eval. */
+typedef struct mtl_bsdf_eval {
+    mtl_rgb value;       /* sum of the active non-delta lobes' f(wo, wi) */
+    float pdf;           /* pdf sample() has of producing wi from wo (solid angle) */
+    float pdf_reverse;   /* pdf of producing wo from wi, selection recomputed from wi */
+    mtl_rgb lobe_value[MTL_LOBE_REAL_COUNT]; /* each lobe's f; zero for inactive lobes */
+} mtl_bsdf_eval;
+
+/* The result of mtl_bsdf_sample. */
+typedef struct mtl_bsdf_sample {
+    mtl_vec3 wi;        /* sampled direction, world space, unit */
+    mtl_rgb value;      /* f(wo, wi): with MIS the whole BSDF, else the chosen lobe */
+    float pdf;          /* with MIS the mixture pdf, else the chosen lobe's pdf times its
+                           selection probability; for delta samples a discrete probability */
+    float pdf_reverse;  /* the reverse pdf of the same kind */
+    uint32_t flags;     /* MTL_BSDF_* of the sampled event */
+    float eta;          /* relative IOR crossed (1 for reflection) */
+    int lobe;           /* the mtl_lobe that was sampled */
+} mtl_bsdf_sample;
+
+/* Set up b for `block` at `sp` with options `opt` (NULL: defaults). Only the
+ * block's active lobes are prepared; invalid or non-finite parameters are
+ * clamped, never propagated. Returns the number of lobes set up (0: the BSDF is
+ * black). */
+int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
+                   const mtl_bsdf_options *opt);
+
+/* Evaluate value, pdf and reverse pdf for the pair (wo, wi). Degenerate input
+ * (zero or non-finite directions) gives zeros. */
+void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval *out);
+
+/* Sample a direction for wo with the uniform numbers u[0..2] in [0, 1).
+ * Returns 1 with *out filled, or 0 (and *out zeroed) when nothing was sampled. */
+int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3], mtl_bsdf_sample *out);
+
+/* The pdf mtl_bsdf_eval would return, without evaluating values. */
+float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi);
+
+/* Selection probability of each lobe for wo (zeros for inactive lobes); the
+ * values sum to 1 unless the BSDF is black. */
+void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
+                                 float prob[MTL_LOBE_REAL_COUNT]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MTL_BSDF_H */

@@ -1,0 +1,244 @@
+/*
+ * runtime/src/lobes/lobe.h - the contract every lobe implements, and the
+ * per-lobe state the dispatcher stores.
+ *
+ * Every lobe works in its local frame: +z is the shading normal, x the
+ * tangent. Directions point away from the surface (wo toward the viewer, wi
+ * toward the light) and are unit length. Each lobe file has the same four
+ * functions, all pure and allocation-free:
+ *
+ *   int  X_setup(X_state *s, const mtl_params *p);
+ *        Clamp and validate p into s. Returns the lobe's flags (MTL_BSDF_*
+ *        bits it can produce), or 0 when the lobe contributes nothing.
+ *   void X_eval(const X_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out);
+ *        BSDF value f (without the cosine), the pdf of sampling wi from wo, and
+ *        the reverse pdf of sampling wo from wi. Delta lobes give zeros.
+ *   int  X_sample(const X_state *s, vec3 wo, const float u[3], mtl_transport mode,
+ *                 lobe_sample *out);
+ *        Draw wi from wo with the three uniform numbers in [0, 1). Returns 1
+ *        with a filled record, or 0 (and a zeroed record) when no direction was
+ *        produced. For a non-delta sample, out->f and out->pdf equal what
+ *        X_eval gives for the same (wo, wi); for a delta sample, pdf is the
+ *        discrete probability of the chosen event and f is the weight such that
+ *        f * |cos wi| / pdf is the path throughput, flagged MTL_BSDF_SPECULAR.
+ *   float X_pdf(const X_state *s, vec3 wo, vec3 wi, mtl_transport mode);
+ *        The same pdf X_eval returns, without the value.
+ *   float X_weight(const X_state *s, vec3 wo);
+ *        The lobe-selection importance estimate: an approximate directional
+ *        albedo from wo alone (luminance, >= 0), using an approximate Fresnel
+ *        at the macro cosine (course notes sec. 3.1).
+ *
+ * Every early exit writes zero value and pdf; no NaN, Inf or negative value
+ * ever leaves a lobe, whatever the parameters or directions (z = 0, wo = +-wi).
+ */
+#ifndef MTL_LOBE_H
+#define MTL_LOBE_H
+
+#include <math.h>
+#include <stdint.h>
+
+#include "mtl/bsdf.h"
+#include "mtl/schema.h"
+
+/* ------------------------------------------------------------ vectors -- */
+
+typedef mtl_vec3 vec3;
+typedef mtl_rgb rgb;
+
+static inline vec3 v3(float x, float y, float z) { vec3 v = {x, y, z}; return v; }
+static inline vec3 v3_add(vec3 a, vec3 b) { return v3(a.x + b.x, a.y + b.y, a.z + b.z); }
+static inline vec3 v3_sub(vec3 a, vec3 b) { return v3(a.x - b.x, a.y - b.y, a.z - b.z); }
+static inline vec3 v3_scale(vec3 a, float s) { return v3(a.x * s, a.y * s, a.z * s); }
+static inline vec3 v3_neg(vec3 a) { return v3(-a.x, -a.y, -a.z); }
+static inline float v3_dot(vec3 a, vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline vec3 v3_cross(vec3 a, vec3 b)
+{
+    return v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+static inline float v3_length(vec3 a) { return sqrtf(v3_dot(a, a)); }
+/* Unit vector along a, or (0, 0, 0) when a is (nearly) zero or not finite. */
+static inline vec3 v3_normalize(vec3 a)
+{
+    float l = v3_length(a);
+    return (l > 1e-20f && isfinite(l)) ? v3_scale(a, 1.0f / l) : v3(0, 0, 0);
+}
+
+static inline rgb rgb_make(float r, float g, float b) { rgb c = {r, g, b}; return c; }
+static inline rgb rgb_gray(float v) { return rgb_make(v, v, v); }
+static inline rgb rgb_add(rgb a, rgb b) { return rgb_make(a.r + b.r, a.g + b.g, a.b + b.b); }
+static inline rgb rgb_mul(rgb a, rgb b) { return rgb_make(a.r * b.r, a.g * b.g, a.b * b.b); }
+static inline rgb rgb_scale(rgb a, float s) { return rgb_make(a.r * s, a.g * s, a.b * s); }
+/* Rec. 709 luminance. */
+static inline float rgb_luminance(rgb c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
+
+static inline float safe_sqrtf(float x) { return x > 0 ? sqrtf(x) : 0; }
+static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* x if finite and >= 0, else 0. */
+static inline float sanitize_nonneg(float x) { return (x >= 0 && x <= 3.0e38f) ? x : 0; }
+/* clampf for possibly-NaN input: NaN maps to `fallback`. */
+static inline float clampf_nan(float x, float lo, float hi, float fallback)
+{
+    return x >= lo ? (x <= hi ? x : hi) : (x < lo ? lo : fallback);
+}
+
+#define MTL_PI 3.14159265358979323846f
+#define MTL_INV_PI 0.31830988618379067154f
+
+/* Microfacet width below which a specular lobe is a delta lobe: D overflows in
+ * float long before alpha reaches 0 (REFERENCES.md sec. 2.3, pbrt uses 1e-3). */
+#define MTL_DELTA_ALPHA 1e-3f
+/* Smallest alpha on either axis of a rough anisotropic lobe (pbrt, Mitsuba). */
+#define MTL_MIN_ALPHA 1e-4f
+
+/* ------------------------------------------------------------ records -- */
+
+typedef struct lobe_eval {
+    rgb f;         /* BSDF value, without the cosine */
+    float pdf;     /* solid-angle pdf of wi given wo */
+    float pdf_rev; /* solid-angle pdf of wo given wi (adjoint direction) */
+} lobe_eval;
+
+typedef struct lobe_sample {
+    vec3 wi;
+    rgb f;         /* as lobe_eval.f; for delta samples the weight described above */
+    float pdf;     /* as lobe_eval.pdf; for delta samples the discrete probability */
+    float pdf_rev;
+    uint32_t flags; /* MTL_BSDF_REFLECTION / TRANSMISSION x DIFFUSE / GLOSSY / SPECULAR */
+    float eta;      /* relative IOR along the sampled path (1 for reflection) */
+} lobe_sample;
+
+/* ------------------------------------------------------------ Fresnel -- */
+/* fresnel.c: exact dielectric and conductor Fresnel, artistic Schlick-style
+ * face/edge Fresnel (REFERENCES.md sec. 3). */
+
+/* Unpolarised dielectric reflectance at incidence cosine cos_i (negative:
+ * from inside; eta is inside over outside). Returns 1 under TIR. */
+float fresnel_dielectric(float cos_i, float eta);
+/* Conductor reflectance per channel for complex IOR n + ik, cos_i in [0, 1]. */
+rgb fresnel_conductor(float cos_i, rgb n, rgb k);
+/* face + (edge - face)(1 - cos)^shape, clamped to [0, 1] per channel. */
+rgb fresnel_artistic(float cos_i, rgb face, rgb edge, float shape);
+/* Refract w about normal m (both unit, w on either side); eta is inside over
+ * outside for the side of m that w is on. Returns 0 on TIR. */
+int refract_dir(vec3 w, vec3 m, float eta, vec3 *out);
+/* Mirror w about m. */
+static inline vec3 reflect_dir(vec3 w, vec3 m) { return v3_sub(v3_scale(m, 2 * v3_dot(w, m)), w); }
+
+/* -------------------------------------------------------- microfacets -- */
+/* microfacet.c: GGX and Beckmann, anisotropic, height-correlated Smith,
+ * visible-normal sampling (REFERENCES.md sec. 2). */
+
+typedef struct microfacet {
+    int ndf;         /* MTL_NDF_BECKMANN or MTL_NDF_GGX */
+    float alpha_x;   /* >= MTL_MIN_ALPHA */
+    float alpha_y;
+} microfacet;
+
+/* The distribution for perceptual roughness r (alpha = r^2) and anisotropy
+ * a in [-1, 1] (a > 0 stretches along x). Sets *is_delta when the lobe is
+ * smooth enough to be a delta lobe. */
+microfacet microfacet_make(int ndf, float roughness, float anisotropy, int *is_delta);
+float microfacet_D(const microfacet *m, vec3 h);
+float microfacet_lambda(const microfacet *m, vec3 w);
+float microfacet_G1(const microfacet *m, vec3 w);
+/* Height-correlated masking-shadowing 1 / (1 + L(wo) + L(wi)). */
+float microfacet_G2(const microfacet *m, vec3 wo, vec3 wi);
+/* Visible-normal density D_wo(h) = G1(wo) max(0, wo.h) D(h) / |wo.z|. */
+float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h);
+/* Sample a visible normal for wo (wo.z may be negative: the upper hemisphere
+ * of the flipped direction is used); u in [0, 1)^2. */
+vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1);
+
+/* -------------------------------------------------------------- lobes -- */
+
+typedef struct diffuse_state {
+    rgb albedo;        /* gain * colour, clamped to [0, 1] */
+    float sigma;       /* Oren-Nayar roughness in [0, 1]; 0 is Lambert */
+    float A, B;        /* Fujii's A and B */
+    float E_avg;       /* average albedo of the rho = 1 FON lobe */
+    rgb rho_ms;        /* EON compensation albedo */
+} diffuse_state;
+
+typedef struct back_diffuse_state {
+    rgb albedo;
+} back_diffuse_state;
+
+/* The three specular lobes (specular, roughSpecular, clearcoat) share one
+ * implementation; setup picks the family. */
+typedef struct specular_state {
+    microfacet mf;
+    int is_delta;
+    int fresnel_mode;  /* MTL_FRESNEL_ARTISTIC or MTL_FRESNEL_PHYSICAL */
+    rgb face, edge;    /* artistic colours; in physical mode face is the tint */
+    float shape;
+    rgb eta, k;        /* physical: complex IOR */
+    int is_conductor;  /* physical with any k > 0 */
+    rgb absorption;    /* clearcoat: absorption coefficient * thickness; 0 otherwise */
+    float coat_eta;    /* clearcoat: real IOR used to refract into the coat */
+} specular_state;
+
+typedef enum specular_family {
+    SPECULAR_PRIMARY,
+    SPECULAR_ROUGH,
+    SPECULAR_CLEARCOAT
+} specular_family;
+
+typedef struct iridescence_state {
+    microfacet mf;
+    int is_delta;
+    int mode;          /* MTL_IRIDESCENCE_ARTISTIC or _PHYSICAL */
+    float face_gain, edge_gain, shape;
+    rgb primary, secondary;
+    float curve, scale;
+    float thickness_nm, film_eta, substrate_eta;
+} iridescence_state;
+
+typedef struct fuzz_state {
+    rgb color;         /* gain * colour */
+    float v;           /* longitudinal variance from the cone angle */
+} fuzz_state;
+
+typedef struct subsurface_state {
+    rgb albedo;        /* Lambert equivalent: gain * colour */
+} subsurface_state;
+
+typedef struct single_scatter_state {
+    rgb albedo;        /* gain * single-scattering albedo */
+    float g;           /* HG anisotropy in [-0.99, 0.99] */
+    float eta;         /* boundary IOR */
+} single_scatter_state;
+
+typedef struct glass_state {
+    microfacet mf;
+    int is_delta;
+    int index_matched; /* |eta - 1| < 1e-3: a pass-through */
+    float eta;
+    float reflection_gain, refraction_gain;
+    rgb refraction_color;
+} glass_state;
+
+#define LOBE_FUNCTIONS(X, state)                                                           \
+    void X##_eval(const state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out);   \
+    int X##_sample(const state *s, vec3 wo, const float u[3], mtl_transport mode,          \
+                   lobe_sample *out);                                                      \
+    float X##_pdf(const state *s, vec3 wo, vec3 wi, mtl_transport mode);                   \
+    float X##_weight(const state *s, vec3 wo);
+
+int diffuse_setup(diffuse_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(diffuse, diffuse_state)
+int back_diffuse_setup(back_diffuse_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(back_diffuse, back_diffuse_state)
+int specular_setup(specular_state *s, const mtl_params *p, specular_family family);
+LOBE_FUNCTIONS(specular, specular_state)
+int iridescence_setup(iridescence_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(iridescence, iridescence_state)
+int fuzz_setup(fuzz_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(fuzz, fuzz_state)
+int subsurface_setup(subsurface_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(subsurface, subsurface_state)
+int single_scatter_setup(single_scatter_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(single_scatter, single_scatter_state)
+int glass_setup(glass_state *s, const mtl_params *p);
+LOBE_FUNCTIONS(glass, glass_state)
+
+#endif /* MTL_LOBE_H */
