@@ -84,15 +84,15 @@ typedef struct mtl_bsdf {
 } mtl_bsdf;
 
 /* The result of mtl_bsdf_eval. */
-typedef struct mtl_bsdf_eval {
+typedef struct mtl_bsdf_eval_result {
     mtl_rgb value;       /* sum of the active non-delta lobes' f(wo, wi) */
     float pdf;           /* pdf sample() has of producing wi from wo (solid angle) */
     float pdf_reverse;   /* pdf of producing wo from wi, selection recomputed from wi */
     mtl_rgb lobe_value[MTL_LOBE_REAL_COUNT]; /* each lobe's f; zero for inactive lobes */
-} mtl_bsdf_eval;
+} mtl_bsdf_eval_result;
 
 /* The result of mtl_bsdf_sample. */
-typedef struct mtl_bsdf_sample {
+typedef struct mtl_bsdf_sample_result {
     mtl_vec3 wi;        /* sampled direction, world space, unit */
     mtl_rgb value;      /* f(wo, wi): with MIS the whole BSDF, else the chosen lobe */
     float pdf;          /* with MIS the mixture pdf, else the chosen lobe's pdf times its
@@ -101,7 +101,7 @@ typedef struct mtl_bsdf_sample {
     uint32_t flags;     /* MTL_BSDF_* of the sampled event */
     float eta;          /* relative IOR crossed (1 for reflection) */
     int lobe;           /* the mtl_lobe that was sampled */
-} mtl_bsdf_sample;
+} mtl_bsdf_sample_result;
 
 /* Set up b for `block` at `sp` with options `opt` (NULL: defaults). Only the
  * block's active lobes are prepared; invalid or non-finite parameters are
@@ -112,11 +112,12 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
 
 /* Evaluate value, pdf and reverse pdf for the pair (wo, wi). Degenerate input
  * (zero or non-finite directions) gives zeros. */
-void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval *out);
+void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out);
 
 /* Sample a direction for wo with the uniform numbers u[0..2] in [0, 1).
  * Returns 1 with *out filled, or 0 (and *out zeroed) when nothing was sampled. */
-int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3], mtl_bsdf_sample *out);
+int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
+                    mtl_bsdf_sample_result *out);
 
 /* The pdf mtl_bsdf_eval would return, without evaluating values. */
 float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi);
