@@ -148,6 +148,30 @@ static void print_caret(uint32_t column, uint32_t span_length, uint32_t rest, FI
     fputc('\n', out);
 }
 
+/* Widest piece of a source line printed under a diagnostic; longer lines
+ * (minified or generated text, a megabyte on one line) show a window around
+ * the column, marked with "..." at the cut ends. */
+#define DIAG_LINE_WINDOW 160u
+/* How much of the window lies before the column. */
+#define DIAG_LINE_LEAD 60u
+
+static void print_windowed(const char *line, uint32_t length, uint32_t column,
+                           uint32_t span_length, FILE *out)
+{
+    uint32_t col0 = column - 1 < length ? column - 1 : length;
+    uint32_t start = col0 > DIAG_LINE_LEAD ? col0 - DIAG_LINE_LEAD : 0;
+    uint32_t width = length - start < DIAG_LINE_WINDOW ? length - start : DIAG_LINE_WINDOW;
+    uint32_t lead = start ? 3 : 0;
+    if (start) fputs("...", out);
+    for (uint32_t i = 0; i < width; i++) {
+        unsigned char c = (unsigned char)line[start + i];
+        fputc(c == '\t' ? ' ' : (c < 0x20 || c >= 0x7f) ? '?' : c, out);
+    }
+    fputs(start + width < length ? "...\n" : "\n", out);
+    uint32_t rest = col0 < start + width ? start + width - col0 : 0;
+    print_caret(col0 - start + lead + 1, span_length, rest, out);
+}
+
 /* One diagnostic or note: the header line, and for a span the source line and
  * its caret line. */
 static void print_one(const mtl_sources *s, int has_span, mtl_span span, mtl_severity sev,
@@ -163,6 +187,10 @@ static void print_one(const mtl_sources *s, int has_span, mtl_span span, mtl_sev
     fprintf(out, "%s:%u:%u: %s: %s\n", src->path, line, column, severity_word(sev), message);
     uint32_t start = src->line_starts[line - 1];
     uint32_t length = line_length(src, start);
+    if (length > DIAG_LINE_WINDOW) {
+        print_windowed(src->text + start, length, column, span.length, out);
+        return;
+    }
     print_line(src->text + start, length, out);
     uint32_t rest = column - 1 < length ? length - (column - 1) : 0;
     print_caret(column, span.length, rest, out);

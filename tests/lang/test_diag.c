@@ -96,6 +96,39 @@ static void test_caret_clipping(void)
     mtl_sources_free(&s);
 }
 
+/* A line longer than the window prints a window around the column, with the
+ * caret still under the spanned text. */
+static void test_long_line_window(void)
+{
+    mtl_sources s = {0};
+    mtl_diags d = {0};
+    char text[1001];
+    for (int i = 0; i < 1000; i++) text[i] = (char)('a' + i % 26);
+    text[1000] = 0;
+    mtl_sources_add(&s, "w.mtl", text, 1000);
+    mtl_diag_report(&d, MTL_SEV_ERROR, span(0, 500, 3), "in the middle");
+    mtl_diag_report(&d, MTL_SEV_ERROR, span(0, 10, 2), "near the start");
+    char *got = printed(&d, &s);
+    CHECK(got != NULL);
+    if (got) {
+        /* header, "..." + 160 bytes from offset 440 + "...", caret at 3 + 60 + 1 */
+        char want_line[200], want_caret[80];
+        snprintf(want_line, sizeof want_line, "...%.160s...\n", text + 440);
+        snprintf(want_caret, sizeof want_caret, "%*s^~~\n", 63, "");
+        CHECK(strncmp(got, "w.mtl:1:501: error: in the middle\n", 34) == 0);
+        const char *l2 = strchr(got, '\n') + 1;
+        CHECK(strncmp(l2, want_line, strlen(want_line)) == 0);
+        const char *l3 = strchr(l2, '\n') + 1;
+        CHECK(strncmp(l3, want_caret, strlen(want_caret)) == 0);
+        const char *l5 = strchr(strchr(l3, '\n') + 1, '\n') + 1;
+        snprintf(want_line, sizeof want_line, "%.160s...\n", text);
+        CHECK(strncmp(l5, want_line, strlen(want_line)) == 0);
+        free(got);
+    }
+    mtl_diags_free(&d);
+    mtl_sources_free(&s);
+}
+
 static void test_tabs_and_bytes(void)
 {
     mtl_sources s = {0};
@@ -246,6 +279,7 @@ int main(void)
 {
     test_basic_format();
     test_caret_clipping();
+    test_long_line_window();
     test_tabs_and_bytes();
     test_eof_spans();
     test_notes();
