@@ -23,8 +23,12 @@ for b in $BUILDS; do
         fi
     fi
     ninja -C "$b" >/dev/null
+    # The sanitizer build runs the statistical suite on the same grid with
+    # fewer samples (MTL_STAT_SCALE); the plain build runs it in full.
+    scale=1
+    [ "$b" = build-sanitize ] && scale=0.05
     # OIIO 2.4's TextureSystem::destroy trips new-delete-type-mismatch (an OIIO bug).
-    ASAN_OPTIONS="new_delete_type_mismatch=0:detect_leaks=0:abort_on_error=1" \
+    MTL_STAT_SCALE=$scale ASAN_OPTIONS="new_delete_type_mismatch=0:detect_leaks=0:abort_on_error=1" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
         meson test -C "$b" --print-errorlogs --num-processes 2 || true
     counts=$(python3 - "$b/meson-logs/testlog.json" <<'PY'

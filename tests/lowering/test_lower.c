@@ -170,6 +170,38 @@ static void test_reset_is_repeatable(void)
     CHECK_EQ_INT(mtl_block_validate(&blk, &err), 0);
 }
 
+/* The worked example of lang/SPEC.md sec. 14, compiled from the SPEC itself,
+ * gives the numbers its result table states. */
+static void test_spec_worked_example(void)
+{
+    FILE *f = fopen(MTL_SOURCE_DIR "/lang/SPEC.md", "rb");
+    CHECK(f != NULL);
+    if (!f) return;
+    static char spec[1 << 17];
+    size_t n = fread(spec, 1, sizeof spec - 1, f);
+    fclose(f);
+    spec[n] = 0;
+    char *sec = strstr(spec, "## 14. Worked example");
+    char *open = sec ? strstr(sec, "```\n") : NULL;
+    char *close = open ? strstr(open + 4, "```") : NULL;
+    CHECK(open && close);
+    if (!open || !close) return;
+    *close = 0;
+    CHECK_EQ_INT(compile(open + 4, NULL), 0);
+    CHECK_NEAR(blk.params.diffuseGain, 1, 1e-6);
+    CHECK_NEAR(blk.params.diffuseColor.r, 0.355, 5e-4);
+    CHECK_NEAR(blk.params.diffuseColor.g, 0.074, 5e-4);
+    CHECK_NEAR(blk.params.diffuseColor.b, 0.052, 5e-4);
+    CHECK_NEAR(blk.params.specularFaceColor.r, 0.636, 5e-4);
+    CHECK_NEAR(blk.params.specularEdgeColor.r, 0.73, 5e-4);
+    CHECK_NEAR(blk.params.specularRoughness, 0.52797, 5e-5);
+    CHECK_NEAR(blk.params.clearcoatFaceColor.r, 0.006, 5e-5);
+    CHECK_NEAR(blk.params.clearcoatEdgeColor.r, 0.03, 5e-5);
+    CHECK_NEAR(blk.params.clearcoatRoughness, 0.51806, 5e-5);
+    CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_DIFFUSE) | bit(MTL_LOBE_SPECULAR) |
+                                        bit(MTL_LOBE_CLEARCOAT));
+}
+
 int main(void)
 {
     cc = mtl_compiler_create(NULL);
@@ -184,6 +216,7 @@ int main(void)
     test_values_and_errors();
     test_params_select_and_surfaces();
     test_reset_is_repeatable();
+    test_spec_worked_example();
     mtl_compiler_destroy(&cc);
     CHECK(cc == NULL);
     return test_summary("lowering");
