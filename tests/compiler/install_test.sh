@@ -1,10 +1,11 @@
 #!/bin/sh
 # Install into a scratch prefix, then build and run examples/batch_compile.c
 # against the installed headers, libraries, pkg-config file and stdlib.
-#   install_test.sh BUILD_DIR SOURCE_DIR
+#   install_test.sh BUILD_DIR SOURCE_DIR [EXTRA_CFLAGS]
 set -eu
 BUILD=$1
 SRC=$2
+EXTRA=${3:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 meson install -C "$BUILD" --destdir "$tmp/root" --no-rebuild >"$tmp/install.log" 2>&1 ||
@@ -22,7 +23,7 @@ pcx="pkg-config --define-variable=prefix=$prefix_root"
 cflags=$(PKG_CONFIG_PATH=$(dirname "$pc") $pcx --cflags mtl)
 libs=$(PKG_CONFIG_PATH=$(dirname "$pc") $pcx --libs mtl)
 # shellcheck disable=SC2086
-cc -std=c11 -o "$tmp/batch" "$SRC/examples/batch_compile.c" $cflags $libs ||
+cc -std=c11 $EXTRA -o "$tmp/batch" "$SRC/examples/batch_compile.c" $cflags $libs ||
     { echo "FAIL: examples/batch_compile.c does not build against the installed package"; exit 1; }
 mkdir "$tmp/out"
 OCIO=$(find "$tmp/root" -name config.ocio | head -n 1) MTL_STDLIB_DIR=$(dirname "$stdlib") "$tmp/batch" "$tmp/out" "$SRC/examples/mcqueen.mtl" \

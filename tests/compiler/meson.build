@@ -7,7 +7,10 @@ test('cli', find_program('sh'),
   suite : 'compiler')
 
 # meson install into a scratch prefix; an example program builds against it.
+# A sanitized build installs sanitized libraries: the example links with the same flag.
+sanitize_flag = get_option('b_sanitize') == 'none' ? '' : '-fsanitize=' + get_option('b_sanitize')
 test('install', find_program('sh'),
-  args : [files('install_test.sh'), meson.project_build_root(), meson.project_source_root()],
+  args : [files('install_test.sh'), meson.project_build_root(), meson.project_source_root(),
+    sanitize_flag],
   depends : [mtl_exe, batch_compile_exe],
   suite : 'compiler', timeout : 120)
