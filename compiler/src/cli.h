@@ -12,6 +12,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "mtl/block.h"
+
 /* Exit statuses of `mtl`. */
 enum {
     CLI_EXIT_OK = 0,    /* success */
@@ -29,7 +31,14 @@ enum {
     X(INCLUDE, "include", 'I', "DIR", "also search DIR for imports (repeatable)")           \
     X(STDLIB, "stdlib", 0, "DIR", "take the standard materials from DIR")                   \
     X(SET, "set", 0, "NAME=VALUE", "set a block parameter after lowering (repeatable)")     \
-    X(WERROR, "Werror", 0, NULL, "treat warnings as errors")
+    X(WERROR, "Werror", 0, NULL, "treat warnings as errors")                               \
+    X(WO, "wo", 0, "X,Y,Z", "view direction wo in the local frame (normal +z)")             \
+    X(WI, "wi", 0, "X,Y,Z", "light direction wi in the local frame (normal +z)")            \
+    X(MU, "mu", 0, "M", "cosine of wo to the normal, in [-1, 1]")                           \
+    X(SAMPLES, "samples", 0, "N", "number of samples (default 1e6)")                        \
+    X(SEED, "seed", 0, "S", "seed of the random numbers (default 1)")                       \
+    X(ESTIMATOR, "estimator", 0, "bsdf|uniform", "sample the BSDF (default) or the sphere") \
+    X(REPEAT, "repeat", 0, "N", "timed repeats; the median is reported (default 5)")
 
 typedef enum cli_option_id {
 #define CLI_X_(id, ...) CLI_OPT_##id,
@@ -55,6 +64,9 @@ typedef struct cli_args {
     int json;                 /* --json given */
     int warnings_as_errors;   /* --Werror given */
     int help;                 /* --help given: print the command's usage, nothing else */
+    const char *value[CLI_OPT_COUNT]; /* the last value given to each option, or NULL */
+    int argc;                 /* the whole command line, for commands that echo it */
+    char **argv;
 } cli_args;
 
 typedef struct cli_command cli_command;
@@ -112,5 +124,50 @@ int cli_run_check(const cli_command *cmd, const cli_args *args);
 int cli_run_compile(const cli_command *cmd, const cli_args *args);
 int cli_run_info(const cli_command *cmd, const cli_args *args);
 int cli_run_help(const cli_command *cmd, const cli_args *args);
+int cli_run_eval(const cli_command *cmd, const cli_args *args);   /* cli_eval.c */
+int cli_run_albedo(const cli_command *cmd, const cli_args *args); /* cli_eval.c */
+int cli_run_bench(const cli_command *cmd, const cli_args *args);  /* cli_bench.c */
+
+/* Load the block `path` names for a command that evaluates it: a file ending
+ * in ".mtlb" is read and validated, anything else is compiled (--surface, -I,
+ * --stdlib, --Werror apply, diagnostics go to stderr); then every --set applies
+ * in order. Returns CLI_EXIT_OK, or CLI_EXIT_INPUT after printing the error.
+ * (cli_commands.c) */
+int cli_load_block(const cli_args *args, const char *path, mtl_block *out);
+
+/* Parse `text`, the value of option --`option`, as a whole number in [lo, hi]
+ * (decimal, or a float such as 1e6 that is a whole number). Returns
+ * CLI_EXIT_OK, or CLI_EXIT_USAGE after printing the error. (cli_eval.c) */
+int cli_parse_count(const cli_command *cmd, const char *option, const char *text, double lo,
+                    double hi, uint64_t *out);
+
+/* PCG32 (O'Neill 2014, "PCG: A Family of Simple Fast Space-Efficient
+ * Statistically Good Algorithms for Random Number Generation", pcg32_random_r):
+ * the commands' deterministic random numbers. */
+typedef struct cli_rng {
+    uint64_t state, inc;
+} cli_rng;
+
+static inline uint32_t cli_rng_next(cli_rng *r)
+{
+    uint64_t old = r->state;
+    r->state = old * 6364136223846793005ull + r->inc;
+    uint32_t xorshifted = (uint32_t)(((old >> 18u) ^ old) >> 27u);
+    uint32_t rot = (uint32_t)(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+}
+
+/* Seed as pcg32_srandom_r(seed, stream). */
+static inline void cli_rng_seed(cli_rng *r, uint64_t seed, uint64_t stream)
+{
+    r->state = 0;
+    r->inc = (stream << 1u) | 1u;
+    cli_rng_next(r);
+    r->state += seed;
+    cli_rng_next(r);
+}
+
+/* A uniform float in [0, 1): the top 24 bits. */
+static inline float cli_rng_float(cli_rng *r) { return (float)(cli_rng_next(r) >> 8) * 0x1p-24f; }
 
 #endif /* MTL_CLI_H */

@@ -167,6 +167,7 @@ static int check_set(const cli_command *cmd, const char *value)
 static int apply(parser *p, const cli_option *o, const char *value)
 {
     cli_args *a = p->out;
+    if (value) a->value[o->id] = value;
     switch (o->id) {
     case CLI_OPT_HELP: a->help = 1; break;
     case CLI_OPT_SURFACE: a->surface = value; break;
@@ -179,6 +180,13 @@ static int apply(parser *p, const cli_option *o, const char *value)
         a->sets[a->set_count++] = value;
         break;
     case CLI_OPT_WERROR: a->warnings_as_errors = 1; break;
+    case CLI_OPT_WO:
+    case CLI_OPT_WI:
+    case CLI_OPT_MU:
+    case CLI_OPT_SAMPLES:
+    case CLI_OPT_SEED:
+    case CLI_OPT_ESTIMATOR:
+    case CLI_OPT_REPEAT: break; /* read from a->value by the command */
     case CLI_OPT_COUNT: break;
     }
     return CLI_EXIT_OK;
@@ -253,6 +261,8 @@ static int alloc_args(cli_args *a, int argc)
 int cli_args_parse(const cli_command *cmd, int argc, char **argv, int first, cli_args *out)
 {
     memset(out, 0, sizeof *out);
+    out->argc = argc;
+    out->argv = argv;
     if (alloc_args(out, argc) != 0) return cli_input_error("out of memory");
     parser p = {cmd, argc, argv, first, out};
     int options_done = 0;

@@ -1,7 +1,8 @@
 /*
  * compiler/src/cli_commands.c - the handlers of `mtl check`, `mtl compile`
- * and `mtl info`: they call the compiler and block libraries, print the
- * diagnostics to stderr and results to stdout, and return the exit status.
+ * and `mtl info`, and the block loader of the evaluating commands: they call
+ * the compiler and block libraries, print the diagnostics to stderr and
+ * results to stdout, and return the exit status.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -138,6 +139,31 @@ int cli_run_compile(const cli_command *cmd, const cli_args *args)
     if (status == CLI_EXIT_OK) status = apply_sets(args, &block);
     if (status == CLI_EXIT_OK) status = emit(args, &block);
     return status;
+}
+
+static int has_suffix(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcmp(s + n - m, suffix) == 0;
+}
+
+/* Load the block of `path` (read a .mtlb, compile anything else), then apply
+ * --set in order; see cli.h. */
+int cli_load_block(const cli_args *args, const char *path, mtl_block *out)
+{
+    mtl_block_init(out);
+    if (has_suffix(path, ".mtlb")) {
+        mtl_error err = {{0}};
+        if (mtl_block_read_file(path, out, &err) != 0)
+            return cli_input_error("%s", message_or(&err, "cannot read the block file"));
+        return apply_sets(args, out);
+    }
+    mtl_compiler *c = create_compiler(args);
+    if (!c) return cli_input_error("out of memory");
+    int rc = mtl_compiler_compile(c, path, args->surface, out);
+    int status = report(c, rc, path, args->warnings_as_errors);
+    mtl_compiler_destroy(&c);
+    return status == CLI_EXIT_OK ? apply_sets(args, out) : status;
 }
 
 /* `mtl info FILE.mtlb`: read, validate and print a block file. */

@@ -5,6 +5,9 @@
  *   mtl check FILE...        parse, check and lower every surface
  *   mtl compile FILE [opts]  compile one surface to a block (.mtlb or JSON)
  *   mtl info FILE.mtlb       print a block file as JSON
+ *   mtl eval FILE --wo --wi  a block's BSDF at one pair of directions
+ *   mtl albedo FILE --mu M   its directional albedo by Monte Carlo
+ *   mtl bench                runtime timings per lobe and material
  *   mtl help [COMMAND]       usage
  *
  * Every command's help, accepted options and handler come from the one table
@@ -24,6 +27,11 @@
 #define COMPILE_INPUT_OPTIONS                                                        \
     (CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_INCLUDE) | CLI_OPT_BIT(CLI_OPT_STDLIB) | \
      CLI_OPT_BIT(CLI_OPT_WERROR))
+
+/* Options of the commands that load a block and evaluate it. */
+#define EVAL_INPUT_OPTIONS                                                               \
+    (COMPILE_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_SURFACE) | CLI_OPT_BIT(CLI_OPT_SET) |     \
+     CLI_OPT_BIT(CLI_OPT_JSON))
 
 static const cli_command command_table[] = {
     {"check", "parse and check files, lowering every surface", "FILE... [options]",
@@ -47,6 +55,38 @@ static const cli_command command_table[] = {
      "Read and validate the block file FILE.mtlb (format version, schema,\n"
      "checksum, values) and print it as JSON.",
      "FILE.mtlb", 1, 1, CLI_OPT_BIT(CLI_OPT_HELP), cli_run_info},
+    {"eval", "evaluate a block's BSDF for one pair of directions",
+     "FILE --wo X,Y,Z --wi X,Y,Z [options]",
+     "Set up the BSDF of FILE (a .mtlb block file is read, anything else is\n"
+     "compiled) in the local frame: normal +z, tangent +x. --wo and --wi are\n"
+     "normalised. Prints the BSDF value f(wo, wi) without the cosine, the pdf of\n"
+     "sampling wi from wo, the reverse pdf of sampling wo from wi, and each\n"
+     "active lobe's value with its selection probability for wo.",
+     "FILE", 1, 1, EVAL_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_WO) | CLI_OPT_BIT(CLI_OPT_WI),
+     cli_run_eval},
+    {"albedo", "estimate a block's directional albedo by Monte Carlo", "FILE --mu M [options]",
+     "Estimate the directional albedo of FILE's BSDF (read or compiled as for\n"
+     "'mtl eval') for wo in the xz plane at cos(theta_o) = M: reflection,\n"
+     "transmission and total, RGB, each with its standard error. The bsdf\n"
+     "estimator averages f |cos| / pdf over the BSDF's own samples (delta lobes\n"
+     "included); the uniform estimator samples the sphere uniformly and evaluates\n"
+     "(an independent check; it cannot see delta lobes). The result is the same\n"
+     "for the same --seed.",
+     "FILE", 1, 1,
+     EVAL_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_MU) | CLI_OPT_BIT(CLI_OPT_SAMPLES) |
+         CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_ESTIMATOR),
+     cli_run_albedo},
+    {"bench", "time BSDF setup, eval, sample and pdf per lobe and material", "[options]",
+     "Time the runtime, single-threaded, in nanoseconds per call (the median of\n"
+     "--repeat timed runs): setup, eval, sample and pdf of each lobe alone, of\n"
+     "each standard material (the *.mtl files of --stdlib, default the source\n"
+     "tree's stdlib_materials), and for the McQueen car paint the work of one\n"
+     "path vertex (setup, one sample, one eval). Prints the machine and the\n"
+     "command line with the table.",
+     "", 0, 0,
+     CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_JSON) | CLI_OPT_BIT(CLI_OPT_REPEAT) |
+         CLI_OPT_BIT(CLI_OPT_STDLIB),
+     cli_run_bench},
     {"help", "show the usage of mtl or of one command", "[COMMAND]",
      "Show the list of commands, or the usage of COMMAND.",
      "COMMAND", 0, 1, CLI_OPT_BIT(CLI_OPT_HELP), cli_run_help},
@@ -84,7 +124,8 @@ static int unknown_main_option(const char *arg)
 static void print_main_help(FILE *out)
 {
     fputs("Usage: mtl COMMAND [options] [FILE...]\n\n"
-          "Compile .mtl material-layering files into flat PxrSurface parameter blocks.\n\n"
+          "Compile .mtl material-layering files into flat PxrSurface parameter blocks,\n"
+          "and evaluate, sample and time the BSDFs of those blocks.\n\n"
           "Commands:\n",
           out);
     for (size_t i = 0; i < COMMAND_COUNT; i++)

@@ -1,1 +1,515 @@
-/* placeholder: being written */
+/*
+ * runtime/src/bsdf.c - the BSDF dispatcher: the shading frame, the compact
+ * list of a block's active lobes, lobe selection, one-sample MIS and reverse
+ * pdfs (mtl/bsdf.h).
+ *
+ * The world-to-local frame change happens once here; every lobe works in its
+ * local frame (runtime/src/lobes/lobe.h). Lobe selection follows the course
+ * notes sec. 3.1 and REFERENCES.md sec. 13: probabilities from an importance
+ * estimate of wo alone, floored so that no lobe that can be non-zero is never
+ * picked; with MIS the sampled direction gets the value and pdf of the whole
+ * mixture (Veach 1997, one-sample model with the balance heuristic). The one
+ * function select_probabilities gives the probabilities to sample, eval and pdf
+ * alike, and is called again with wi for the reverse pdfs.
+ */
+#include <stddef.h>
+#include <string.h>
+
+#include "lobes/lobe.h"
+#include "mtl/bsdf.h"
+
+/* Smallest selection probability of a lobe that can be non-zero, before the
+ * renormalisation: a lobe with P = 0 but f != 0 loses its energy on
+ * BSDF-sampled paths (REFERENCES.md sec. 13, "Floor it"). */
+#define SELECT_FLOOR 1e-3f
+
+/* The largest float below 1: a remapped uniform number must stay in [0, 1). */
+#define ONE_MINUS_EPSILON 0x1.fffffep-1f
+
+/* The storage is reinterpreted as bsdf_impl; may_alias tells GCC and Clang
+ * that the caller's mtl_bsdf and our view of it are the same object. */
+#if defined(__GNUC__)
+#define BSDF_MAY_ALIAS __attribute__((may_alias))
+#else
+#define BSDF_MAY_ALIAS
+#endif
+
+/* The state of any lobe kind; the three specular lobes share one. */
+typedef union lobe_state_any {
+    diffuse_state diffuse;
+    back_diffuse_state back_diffuse;
+    specular_state specular;
+    iridescence_state iridescence;
+    fuzz_state fuzz;
+    subsurface_state subsurface;
+    single_scatter_state single_scatter;
+    glass_state glass;
+} lobe_state_any;
+
+/* One set-up lobe of the compact list. */
+typedef struct bsdf_lobe {
+    int kind;             /* mtl_lobe */
+    uint32_t flags;       /* MTL_BSDF_* its setup returned (never 0 in the list) */
+    int has_density;      /* can be non-zero in eval/pdf: not a pure delta lobe */
+    float fixed_weight;   /* selection weight of the wo-independent modes */
+    lobe_state_any state;
+} bsdf_lobe;
+
+/* What mtl_bsdf holds. */
+typedef struct BSDF_MAY_ALIAS bsdf_impl {
+    vec3 normal, tangent, bitangent; /* orthonormal, right-handed: t x b = n */
+    mtl_bsdf_options opt;
+    int count;                       /* lobes in use */
+    int density_count;               /* lobes with has_density */
+    int coat;                        /* index of an absorbing clearcoat, or -1 */
+    bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
+} bsdf_impl;
+
+_Static_assert(sizeof(bsdf_impl) <= MTL_BSDF_STORAGE, "raise MTL_BSDF_STORAGE in mtl/bsdf.h");
+_Static_assert(_Alignof(bsdf_impl) <= _Alignof(mtl_bsdf), "mtl_bsdf is under-aligned");
+
+static bsdf_impl *impl(mtl_bsdf *b) { return (bsdf_impl *)(void *)b->opaque.bytes; }
+static const bsdf_impl *impl_const(const mtl_bsdf *b)
+{
+    return (const bsdf_impl *)(const void *)b->opaque.bytes;
+}
+
+/* ------------------------------------------------------------ frame -- */
+
+/* Any unit vector perpendicular to the unit n: Duff et al. 2017, "Building an
+ * Orthonormal Basis, Revisited" (JCGT 6(1)), listing 3, first column. */
+static vec3 any_perpendicular(vec3 n)
+{
+    float sign = copysignf(1.0f, n.z);
+    float a = -1.0f / (sign + n.z);
+    return v3(1.0f + sign * n.x * n.x * a, sign * n.x * n.y * a, -sign * n.x);
+}
+
+/* The frame of sp: unit normal, the tangent Gram-Schmidt'ed against it (any
+ * perpendicular when it is zero, parallel or not finite), b = n x t.
+ * Returns 0 when the normal is unusable. */
+static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
+{
+    vec3 n = v3_normalize(sp->normal);
+    if (n.x == 0 && n.y == 0 && n.z == 0) return 0;
+    vec3 t = sp->tangent;
+    t = v3_normalize(v3_sub(t, v3_scale(n, v3_dot(n, t))));
+    if (t.x == 0 && t.y == 0 && t.z == 0) t = any_perpendicular(n);
+    d->normal = n;
+    d->tangent = t;
+    d->bitangent = v3_cross(n, t);
+    return 1;
+}
+
+/* w in the local frame, unit length; 0 when w is zero or not finite. */
+static int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
+{
+    vec3 l = v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal));
+    *out = v3_normalize(l);
+    return out->x != 0 || out->y != 0 || out->z != 0;
+}
+
+static vec3 to_world(const bsdf_impl *d, vec3 l)
+{
+    return v3_add(v3_add(v3_scale(d->tangent, l.x), v3_scale(d->bitangent, l.y)),
+                  v3_scale(d->normal, l.z));
+}
+
+/* --------------------------------------------------------- dispatch -- */
+/* One switch per lobe function: the accepted exception to the function
+ * length rule (STYLE.md). */
+
+static uint32_t lobe_setup(bsdf_lobe *l, const mtl_params *p)
+{
+    lobe_state_any *s = &l->state;
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: return (uint32_t)diffuse_setup(&s->diffuse, p);
+    case MTL_LOBE_BACK_DIFFUSE: return (uint32_t)back_diffuse_setup(&s->back_diffuse, p);
+    case MTL_LOBE_SPECULAR: return (uint32_t)specular_setup(&s->specular, p, SPECULAR_PRIMARY);
+    case MTL_LOBE_ROUGH_SPECULAR:
+        return (uint32_t)specular_setup(&s->specular, p, SPECULAR_ROUGH);
+    case MTL_LOBE_CLEARCOAT:
+        return (uint32_t)specular_setup(&s->specular, p, SPECULAR_CLEARCOAT);
+    case MTL_LOBE_IRIDESCENCE: return (uint32_t)iridescence_setup(&s->iridescence, p);
+    case MTL_LOBE_FUZZ: return (uint32_t)fuzz_setup(&s->fuzz, p);
+    case MTL_LOBE_SUBSURFACE: return (uint32_t)subsurface_setup(&s->subsurface, p);
+    case MTL_LOBE_SINGLE_SCATTER: return (uint32_t)single_scatter_setup(&s->single_scatter, p);
+    case MTL_LOBE_GLASS: return (uint32_t)glass_setup(&s->glass, p);
+    default: return 0;
+    }
+}
+
+static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport mode,
+                           lobe_eval *out)
+{
+    const lobe_state_any *s = &l->state;
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: diffuse_eval(&s->diffuse, wo, wi, mode, out); return;
+    case MTL_LOBE_BACK_DIFFUSE: back_diffuse_eval(&s->back_diffuse, wo, wi, mode, out); return;
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT: specular_eval(&s->specular, wo, wi, mode, out); return;
+    case MTL_LOBE_IRIDESCENCE: iridescence_eval(&s->iridescence, wo, wi, mode, out); return;
+    case MTL_LOBE_FUZZ: fuzz_eval(&s->fuzz, wo, wi, mode, out); return;
+    case MTL_LOBE_SUBSURFACE: subsurface_eval(&s->subsurface, wo, wi, mode, out); return;
+    case MTL_LOBE_SINGLE_SCATTER:
+        single_scatter_eval(&s->single_scatter, wo, wi, mode, out);
+        return;
+    case MTL_LOBE_GLASS: glass_eval(&s->glass, wo, wi, mode, out); return;
+    default: memset(out, 0, sizeof *out); return;
+    }
+}
+
+static int lobe_sample_call(const bsdf_lobe *l, vec3 wo, const float u[3], mtl_transport mode,
+                            lobe_sample *out)
+{
+    const lobe_state_any *s = &l->state;
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: return diffuse_sample(&s->diffuse, wo, u, mode, out);
+    case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_sample(&s->back_diffuse, wo, u, mode, out);
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT: return specular_sample(&s->specular, wo, u, mode, out);
+    case MTL_LOBE_IRIDESCENCE: return iridescence_sample(&s->iridescence, wo, u, mode, out);
+    case MTL_LOBE_FUZZ: return fuzz_sample(&s->fuzz, wo, u, mode, out);
+    case MTL_LOBE_SUBSURFACE: return subsurface_sample(&s->subsurface, wo, u, mode, out);
+    case MTL_LOBE_SINGLE_SCATTER:
+        return single_scatter_sample(&s->single_scatter, wo, u, mode, out);
+    case MTL_LOBE_GLASS: return glass_sample(&s->glass, wo, u, mode, out);
+    default: memset(out, 0, sizeof *out); return 0;
+    }
+}
+
+static float lobe_pdf_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport mode)
+{
+    const lobe_state_any *s = &l->state;
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: return diffuse_pdf(&s->diffuse, wo, wi, mode);
+    case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_pdf(&s->back_diffuse, wo, wi, mode);
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT: return specular_pdf(&s->specular, wo, wi, mode);
+    case MTL_LOBE_IRIDESCENCE: return iridescence_pdf(&s->iridescence, wo, wi, mode);
+    case MTL_LOBE_FUZZ: return fuzz_pdf(&s->fuzz, wo, wi, mode);
+    case MTL_LOBE_SUBSURFACE: return subsurface_pdf(&s->subsurface, wo, wi, mode);
+    case MTL_LOBE_SINGLE_SCATTER: return single_scatter_pdf(&s->single_scatter, wo, wi, mode);
+    case MTL_LOBE_GLASS: return glass_pdf(&s->glass, wo, wi, mode);
+    default: return 0;
+    }
+}
+
+static float lobe_weight_call(const bsdf_lobe *l, vec3 wo)
+{
+    const lobe_state_any *s = &l->state;
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: return diffuse_weight(&s->diffuse, wo);
+    case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_weight(&s->back_diffuse, wo);
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT: return specular_weight(&s->specular, wo);
+    case MTL_LOBE_IRIDESCENCE: return iridescence_weight(&s->iridescence, wo);
+    case MTL_LOBE_FUZZ: return fuzz_weight(&s->fuzz, wo);
+    case MTL_LOBE_SUBSURFACE: return subsurface_weight(&s->subsurface, wo);
+    case MTL_LOBE_SINGLE_SCATTER: return single_scatter_weight(&s->single_scatter, wo);
+    case MTL_LOBE_GLASS: return glass_weight(&s->glass, wo);
+    default: return 0;
+    }
+}
+
+/* ------------------------------------------------- albedo estimates -- */
+/* MTL_SELECT_ALBEDO: what the lobe would reflect with its colours alone, with
+ * no dependence on wo (so it is computed once, at setup). */
+
+/* A specular lobe's colour: the face colour (reflectance at normal
+ * incidence) in artistic mode; in physical mode the tint times the
+ * normal-incidence reflectance of its IOR, ((n-1)^2 + k^2)/((n+1)^2 + k^2)
+ * (REFERENCES.md sec. 3.4, Gulbrandsen's inverse), which is wo-independent. */
+static float specular_albedo(const specular_state *s)
+{
+    if (s->fresnel_mode != MTL_FRESNEL_PHYSICAL) return rgb_luminance(s->face);
+    rgb f0 = fresnel_conductor(1.0f, s->eta, s->k);
+    return rgb_luminance(rgb_mul(s->face, f0));
+}
+
+/* Glass: the normal-incidence split of its single IOR into reflection F0 and
+ * refraction 1 - F0, each times its gain (and the refraction tint). */
+static float glass_albedo(const glass_state *s)
+{
+    float f0 = s->index_matched ? 0.0f : fresnel_dielectric(1.0f, s->eta);
+    return s->reflection_gain * f0 +
+           s->refraction_gain * (1.0f - f0) * rgb_luminance(s->refraction_color);
+}
+
+/* Iridescence: its face gain, times the primary (normal-incidence) colour of
+ * the artistic ramp. */
+static float iridescence_albedo(const iridescence_state *s)
+{
+    if (s->mode == MTL_IRIDESCENCE_PHYSICAL) return s->face_gain;
+    return s->face_gain * rgb_luminance(s->primary);
+}
+
+static float lobe_albedo(const bsdf_lobe *l)
+{
+    const lobe_state_any *s = &l->state;
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: return rgb_luminance(s->diffuse.albedo);
+    case MTL_LOBE_BACK_DIFFUSE: return rgb_luminance(s->back_diffuse.albedo);
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT: return specular_albedo(&s->specular);
+    case MTL_LOBE_IRIDESCENCE: return iridescence_albedo(&s->iridescence);
+    case MTL_LOBE_FUZZ: return rgb_luminance(s->fuzz.color);
+    case MTL_LOBE_SUBSURFACE: return rgb_luminance(s->subsurface.albedo);
+    case MTL_LOBE_SINGLE_SCATTER: return rgb_luminance(s->single_scatter.albedo);
+    case MTL_LOBE_GLASS: return glass_albedo(&s->glass);
+    default: return 0;
+    }
+}
+
+/* -------------------------------------------------------- selection -- */
+
+/* Selection probabilities P[0..count) for direction w (local, unit): the
+ * importance estimates normalised, each floored at SELECT_FLOOR, then
+ * renormalised (REFERENCES.md sec. 13). Every lobe in the list can be
+ * non-zero, so every lobe is floored; when all estimates are zero the floor
+ * makes the selection uniform. */
+static void select_probabilities(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_REAL_COUNT])
+{
+    if (d->count == 1) {
+        P[0] = 1.0f;
+        return;
+    }
+    float sum = 0.0f;
+    for (int k = 0; k < d->count; k++) {
+        const bsdf_lobe *l = &d->lobes[k];
+        float wk = d->opt.selection == MTL_SELECT_FRESNEL ? lobe_weight_call(l, w)
+                                                          : l->fixed_weight;
+        P[k] = sanitize_nonneg(wk);
+        sum += P[k];
+    }
+    float inv_sum = sum > 0.0f && sum <= 3.0e38f ? 1.0f / sum : 0.0f;
+    float total = 0.0f;
+    for (int k = 0; k < d->count; k++) {
+        P[k] = fmaxf(P[k] * inv_sum, SELECT_FLOOR);
+        total += P[k];
+    }
+    float inv_total = 1.0f / total;
+    for (int k = 0; k < d->count; k++) P[k] *= inv_total;
+}
+
+/* The lobe whose slice of [0, 1) holds *u0, and *u0 remapped to [0, 1)
+ * inside that slice, so the lobe can reuse it: u' = (u0 - cdf_lo) / P_k. */
+static int pick_lobe(const float P[MTL_LOBE_REAL_COUNT], int count, float *u0)
+{
+    float lo = 0.0f;
+    int k = 0;
+    while (k < count - 1 && *u0 >= lo + P[k]) lo += P[k++];
+    float remapped = (*u0 - lo) / P[k];
+    *u0 = clampf_nan(remapped, 0.0f, ONE_MINUS_EPSILON, 0.0f);
+    return k;
+}
+
+/* ------------------------------------------------------------ setup -- */
+
+static mtl_bsdf_options sanitize_options(const mtl_bsdf_options *opt)
+{
+    mtl_bsdf_options o;
+    memset(&o, 0, sizeof o);
+    if (!opt) return o;
+    if (opt->selection == MTL_SELECT_ALBEDO || opt->selection == MTL_SELECT_UNIFORM)
+        o.selection = opt->selection;
+    o.no_mis = opt->no_mis != 0;
+    if (opt->mode == MTL_TRANSPORT_IMPORTANCE) o.mode = MTL_TRANSPORT_IMPORTANCE;
+    return o;
+}
+
+/* Append lobe `kind` to d's list when its setup says it can contribute. */
+static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
+{
+    bsdf_lobe *l = &d->lobes[d->count];
+    l->kind = kind;
+    l->flags = lobe_setup(l, p);
+    if (l->flags == 0) return;
+    l->has_density = (l->flags & (MTL_BSDF_DIFFUSE | MTL_BSDF_GLOSSY)) != 0;
+    l->fixed_weight = d->opt.selection == MTL_SELECT_UNIFORM ? 1.0f
+                                                             : sanitize_nonneg(lobe_albedo(l));
+    d->density_count += l->has_density;
+    if (kind == MTL_LOBE_CLEARCOAT && (l->state.specular.absorption.r > 0 ||
+                                       l->state.specular.absorption.g > 0 ||
+                                       l->state.specular.absorption.b > 0))
+        d->coat = d->count;
+    d->count++;
+}
+
+/* Set up b for block at sp; see mtl/bsdf.h. */
+int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
+                   const mtl_bsdf_options *opt)
+{
+    if (!b) return 0;
+    bsdf_impl *d = impl(b);
+    d->opt = sanitize_options(opt);
+    d->count = 0;
+    d->density_count = 0;
+    d->coat = -1;
+    if (!block || !sp || !build_frame(d, sp)) return 0;
+    uint32_t active = block->active_lobes;
+    for (int kind = 0; kind < MTL_LOBE_REAL_COUNT; kind++)
+        if (active & (1u << kind)) add_lobe(d, kind, &block->params);
+    return d->count;
+}
+
+/* ------------------------------------------------------------- eval -- */
+
+static rgb sanitize_rgb(rgb c)
+{
+    return rgb_make(sanitize_nonneg(c.r), sanitize_nonneg(c.g), sanitize_nonneg(c.b));
+}
+
+/* The clearcoat is the top layer (PxrSurface: "a top glazed layer"): light
+ * reaching any other lobe crosses it on the way in and out, so every other
+ * lobe's value is multiplied by the coat's Beer-Lambert transmittance
+ * exp(-sigma d (1/mu_i' + 1/mu_o')) (REFERENCES.md sec. 4). Returns 0 when
+ * lobe k needs no factor, else 1 with the factor in *t. */
+static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
+{
+    if (d->coat < 0 || k == d->coat) return 0;
+    *t = specular_coat_transmittance(&d->lobes[d->coat].state.specular, wo, wi);
+    return 1;
+}
+
+/* The sums over the lobes with a density (delta lobes give nothing):
+ * value = sum f_j(wo, wi), pdf = sum P_j(wo) p_j(wi | wo) and pdf_rev =
+ * sum P_j(wi) p_j(wo | wi), P from select_probabilities (REFERENCES.md sec. 13).
+ * Lobe `skip` (or -1) is taken from *known instead of being evaluated again. */
+typedef struct mixture {
+    rgb value;
+    float pdf, pdf_rev;
+} mixture;
+
+static mixture mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
+                            const lobe_eval *known, rgb lobe_value[MTL_LOBE_REAL_COUNT])
+{
+    float P_wo[MTL_LOBE_REAL_COUNT], P_wi[MTL_LOBE_REAL_COUNT];
+    select_probabilities(d, wo, P_wo);
+    select_probabilities(d, wi, P_wi);
+    mixture m = {{0, 0, 0}, 0, 0};
+    rgb coat_t = rgb_gray(1);
+    int coated = coat_factor(d, -1, wo, wi, &coat_t);
+    for (int k = 0; k < d->count; k++) {
+        const bsdf_lobe *l = &d->lobes[k];
+        if (!l->has_density) continue;
+        lobe_eval e;
+        if (k == skip)
+            e = *known;
+        else
+            lobe_eval_call(l, wo, wi, d->opt.mode, &e);
+        if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
+        if (lobe_value) lobe_value[l->kind] = e.f;
+        m.value = rgb_add(m.value, e.f);
+        m.pdf += P_wo[k] * e.pdf;
+        m.pdf_rev += P_wi[k] * e.pdf_rev;
+    }
+    m.value = sanitize_rgb(m.value);
+    m.pdf = sanitize_nonneg(m.pdf);
+    m.pdf_rev = sanitize_nonneg(m.pdf_rev);
+    return m;
+}
+
+/* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */
+void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out)
+{
+    memset(out, 0, sizeof *out);
+    const bsdf_impl *d = impl_const(b);
+    vec3 lo, li;
+    if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) return;
+    mixture m = mixture_sums(d, lo, li, -1, NULL, out->lobe_value);
+    for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++)
+        out->lobe_value[k] = sanitize_rgb(out->lobe_value[k]);
+    out->value = m.value;
+    out->pdf = m.pdf;
+    out->pdf_reverse = m.pdf_rev;
+}
+
+/* The pdf of sampling wi from wo; see mtl/bsdf.h. */
+float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
+{
+    const bsdf_impl *d = impl_const(b);
+    vec3 lo, li;
+    if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) return 0;
+    float P[MTL_LOBE_REAL_COUNT];
+    select_probabilities(d, lo, P);
+    float pdf = 0.0f;
+    for (int k = 0; k < d->count; k++) {
+        const bsdf_lobe *l = &d->lobes[k];
+        if (l->has_density) pdf += P[k] * lobe_pdf_call(l, lo, li, d->opt.mode);
+    }
+    return sanitize_nonneg(pdf);
+}
+
+/* Selection probabilities for wo; see mtl/bsdf.h. */
+void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
+                                 float prob[MTL_LOBE_REAL_COUNT])
+{
+    for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++) prob[k] = 0.0f;
+    const bsdf_impl *d = impl_const(b);
+    vec3 lo;
+    if (d->count == 0 || !to_local(d, wo, &lo)) return;
+    float P[MTL_LOBE_REAL_COUNT];
+    select_probabilities(d, lo, P);
+    for (int k = 0; k < d->count; k++) prob[d->lobes[k].kind] = P[k];
+}
+
+/* ----------------------------------------------------------- sample -- */
+
+/* Fill *out from the lobe sample s of lobe k (probability P_k from wo):
+ * a delta event or no MIS keeps the lobe's own value with the pdf times the
+ * selection probabilities (from wo forward, from wi in reverse, course notes
+ * sec. 3.1); with MIS a non-delta event gets the whole mixture. */
+static void finish_sample(const bsdf_impl *d, vec3 wo, int k, float P_k, const lobe_sample *s,
+                          mtl_bsdf_sample_result *out)
+{
+    if ((s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis) {
+        float P_wi[MTL_LOBE_REAL_COUNT];
+        select_probabilities(d, s->wi, P_wi);
+        rgb t;
+        out->value = sanitize_rgb(coat_factor(d, k, wo, s->wi, &t) ? rgb_mul(s->f, t) : s->f);
+        out->pdf = sanitize_nonneg(P_k * s->pdf);
+        out->pdf_reverse = sanitize_nonneg(P_wi[k] * s->pdf_rev);
+        return;
+    }
+    lobe_eval known = {s->f, s->pdf, s->pdf_rev};
+    mixture m = mixture_sums(d, wo, s->wi, k, &known, NULL);
+    out->value = m.value;
+    out->pdf = m.pdf;
+    out->pdf_reverse = m.pdf_rev;
+}
+
+/* Sample a direction for wo; see mtl/bsdf.h. */
+int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
+                    mtl_bsdf_sample_result *out)
+{
+    memset(out, 0, sizeof *out);
+    const bsdf_impl *d = impl_const(b);
+    vec3 lo;
+    if (d->count == 0 || !u || !to_local(d, wo, &lo)) return 0;
+    float P[MTL_LOBE_REAL_COUNT];
+    select_probabilities(d, lo, P);
+    float uu[3];
+    for (int i = 0; i < 3; i++) uu[i] = clampf_nan(u[i], 0.0f, ONE_MINUS_EPSILON, 0.0f);
+    int k = pick_lobe(P, d->count, &uu[0]);
+    lobe_sample s;
+    if (!lobe_sample_call(&d->lobes[k], lo, uu, d->opt.mode, &s) || !(s.pdf > 0.0f)) return 0;
+    vec3 wi = v3_normalize(s.wi);
+    if (wi.x == 0 && wi.y == 0 && wi.z == 0) return 0;
+    s.wi = wi;
+    finish_sample(d, lo, k, P[k], &s, out);
+    if (!(out->pdf > 0.0f)) {
+        memset(out, 0, sizeof *out);
+        return 0;
+    }
+    out->wi = to_world(d, wi);
+    out->flags = s.flags;
+    out->eta = s.eta > 0.0f && s.eta <= 3.0e38f ? s.eta : 1.0f;
+    out->lobe = d->lobes[k].kind;
+    return 1;
+}

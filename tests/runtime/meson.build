@@ -7,6 +7,13 @@ foreach t : ['test_schema', 'test_block', 'test_json', 'test_color']
   test(t, exe, suite : 'runtime', timeout : 120)
 endforeach
 
+# Lobe tests: they call the internal lobe functions of runtime/src/lobes/lobe.h.
+test_lobes_basic_exe = executable('test_lobes_basic', 'test_lobes_basic.c',
+  include_directories : [inc_tests, include_directories('../../runtime/src/lobes')],
+  c_args : common_defines,
+  dependencies : [mtl_runtime_dep])
+test('test_lobes_basic', test_lobes_basic_exe, suite : 'runtime', timeout : 120)
+
 # libFuzzer target for the block reader (-Dfuzzers=true, clang only). The block
 # sources are compiled in, so that the fuzzer sees their coverage.
 if get_option('fuzzers') and cc.get_id() == 'clang'

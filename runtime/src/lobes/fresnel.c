@@ -1,1 +1,135 @@
-/* placeholder: being written */
+/*
+ * fresnel.c - Fresnel reflectance and refraction (REFERENCES.md sec. 3):
+ * the exact unpolarised dielectric and complex-IOR conductor equations, the
+ * artistic face/edge blend of PxrSurface, and Snell refraction with TIR.
+ *
+ * All functions are pure and return finite values in [0, 1] (reflectances)
+ * or unit vectors, whatever their input.
+ */
+#include <complex.h>
+
+#include "lobe.h"
+
+/* Smallest IOR accepted; smaller (or NaN) IORs are clamped here. An IOR of
+ * 0 would divide by zero in Snell's law. */
+#define FRESNEL_MIN_ETA 1e-4f
+/* Largest IOR accepted: keeps eta^2 and k^2 far from float overflow. */
+#define FRESNEL_MAX_ETA 1e4f
+/* A conductor denominator below this magnitude is the 0/0 of an index-matched
+ * interface at exact grazing incidence; the limit there is F = 1. */
+#define CONDUCTOR_MIN_DENOM 1e-12f
+
+/*
+ * Unpolarised reflectance of a dielectric interface. cos_i is the cosine
+ * between the incident direction and the interface normal (negative: the
+ * direction is inside); eta is the inside IOR over the outside one. Returns 1
+ * under total internal reflection, a value in [0, 1] always.
+ */
+float fresnel_dielectric(float cos_i, float eta)
+{
+    float c = clampf_nan(cos_i, -1, 1, 0);
+    float e = clampf_nan(eta, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
+    if (c < 0) { /* from inside: swap the media (pbrt-v4 FrDielectric) */
+        e = 1 / e;
+        c = -c;
+    }
+    /* Snell: sin^2(theta_t) = sin^2(theta_i) / eta^2 */
+    float sin2_t = (1 - c * c) / (e * e);
+    if (sin2_t >= 1)
+        return 1;
+    float cos_t = safe_sqrtf(1 - sin2_t);
+    /* Fresnel amplitude coefficients, then the unpolarised average. */
+    float r_par = (e * c - cos_t) / (e * c + cos_t);
+    float r_perp = (c - e * cos_t) / (c + e * cos_t);
+    return clampf_nan(0.5f * (r_par * r_par + r_perp * r_perp), 0, 1, 1);
+}
+
+/* |z|^2 without the square root of cabsf. */
+static float norm2(float complex z)
+{
+    return crealf(z) * crealf(z) + cimagf(z) * cimagf(z);
+}
+
+/* Reflectance of one channel for complex IOR n + ik at cosine c in [0, 1]:
+ * the dielectric algebra in complex arithmetic (pbrt-v4 FrComplex), with the
+ * principal square root, so that n < 1 (gold, silver) and k = 0 TIR work. */
+static float conductor_channel(float c, float n, float k)
+{
+    float complex eta = CMPLXF(n, k);
+    float complex sin2_t = (1 - c * c) / (eta * eta);
+    float complex cos_t = csqrtf(1 - sin2_t);
+    float complex den_par = eta * c + cos_t;
+    float complex den_perp = c + eta * cos_t;
+    if (norm2(den_par) < CONDUCTOR_MIN_DENOM || norm2(den_perp) < CONDUCTOR_MIN_DENOM)
+        return 1;
+    float complex r_par = (eta * c - cos_t) / den_par;
+    float complex r_perp = (c - eta * cos_t) / den_perp;
+    return clampf_nan(0.5f * (norm2(r_par) + norm2(r_perp)), 0, 1, 1);
+}
+
+/*
+ * Conductor reflectance per channel for the complex IOR n + ik (relative to
+ * the outside medium) at incidence cosine cos_i, clamped to [0, 1]. Exact for
+ * any n > 0 and k >= 0; with k = 0 it equals fresnel_dielectric. Non-finite
+ * or out-of-range n and k are clamped (NaN: n = 1, k = 0).
+ */
+rgb fresnel_conductor(float cos_i, rgb n, rgb k)
+{
+    float c = clampf_nan(cos_i, 0, 1, 0);
+    float nr = clampf_nan(n.r, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
+    float ng = clampf_nan(n.g, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
+    float nb = clampf_nan(n.b, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
+    float kr = clampf_nan(k.r, 0, FRESNEL_MAX_ETA, 0);
+    float kg = clampf_nan(k.g, 0, FRESNEL_MAX_ETA, 0);
+    float kb = clampf_nan(k.b, 0, FRESNEL_MAX_ETA, 0);
+    return rgb_make(conductor_channel(c, nr, kr), conductor_channel(c, ng, kg),
+                    conductor_channel(c, nb, kb));
+}
+
+/*
+ * PxrSurface's artistic Fresnel (REFERENCES.md sec. 3.3): per channel
+ * face + (edge - face)(1 - cos)^shape, with cos clamped to [0, 1] and the
+ * result clamped to [0, 1]. shape is clamped to [0, 1e4]; NaN is treated as
+ * 5, the schema default.
+ */
+rgb fresnel_artistic(float cos_i, rgb face, rgb edge, float shape)
+{
+    float c = clampf_nan(cos_i, 0, 1, 0);
+    float p = clampf_nan(shape, 0, 1e4f, 5);
+    float w = powf(1 - c, p);
+    return rgb_make(clampf_nan(face.r + (edge.r - face.r) * w, 0, 1, 0),
+                    clampf_nan(face.g + (edge.g - face.g) * w, 0, 1, 0),
+                    clampf_nan(face.b + (edge.b - face.b) * w, 0, 1, 0));
+}
+
+/*
+ * Refract the unit direction w through the interface with unit normal m.
+ * eta is the IOR of the side m points away from over the side m points into
+ * (inside over outside when m is the outward normal); when w is on the far
+ * side of m (w.m < 0) the media swap, as in pbrt-v4's Refract. Writes the
+ * unit refracted direction (pointing away from the interface, on the other
+ * side) and returns 1, or writes zero and returns 0 on total internal
+ * reflection or a degenerate input.
+ */
+int refract_dir(vec3 w, vec3 m, float eta, vec3 *out)
+{
+    *out = v3(0, 0, 0);
+    float cos_i = v3_dot(w, m);
+    float e = eta;
+    if (!(e >= FRESNEL_MIN_ETA && e <= FRESNEL_MAX_ETA) || !isfinite(cos_i))
+        return 0;
+    if (cos_i < 0) {
+        e = 1 / e;
+        cos_i = -cos_i;
+        m = v3_neg(m);
+    }
+    cos_i = fminf(cos_i, 1);
+    float sin2_t = (1 - cos_i * cos_i) / (e * e); /* Snell's law */
+    if (sin2_t >= 1)
+        return 0;
+    float cos_t = safe_sqrtf(1 - sin2_t);
+    /* w_t = -w / eta + (cos_i / eta - cos_t) m  (vector Snell's law, pbrt-v4 Refract) */
+    vec3 t = v3_add(v3_scale(w, -1 / e), v3_scale(m, cos_i / e - cos_t));
+    *out = v3_normalize(t);
+    return out->z != 0 || out->x != 0 || out->y != 0;
+}

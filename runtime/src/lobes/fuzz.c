@@ -1,1 +1,228 @@
-/* placeholder: being written */
+/*
+ * runtime/src/lobes/fuzz.c - the fuzz (fibre sheen) lobe: the Marschner R lobe
+ * of a smooth fibre whose axis is the surface normal, times a cosine
+ * (REFERENCES.md sec. 9).
+ *
+ * Fibre coordinates (the normal N = +z is the fibre tangent): sin(theta) = w.z,
+ * cos(theta) = |w.xy|, phi the azimuth of w.xy, phi = phi_i - phi_o.
+ *   S_R(wi, wo) = Mp(theta_i, theta_o; v) N_R(phi)           (d'Eon et al. 2011 form)
+ *   Mp  = exp(-sin_i sin_o / v) I0(cos_i cos_o / v) / (2 v sinh(1 / v))  (d'Eon 2011)
+ *   N_R = cos(phi / 2) / 4, the smooth-cylinder R azimuth with F = 1
+ *   f   = fuzzGain fuzzColor S_R(wi, wo) cos_theta_fibre(wi),  cos_theta_fibre = |wi.xy|
+ * so the rendering integrand is f |N.wi|.
+ *
+ * Choices:
+ * - Cone angle to variance: beta = fuzzConeAngle in radians and v = beta^2, so
+ *   the cone angle is the angular standard deviation of the longitudinal
+ *   highlight (Mp tends to a Gaussian in theta_i of variance v about -theta_o).
+ *   Chiang's v(beta_m) maps a [0, 1] roughness, not an angle, so it is not used.
+ * - F = 1 in N_R: fuzzGain and fuzzColor set the strength, as artists expect of
+ *   a sheen; a dielectric Fresnel at eta = 1.55 would dim it to a few percent.
+ *   N_R then integrates to 1 over phi in [-pi, pi].
+ * - The cuticle shift is ignored (sec. 9).
+ *
+ * Mp N_R is a solid-angle density over the whole sphere (d(sin theta) d(phi) =
+ * dw), so sampling draws it exactly (d'Eon et al. 2013 for Mp, phi = 2 asin(2u - 1)
+ * for N_R) and rejects directions below the surface; pdf = Mp N_R above the
+ * surface, so the pdf integrates to the accepted fraction (< 1). f / pdf is
+ * colour * cos_theta_fibre(wi), and the albedo is <= colour / 2.
+ *
+ * Reciprocity: S_R is symmetric in (wi, wo) but the cos_theta_fibre(wi) factor
+ * is not, so the lobe is NOT reciprocal: f(wo, wi) / |wi.xy| = f(wi, wo) / |wo.xy|.
+ * pdf_rev equals pdf, since Mp N_R is symmetric.
+ *
+ * Mp is evaluated in log space in double precision: sinh(1 / v) overflows for
+ * v < ~0.011 (cone angles below ~6 degrees) and I0 overflows for arguments
+ * above ~700; the log-I0 asymptotic series carries the correction terms outside
+ * the 1/2 (the pbrt-v4 LogI0 bug noted in sec. 16 is not repeated).
+ */
+#include "lobe.h"
+
+/* Accepted cone angles in degrees: the schema's documented range. Below 1 degree
+ * (v < 3e-4) the highlight is narrower than float directions resolve near the
+ * horizon; 89 degrees is already nearly uniform in theta. */
+#define FUZZ_MIN_CONE_DEG 1.0f
+#define FUZZ_MAX_CONE_DEG 89.0f
+/* Default cone angle (schema default) when the parameter is NaN. */
+#define FUZZ_DEFAULT_CONE_DEG 8.0f
+/* Above this argument ln I0 uses the asymptotic series, whose first omitted term
+ * is < 4e-7 there; below it the power series converges in < 40 terms. */
+#define LOGI0_ASYMPTOTIC_X 15.0
+/* Tangent-plane length below which a direction counts as parallel to N: its
+ * azimuth is undefined and phi = 0 is used (sec. 9); its cos_theta_fibre is
+ * below 1e-20, so f is 0 there anyway. */
+#define FUZZ_MIN_AZIMUTH_LEN 1e-20f
+
+/* ln I0(x), x >= 0. Power series sum_k (x^2/4)^k / (k!)^2 up to
+ * LOGI0_ASYMPTOTIC_X, else x - ln(2 pi x) / 2 + ln(1 + r + 9/2 r^2 + 75/2 r^3 +
+ * 3675/8 r^4), r = 1 / (8x) (Abramowitz & Stegun 9.7.1; d'Eon 2011 sec. 4). */
+static double log_i0(double x)
+{
+    if (x > LOGI0_ASYMPTOTIC_X) {
+        double r = 1 / (8 * x);
+        double series = 1 + r * (1 + r * (4.5 + r * (37.5 + r * 459.375)));
+        return x - 0.5 * log(2 * 3.14159265358979323846 * x) + log(series);
+    }
+    double q = 0.25 * x * x, term = 1, sum = 1;
+    for (int k = 1; k < 60 && term > 1e-17 * sum; k++) {
+        term *= q / ((double)k * k);
+        sum += term;
+    }
+    return log(sum);
+}
+
+/* ln sinh(y) for y > 0, without overflow: y - ln 2 + ln(1 - e^(-2y)). */
+static double log_sinh(double y)
+{
+    return y - 0.69314718055994530942 + log(-expm1(-2 * y));
+}
+
+/* d'Eon et al. 2011 longitudinal scattering function (REFERENCES.md sec. 16),
+ * in log space; normalised so that its integral against cos(theta_i) d(theta_i)
+ * over [-pi/2, pi/2] is 1. */
+static double fuzz_Mp(double sin_i, double cos_i, double sin_o, double cos_o, double v)
+{
+    double a = sin_i * sin_o / v, b = cos_i * cos_o / v;
+    double ln_mp = log_i0(b) - a - log_sinh(1 / v) - log(2 * v);
+    return exp(ln_mp);
+}
+
+/* Unit azimuth direction of w in the tangent plane; (1, 0) when w is
+ * (nearly) parallel to N, so phi = 0 for it. */
+static void azimuth_of(vec3 w, float *cx, float *cy)
+{
+    float l = sqrtf(w.x * w.x + w.y * w.y);
+    if (l > FUZZ_MIN_AZIMUTH_LEN) {
+        *cx = w.x / l;
+        *cy = w.y / l;
+    } else {
+        *cx = 1;
+        *cy = 0;
+    }
+}
+
+/* cos(theta) of a unit direction in fibre coordinates: sqrt(1 - (w.z)^2). */
+static double fibre_cos(vec3 w)
+{
+    double z = w.z;
+    double c2 = (1 - z) * (1 + z);
+    return c2 > 0 ? sqrt(c2) : 0;
+}
+
+/* pdf = S_R = Mp N_R for wo, wi above the surface, and f = colour S_R cos_i.
+ * cos(phi / 2) = sqrt((1 + cos phi) / 2) with cos phi from the unit azimuths,
+ * which needs no atan2 and no wrap of phi into [-pi, pi]. */
+static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, rgb *f, float *pdf)
+{
+    *f = rgb_gray(0);
+    *pdf = 0;
+    if (!(wo.z > 0 && wi.z > 0))
+        return;
+    float ox, oy, ix, iy;
+    azimuth_of(wo, &ox, &oy);
+    azimuth_of(wi, &ix, &iy);
+    double cos_phi = (double)ox * ix + (double)oy * iy;
+    double n_r = 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi)));
+    double cos_i = fibre_cos(wi), cos_o = fibre_cos(wo);
+    double p = fuzz_Mp(wi.z, cos_i, wo.z, cos_o, s->v) * n_r;
+    if (!(p > 0 && p < 1e30))
+        return;
+    *pdf = (float)p;
+    *f = rgb_scale(s->color, (float)(p * cos_i));
+}
+
+/* Clamp fuzzGain * fuzzColor into [0, 1] and map fuzzConeAngle (degrees,
+ * clamped to [1, 89]) to v = beta^2, beta in radians. Returns
+ * REFLECTION | GLOSSY, or 0 for a black lobe. */
+int fuzz_setup(fuzz_state *s, const mtl_params *p)
+{
+    float gain = clampf_nan(p->fuzzGain, 0, 1, 0);
+    s->color = rgb_make(gain * clampf_nan(p->fuzzColor.r, 0, 1, 0),
+                        gain * clampf_nan(p->fuzzColor.g, 0, 1, 0),
+                        gain * clampf_nan(p->fuzzColor.b, 0, 1, 0));
+    float cone = clampf_nan(p->fuzzConeAngle, FUZZ_MIN_CONE_DEG, FUZZ_MAX_CONE_DEG,
+                            FUZZ_DEFAULT_CONE_DEG);
+    float beta = cone * (MTL_PI / 180);
+    s->v = beta * beta;
+    if (s->color.r <= 0 && s->color.g <= 0 && s->color.b <= 0)
+        return 0;
+    return MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
+}
+
+/* Value colour Mp N_R cos_theta_fibre(wi), pdf Mp N_R, and pdf_rev = pdf
+ * (Mp and N_R are symmetric); zeros unless both directions are above the surface. */
+void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out)
+{
+    fuzz_core(s, wo, wi, &out->f, &out->pdf);
+    out->pdf_rev = out->pdf;
+}
+
+/* sin(theta_i) drawn from Mp for wo (d'Eon et al. 2013; pbrt-v4 SampleMp):
+ * cos t = 1 + v ln(u0 + (1 - u0) e^(-2/v)), then
+ * sin_i = -cos t sin_o + sin t cos(2 pi u1) cos_o. The logarithm's argument is
+ * 0 only when u0 = 0 and e^(-2/v) underflows; cos t = -1 is its limit. */
+static double sample_sin_theta(double v, double sin_o, double cos_o, float u0, float u1)
+{
+    double x = u0 + (1 - (double)u0) * exp(-2 / v);
+    double cos_t = x > 0 ? fmax(-1.0, 1 + v * log(x)) : -1.0;
+    double sin_t = sqrt(fmax(0.0, 1 - cos_t * cos_t));
+    double sin_i = -cos_t * sin_o + sin_t * cos(2 * 3.14159265358979323846 * u1) * cos_o;
+    return fmin(1.0, fmax(-1.0, sin_i));
+}
+
+/* Sample S_R over the whole sphere: theta_i from Mp (u[0], u[1]), phi from N_R
+ * by phi = 2 asin(2 u[2] - 1) (the inverse of the CDF (1 + sin(phi/2)) / 2),
+ * phi_i = phi_o + phi. Directions below the surface are rejected (returns 0). */
+int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mode,
+                lobe_sample *out)
+{
+    lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 1};
+    *out = zero;
+    if (!(wo.z > 0))
+        return 0;
+    float u0 = clampf_nan(u[0], 0, 1, 0), u1 = clampf_nan(u[1], 0, 1, 0);
+    float u2 = clampf_nan(u[2], 0, 1, 0);
+    double sin_i = sample_sin_theta(s->v, wo.z, fibre_cos(wo), u0, u1);
+    if (!(sin_i > 0))
+        return 0;
+    double cos_i = sqrt(fmax(0.0, (1 - sin_i) * (1 + sin_i)));
+    double phi = 2 * asin(fmin(1.0, fmax(-1.0, 2.0 * u2 - 1)));
+    float ox, oy;
+    azimuth_of(wo, &ox, &oy);
+    double c = cos(phi), sn = sin(phi);
+    vec3 wi = v3((float)(cos_i * (ox * c - oy * sn)), (float)(cos_i * (ox * sn + oy * c)),
+                 (float)sin_i);
+    fuzz_core(s, wo, wi, &out->f, &out->pdf);
+    if (!(out->pdf > 0))
+        return 0;
+    out->wi = wi;
+    out->pdf_rev = out->pdf;
+    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
+    return 1;
+}
+
+/* Mp N_R for both directions above the surface, else 0. */
+float fuzz_pdf(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode)
+{
+    rgb f;
+    float pdf;
+    fuzz_core(s, wo, wi, &f, &pdf);
+    return pdf;
+}
+
+/* Approximate directional albedo. The albedo is the integral over
+ * sin_i in [0, 1] of Mp(theta_i) sin_i cos_i; with Mp ~ a Gaussian of variance v
+ * about -theta_o and sin_i cos_i ~ theta_i near the horizon, it is
+ * E[max(0, X)] for X ~ N(-theta_o, v): sqrt(v) phi(z) - theta_o Q(z), z =
+ * theta_o / sqrt(v) (phi, Q the normal density and upper tail). Capped at the
+ * bound 1/2. Only an importance estimate (sec. 13). */
+float fuzz_weight(const fuzz_state *s, vec3 wo)
+{
+    if (!(wo.z > 0))
+        return 0;
+    float theta_o = asinf(clampf(wo.z, 0, 1));
+    float sd = sqrtf(s->v), z = theta_o / sd;
+    float e = sd * 0.39894228f * expf(-0.5f * z * z) - theta_o * 0.5f * erfcf(z * 0.70710678f);
+    e = clampf(e, 0, 0.5f);
+    return sanitize_nonneg(rgb_luminance(s->color) * e);
+}

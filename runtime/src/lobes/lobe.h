@@ -151,6 +151,10 @@ vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
 
 /* -------------------------------------------------------------- lobes -- */
 
+/* diffuse.c: cosine-weighted direction on the upper hemisphere (pdf z / pi)
+ * from u in [0, 1)^2; z may be 0 on the rim. Shared by the diffuse-like lobes. */
+vec3 sample_cosine_hemisphere(float u0, float u1);
+
 typedef struct diffuse_state {
     rgb albedo;        /* gain * colour, clamped to [0, 1] */
     float sigma;       /* Oren-Nayar roughness in [0, 1]; 0 is Lambert */
@@ -230,6 +234,9 @@ int back_diffuse_setup(back_diffuse_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(back_diffuse, back_diffuse_state)
 int specular_setup(specular_state *s, const mtl_params *p, specular_family family);
 LOBE_FUNCTIONS(specular, specular_state)
+/* Clearcoat Beer-Lambert transmittance for the lobes beneath the coat, for
+ * light entering along wi and leaving along wo (1 without absorption). */
+rgb specular_coat_transmittance(const specular_state *s, vec3 wo, vec3 wi);
 int iridescence_setup(iridescence_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(iridescence, iridescence_state)
 int fuzz_setup(fuzz_state *s, const mtl_params *p);

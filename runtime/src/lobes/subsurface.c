@@ -1,1 +1,66 @@
-/* placeholder: being written */
+/*
+ * runtime/src/lobes/subsurface.c - the subsurface lobe at its Lambert-equivalent
+ * level of detail: albedo = subsurfaceGain * subsurfaceColor as a Lambertian
+ * BRDF with cosine sampling, i.e. the diffuse lobe at sigma = 0.
+ *
+ * This is what a subsurface whose mean free path is below the pixel footprint
+ * becomes (DESIGN.md, "model no more than a scene needs"). The diffusion
+ * profiles (Jensen, d'Eon, Burley; REFERENCES.md sec. 11.1-11.3) and the
+ * path-traced random walk (sec. 11.4-11.5) come later; until then every
+ * subsurfaceType renders as this Lambert equivalent, and subsurfaceDmfp,
+ * subsurfaceDirectionality, subsurfaceBleed and subsurfaceIor are unused.
+ */
+#include "lobe.h"
+
+/* The diffuse lobe's state for a Lambertian of the subsurface albedo: sigma = 0,
+ * so diffuse.c takes its exact Lambert path (A = 1, B = 0, no compensation). */
+static diffuse_state lambert_of(const subsurface_state *s)
+{
+    diffuse_state d = {s->albedo, 0, 1, 0, 1, {0, 0, 0}};
+    return d;
+}
+
+/* Clamp subsurfaceGain * subsurfaceColor into an albedo in [0, 1].
+ * Returns REFLECTION | DIFFUSE, or 0 for a black lobe. */
+int subsurface_setup(subsurface_state *s, const mtl_params *p)
+{
+    float gain = clampf_nan(p->subsurfaceGain, 0, 1, 0);
+    s->albedo = rgb_make(gain * clampf_nan(p->subsurfaceColor.r, 0, 1, 0),
+                         gain * clampf_nan(p->subsurfaceColor.g, 0, 1, 0),
+                         gain * clampf_nan(p->subsurfaceColor.b, 0, 1, 0));
+    if (s->albedo.r <= 0 && s->albedo.g <= 0 && s->albedo.b <= 0)
+        return 0;
+    return MTL_BSDF_REFLECTION | MTL_BSDF_DIFFUSE;
+}
+
+/* Lambert: albedo / pi, pdf mu_i / pi, reverse pdf mu_o / pi; zeros unless
+ * both directions are above the surface. */
+void subsurface_eval(const subsurface_state *s, vec3 wo, vec3 wi, mtl_transport mode,
+                     lobe_eval *out)
+{
+    diffuse_state d = lambert_of(s);
+    diffuse_eval(&d, wo, wi, mode, out);
+}
+
+/* Cosine-weighted sample of wi; see diffuse_sample. */
+int subsurface_sample(const subsurface_state *s, vec3 wo, const float u[3], mtl_transport mode,
+                      lobe_sample *out)
+{
+    diffuse_state d = lambert_of(s);
+    return diffuse_sample(&d, wo, u, mode, out);
+}
+
+/* mu_i / pi when both directions are above the surface, else 0. */
+float subsurface_pdf(const subsurface_state *s, vec3 wo, vec3 wi, mtl_transport mode)
+{
+    diffuse_state d = lambert_of(s);
+    return diffuse_pdf(&d, wo, wi, mode);
+}
+
+/* Luminance of the albedo (the Lambertian's directional albedo); 0 for wo on
+ * or below the surface. */
+float subsurface_weight(const subsurface_state *s, vec3 wo)
+{
+    diffuse_state d = lambert_of(s);
+    return diffuse_weight(&d, wo);
+}

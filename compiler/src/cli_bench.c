@@ -1,0 +1,556 @@
+/*
+ * compiler/src/cli_bench.c - `mtl bench`: how long the runtime's BSDF calls
+ * take (mtl/bsdf.h), single-threaded, in nanoseconds per call.
+ *
+ * Cases: each lobe alone (blocks built in code: mtl_block_init, the default
+ * diffuse turned off, then mtl_block_set_param turns one lobe on), each
+ * standard material (the .mtl files of stdlib_materials compiled), and the McQueen car
+ * paint of examples/mcqueen.mtl. For each case: setup, eval, sample and pdf,
+ * and the work of one path vertex (setup + one sample + one eval).
+ *
+ * Method: the inputs (shading frames, directions, uniform numbers) are drawn
+ * once before any timing, so the random-number cost is not measured; each
+ * timed run makes BENCH_CALLS calls cycling through them and feeds every
+ * result into a volatile sink so that no call can be optimised away; the
+ * figure is the median of --repeat runs, after one untimed warm-up run.
+ */
+#include <dirent.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/utsname.h>
+#include <time.h>
+
+#include "cli.h"
+#include "mtl/bsdf.h"
+
+#ifndef MTL_SOURCE_DIR
+#define MTL_SOURCE_DIR "."
+#endif
+
+/* Precomputed inputs, cycled through (a power of two, for the mask); more
+ * than fit the branch predictor's history, fewer than spill the L1 cache. */
+#define BENCH_INPUTS 1024u
+#define BENCH_INPUT_MASK (BENCH_INPUTS - 1u)
+/* Calls per timed run: ~1 ms at 15 ns, far above the clock's resolution. */
+#define BENCH_CALLS (1u << 16)
+#define BENCH_DEFAULT_REPEAT 5u
+#define BENCH_MAX_REPEAT 1000.0
+/* Most cases: lobe presets, standard materials and McQueen. */
+#define BENCH_MAX_CASES 64
+/* Seed of the inputs, fixed so that every run times the same work. */
+#define BENCH_SEED 20170801u
+
+#define PI_D 3.14159265358979323846
+
+typedef enum measure {
+    MEASURE_SETUP,
+    MEASURE_EVAL,
+    MEASURE_SAMPLE,
+    MEASURE_PDF,
+    MEASURE_VERTEX,
+    MEASURE_COUNT
+} measure;
+
+static const char *const measure_names[MEASURE_COUNT] = {"setup", "eval", "sample", "pdf",
+                                                         "vertex"};
+
+/* The inputs every case is timed with. eval, sample and pdf use the frame
+ * normal +z, tangent +x with wo and wi; setup and the vertex use the random
+ * frames sp with the same directions rotated into them (vwo, vwi). */
+typedef struct bench_inputs {
+    mtl_shading_point sp[BENCH_INPUTS];
+    mtl_vec3 wo[BENCH_INPUTS], wi[BENCH_INPUTS];
+    mtl_vec3 vwo[BENCH_INPUTS], vwi[BENCH_INPUTS];
+    float u[BENCH_INPUTS][3];
+} bench_inputs;
+
+typedef struct bench_case {
+    char name[80];
+    const char *kind; /* "lobe", "material" or "surface" */
+    mtl_block block;
+    int lobes;        /* lobes set up */
+    double ns[MEASURE_COUNT];
+} bench_case;
+
+typedef struct bench_set {
+    bench_case cases[BENCH_MAX_CASES];
+    int count;
+} bench_set;
+
+/* A lobe alone: its name and the --set assignments that turn it on. */
+typedef struct lobe_preset {
+    const char *name;
+    const char *sets[8]; /* NULL-terminated */
+} lobe_preset;
+
+static const lobe_preset lobe_presets[] = {
+    {"diffuse (Lambert)", {"diffuseColor=0.5", NULL}},
+    {"diffuse (Oren-Nayar 0.5)", {"diffuseColor=0.5", "diffuseRoughness=0.5", NULL}},
+    {"backDiffuse", {"diffuseGain=0", "diffuseBackGain=1", NULL}},
+    {"specular (GGX dielectric)",
+     {"diffuseGain=0", "specularFaceColor=0.04", "specularEdgeColor=1", "specularRoughness=0.3",
+      NULL}},
+    {"specular (GGX conductor)",
+     {"diffuseGain=0", "specularFresnelMode=physical", "specularFaceColor=1",
+      "specularIor=0.18,0.42,1.37", "specularExtinctionCoeff=3.42,2.35,1.77",
+      "specularRoughness=0.3", NULL}},
+    {"specular (GGX aniso 0.5)",
+     {"diffuseGain=0", "specularFaceColor=0.04", "specularEdgeColor=1", "specularRoughness=0.3",
+      "specularAnisotropy=0.5", NULL}},
+    {"specular (Beckmann)",
+     {"diffuseGain=0", "specularFaceColor=0.04", "specularEdgeColor=1", "specularRoughness=0.3",
+      "specularModelType=beckmann", NULL}},
+    {"specular (smooth, delta)",
+     {"diffuseGain=0", "specularFaceColor=0.04", "specularEdgeColor=1", "specularRoughness=0",
+      NULL}},
+    {"roughSpecular", {"diffuseGain=0", "roughSpecularFaceColor=0.04",
+                       "roughSpecularEdgeColor=1", NULL}},
+    {"clearcoat (r 0.1, absorbing)",
+     {"diffuseGain=0", "clearcoatFaceColor=0.04", "clearcoatEdgeColor=1",
+      "clearcoatRoughness=0.1", "clearcoatThickness=0.5", "clearcoatAbsorptionTint=0.2,0.4,0.8",
+      NULL}},
+    {"iridescence (artistic)", {"diffuseGain=0", "iridescenceFaceGain=1", NULL}},
+    {"iridescence (physical)",
+     {"diffuseGain=0", "iridescenceFaceGain=1", "iridescenceMode=physical", NULL}},
+    {"fuzz", {"diffuseGain=0", "fuzzGain=1", NULL}},
+    {"subsurface", {"diffuseGain=0", "subsurfaceGain=1", NULL}},
+    {"singleScatter", {"diffuseGain=0", "singlescatterGain=1", NULL}},
+    {"glass (rough 0.3)",
+     {"diffuseGain=0", "reflectionGain=1", "refractionGain=1", "glassRoughness=0.3", NULL}},
+    {"glass (smooth, delta)",
+     {"diffuseGain=0", "reflectionGain=1", "refractionGain=1", "glassRoughness=0", NULL}},
+};
+
+#define LOBE_PRESET_COUNT (sizeof lobe_presets / sizeof lobe_presets[0])
+
+/* ------------------------------------------------------------ inputs -- */
+
+/* Cosine-distributed direction over the upper hemisphere (Malley's method). */
+static mtl_vec3 cosine_direction(cli_rng *rng)
+{
+    double r = sqrt(cli_rng_float(rng)), phi = 2.0 * PI_D * cli_rng_float(rng);
+    double z = sqrt(fmax(0.0, 1.0 - r * r));
+    mtl_vec3 v = {(float)(r * cos(phi)), (float)(r * sin(phi)), (float)z};
+    return v;
+}
+
+static mtl_vec3 sphere_direction(cli_rng *rng)
+{
+    double z = 1.0 - 2.0 * cli_rng_float(rng), phi = 2.0 * PI_D * cli_rng_float(rng);
+    double r = sqrt(fmax(0.0, 1.0 - z * z));
+    mtl_vec3 v = {(float)(r * cos(phi)), (float)(r * sin(phi)), (float)z};
+    return v;
+}
+
+static mtl_vec3 vscale(mtl_vec3 a, float s)
+{
+    mtl_vec3 v = {a.x * s, a.y * s, a.z * s};
+    return v;
+}
+
+static mtl_vec3 vadd3(mtl_vec3 a, mtl_vec3 b, mtl_vec3 c)
+{
+    mtl_vec3 v = {a.x + b.x + c.x, a.y + b.y + c.y, a.z + b.z + c.z};
+    return v;
+}
+
+static float vdot(mtl_vec3 a, mtl_vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+/* A random shading frame (normal and tangent uniform on the sphere), and its
+ * tangent and bitangent as the runtime builds them: the tangent made
+ * orthonormal to the normal, b = n x t. */
+static void random_frame(cli_rng *rng, mtl_shading_point *sp, mtl_vec3 t_b[2])
+{
+    memset(sp, 0, sizeof *sp);
+    mtl_vec3 n = sphere_direction(rng), t;
+    float len;
+    do { /* a tangent (nearly) parallel to n is redrawn */
+        t = sphere_direction(rng);
+        float d = vdot(n, t);
+        t.x -= d * n.x, t.y -= d * n.y, t.z -= d * n.z;
+        len = sqrtf(vdot(t, t));
+    } while (!(len > 1e-2f));
+    t = vscale(t, 1.0f / len);
+    mtl_vec3 b = {n.y * t.z - n.z * t.y, n.z * t.x - n.x * t.z, n.x * t.y - n.y * t.x};
+    sp->normal = n, sp->tangent = t;
+    t_b[0] = t, t_b[1] = b;
+}
+
+static void make_inputs(bench_inputs *in)
+{
+    cli_rng rng;
+    cli_rng_seed(&rng, BENCH_SEED, 0);
+    for (uint32_t i = 0; i < BENCH_INPUTS; i++) {
+        mtl_vec3 tb[2];
+        random_frame(&rng, &in->sp[i], tb);
+        in->wo[i] = cosine_direction(&rng);
+        in->wi[i] = cosine_direction(&rng);
+        mtl_vec3 n = in->sp[i].normal;
+        in->vwo[i] = vadd3(vscale(tb[0], in->wo[i].x), vscale(tb[1], in->wo[i].y),
+                           vscale(n, in->wo[i].z));
+        in->vwi[i] = vadd3(vscale(tb[0], in->wi[i].x), vscale(tb[1], in->wi[i].y),
+                           vscale(n, in->wi[i].z));
+        for (int k = 0; k < 3; k++) in->u[i][k] = cli_rng_float(&rng);
+    }
+}
+
+/* ------------------------------------------------------------ timing -- */
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
+}
+
+static void up_frame(mtl_shading_point *sp)
+{
+    memset(sp, 0, sizeof *sp);
+    sp->normal.z = 1.0f;
+    sp->tangent.x = 1.0f;
+}
+
+/* One timed run of `calls` calls of measure m; returns ns per call. */
+static double run_setup(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf b;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++)
+        acc += (float)mtl_bsdf_setup(&b, blk, &in->sp[i & BENCH_INPUT_MASK], NULL);
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
+static double run_eval(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf_eval_result r;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        mtl_bsdf_eval(b, in->wo[j], in->wi[j], &r);
+        acc += r.value.g + r.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
+static double run_sample(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf_sample_result s;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        mtl_bsdf_sample(b, in->wo[j], in->u[j], &s);
+        acc += s.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
+static double run_pdf(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        acc += mtl_bsdf_pdf(b, in->wo[j], in->wi[j]);
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
+/* A path vertex: set up at a new point, sample the next direction, and
+ * evaluate the BSDF toward a light sample. */
+static double run_vertex(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf b;
+    mtl_bsdf_sample_result s;
+    mtl_bsdf_eval_result r;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        mtl_bsdf_setup(&b, blk, &in->sp[j], NULL);
+        mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
+        mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
+        acc += s.pdf + r.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
+static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
+                       const bench_inputs *in, uint32_t calls)
+{
+    switch (m) {
+    case MEASURE_SETUP: return run_setup(blk, in, calls);
+    case MEASURE_EVAL: return run_eval(b, in, calls);
+    case MEASURE_SAMPLE: return run_sample(b, in, calls);
+    case MEASURE_PDF: return run_pdf(b, in, calls);
+    case MEASURE_VERTEX: return run_vertex(blk, in, calls);
+    default: return 0;
+    }
+}
+
+static int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Median ns per call of `repeat` timed runs, after a warm-up run. */
+static double time_measure(measure m, const mtl_block *blk, const mtl_bsdf *b,
+                           const bench_inputs *in, uint32_t repeat, double *runs)
+{
+    run_once(m, blk, b, in, BENCH_INPUTS);
+    for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, blk, b, in, BENCH_CALLS);
+    qsort(runs, repeat, sizeof *runs, compare_doubles);
+    return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
+}
+
+static void time_case(bench_case *c, const bench_inputs *in, uint32_t repeat, double *runs)
+{
+    mtl_shading_point sp;
+    up_frame(&sp);
+    mtl_bsdf b;
+    c->lobes = mtl_bsdf_setup(&b, &c->block, &sp, NULL);
+    for (int m = 0; m < MEASURE_COUNT; m++)
+        c->ns[m] = time_measure((measure)m, &c->block, &b, in, repeat, runs);
+}
+
+/* ------------------------------------------------------------- cases -- */
+
+static bench_case *new_case(bench_set *set, const char *kind, const char *name)
+{
+    if (set->count >= BENCH_MAX_CASES) return NULL;
+    bench_case *c = &set->cases[set->count];
+    memset(c, 0, sizeof *c);
+    c->kind = kind;
+    snprintf(c->name, sizeof c->name, "%s", name);
+    return c;
+}
+
+static int add_lobe_case(bench_set *set, const lobe_preset *p)
+{
+    bench_case *c = new_case(set, "lobe", p->name);
+    if (!c) return cli_input_error("too many benchmark cases");
+    mtl_block_init(&c->block);
+    snprintf(c->block.surface, sizeof c->block.surface, "%s", p->name);
+    for (int i = 0; p->sets[i]; i++) {
+        const char *eq = strchr(p->sets[i], '=');
+        char name[64];
+        snprintf(name, sizeof name, "%.*s", (int)(eq - p->sets[i]), p->sets[i]);
+        mtl_error err = {{0}};
+        if (mtl_block_set_param(&c->block, name, eq + 1, NULL, &err) != 0)
+            return cli_input_error("bench preset '%s': %s: %s", p->name, p->sets[i],
+                                   err.message);
+    }
+    set->count++;
+    return CLI_EXIT_OK;
+}
+
+/* Compile `path` with the standard materials of `stdlib_dir` into a case. */
+static int add_compiled_case(bench_set *set, const char *kind, const char *name,
+                             const char *path, const char *stdlib_dir)
+{
+    bench_case *c = new_case(set, kind, name);
+    if (!c) return cli_input_error("too many benchmark cases");
+    cli_args a;
+    memset(&a, 0, sizeof a);
+    a.stdlib_dir = stdlib_dir;
+    int rc = cli_load_block(&a, path, &c->block);
+    if (rc == CLI_EXIT_OK) set->count++;
+    return rc;
+}
+
+static int compare_names(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static int ends_with_mtl(const char *s)
+{
+    size_t n = strlen(s);
+    return n > 4 && strcmp(s + n - 4, ".mtl") == 0;
+}
+
+/* The *.mtl files of dir, sorted, in names[0..*count). */
+static int list_materials(const char *dir, char **names, int max, int *count)
+{
+    DIR *d = opendir(dir);
+    if (!d) return cli_input_error("cannot open the standard material folder '%s'", dir);
+    *count = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL && *count < max;) {
+        if (!ends_with_mtl(e->d_name)) continue;
+        names[*count] = strdup(e->d_name);
+        if (names[*count]) (*count)++;
+    }
+    closedir(d);
+    qsort(names, (size_t)*count, sizeof *names, compare_names);
+    return CLI_EXIT_OK;
+}
+
+static int add_material_cases(bench_set *set, const char *dir)
+{
+    char *names[BENCH_MAX_CASES];
+    int count = 0;
+    int rc = list_materials(dir, names, BENCH_MAX_CASES, &count);
+    for (int i = 0; i < count; i++) {
+        char path[4096], name[80];
+        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+        snprintf(name, sizeof name, "%.*s", (int)(strlen(names[i]) - 4), names[i]);
+        if (rc == CLI_EXIT_OK) rc = add_compiled_case(set, "material", name, path, dir);
+        free(names[i]);
+    }
+    return rc;
+}
+
+static int build_cases(bench_set *set, const char *stdlib_dir)
+{
+    set->count = 0;
+    for (size_t i = 0; i < LOBE_PRESET_COUNT; i++) {
+        int rc = add_lobe_case(set, &lobe_presets[i]);
+        if (rc != CLI_EXIT_OK) return rc;
+    }
+    int rc = add_material_cases(set, stdlib_dir);
+    if (rc != CLI_EXIT_OK) return rc;
+    return add_compiled_case(set, "surface", "McQueen (examples/mcqueen.mtl)",
+                             MTL_SOURCE_DIR "/examples/mcqueen.mtl", stdlib_dir);
+}
+
+/* ------------------------------------------------------------ output -- */
+
+/* The CPU model from /proc/cpuinfo ("model name"), or "unknown". */
+static void cpu_model(char *out, size_t size)
+{
+    snprintf(out, size, "unknown");
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (!f) return;
+    char line[512];
+    while (fgets(line, sizeof line, f)) {
+        char *colon = strchr(line, ':');
+        if (strncmp(line, "model name", 10) != 0 || !colon) continue;
+        colon += 1 + strspn(colon + 1, " \t");
+        colon[strcspn(colon, "\n")] = 0;
+        snprintf(out, size, "%s", colon);
+        break;
+    }
+    fclose(f);
+}
+
+static void print_json_text(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') putchar('\\');
+        if (c >= 0x20) putchar(c);
+    }
+    putchar('"');
+}
+
+static void print_command_line(const cli_args *args, int json)
+{
+    char line[1024];
+    size_t n = (size_t)snprintf(line, sizeof line, "mtl");
+    for (int i = 1; i < args->argc && n < sizeof line; i++)
+        n += (size_t)snprintf(line + n, sizeof line - n, " %s", args->argv[i]);
+    if (json)
+        print_json_text(line);
+    else
+        fputs(line, stdout);
+}
+
+static void print_table(const bench_set *set, const cli_args *args, const char *cpu,
+                        const char *arch, uint32_t repeat)
+{
+    printf("mtl bench: %s, %s\ncommand: ", arch, cpu);
+    print_command_line(args, 0);
+    printf("\nns per call, single thread, median of %u runs of %u calls; wo, wi\n"
+           "cosine-distributed over the upper hemisphere; vertex = setup + sample + eval\n\n",
+           repeat, BENCH_CALLS);
+    printf("%-9s %-34s %5s", "kind", "case", "lobes");
+    for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);
+    putchar('\n');
+    for (int i = 0; i < set->count; i++) {
+        const bench_case *c = &set->cases[i];
+        printf("%-9s %-34s %5d", c->kind, c->name, c->lobes);
+        for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8.1f", c->ns[m]);
+        putchar('\n');
+    }
+}
+
+static void print_json(const bench_set *set, const cli_args *args, const char *cpu,
+                       const char *arch, uint32_t repeat)
+{
+    printf("{\"machine\": {\"arch\": ");
+    print_json_text(arch);
+    printf(", \"cpu\": ");
+    print_json_text(cpu);
+    printf("}, \"command\": ");
+    print_command_line(args, 1);
+    printf(", \"repeat\": %u, \"calls\": %u, \"unit\": \"ns per call\", \"cases\": [", repeat,
+           BENCH_CALLS);
+    for (int i = 0; i < set->count; i++) {
+        const bench_case *c = &set->cases[i];
+        printf("%s\n  {\"kind\": \"%s\", \"name\": ", i ? "," : "", c->kind);
+        print_json_text(c->name);
+        printf(", \"lobes\": %d", c->lobes);
+        for (int m = 0; m < MEASURE_COUNT; m++) printf(", \"%s\": %.3f", measure_names[m], c->ns[m]);
+        putchar('}');
+    }
+    printf("\n]}\n");
+}
+
+/* `mtl bench [--json] [--repeat N] [--stdlib DIR]`. */
+int cli_run_bench(const cli_command *cmd, const cli_args *args)
+{
+    if (args->file_count > 0)
+        return cli_usage_error(cmd, "'mtl bench' takes no operands, got '%s'", args->files[0]);
+    uint64_t repeat = BENCH_DEFAULT_REPEAT;
+    if (args->value[CLI_OPT_REPEAT] &&
+        cli_parse_count(cmd, "repeat", args->value[CLI_OPT_REPEAT], 1, BENCH_MAX_REPEAT,
+                        &repeat) != CLI_EXIT_OK)
+        return CLI_EXIT_USAGE;
+    const char *stdlib_dir = args->stdlib_dir ? args->stdlib_dir
+                                              : MTL_SOURCE_DIR "/stdlib_materials";
+    bench_set *set = malloc(sizeof *set);
+    bench_inputs *in = malloc(sizeof *in);
+    double *runs = malloc((size_t)repeat * sizeof *runs);
+    int rc = set && in && runs ? build_cases(set, stdlib_dir) : cli_input_error("out of memory");
+    if (rc == CLI_EXIT_OK) {
+        make_inputs(in);
+        for (int i = 0; i < set->count; i++) time_case(&set->cases[i], in, (uint32_t)repeat, runs);
+        struct utsname u;
+        char cpu[256];
+        cpu_model(cpu, sizeof cpu);
+        const char *arch = uname(&u) == 0 ? u.machine : "unknown";
+        if (args->json)
+            print_json(set, args, cpu, arch, (uint32_t)repeat);
+        else
+            print_table(set, args, cpu, arch, (uint32_t)repeat);
+    }
+    free(runs);
+    free(in);
+    free(set);
+    return rc;
+}

@@ -1,0 +1,300 @@
+/*
+ * runtime/src/preview/integrator.c - the path tracer of the preview; see
+ * integrator.h for the estimator.
+ */
+#include "integrator.h"
+
+#include <string.h>
+
+#include "rng.h"
+
+/* Russian roulette: starts once this many scattering events are behind the
+ * path; survival is the throughput luminance clamped to [RR_MIN, RR_MAX], so
+ * that dim paths still survive sometimes (no bias, bounded weight 1 / RR_MIN)
+ * and bright ones can still end (bounded path length). */
+#define RR_START_DEPTH 3
+#define RR_MIN 0.05f
+#define RR_MAX 0.95f
+/* Most cut-out surfaces one ray passes through (two per ball; the bound only
+ * stops a pathological loop). */
+#define MAX_PASSES 16
+/* No hit beyond this distance: the scene is a few units across. */
+#define RAY_TMAX 1e30f
+
+static const float inv_pi = 0.318309886183791f;
+static const float two_pi = 6.28318530717959f;
+
+typedef mtl_rgb rgb;
+
+static rgb rgb_make(float r, float g, float b) { rgb c = {r, g, b}; return c; }
+static rgb rgb_mul(rgb a, rgb b) { return rgb_make(a.r * b.r, a.g * b.g, a.b * b.b); }
+static rgb rgb_scale(rgb a, float s) { return rgb_make(a.r * s, a.g * s, a.b * s); }
+static rgb rgb_add(rgb a, rgb b) { return rgb_make(a.r + b.r, a.g + b.g, a.b + b.b); }
+static rgb rgb_sub(rgb a, rgb b) { return rgb_make(a.r - b.r, a.g - b.g, a.b - b.b); }
+static int rgb_is_black(rgb a) { return !(a.r > 0 || a.g > 0 || a.b > 0); }
+static float rgb_luminance(rgb c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
+/* a / b per channel, 0 where b is not positive. */
+static rgb rgb_ratio(rgb a, rgb b)
+{
+    return rgb_make(b.r > 0 ? a.r / b.r : 0, b.g > 0 ? a.g / b.g : 0, b.b > 0 ? a.b / b.b : 0);
+}
+static int rgb_valid(rgb a)
+{
+    return isfinite(a.r) && isfinite(a.g) && isfinite(a.b) && a.r >= 0 && a.g >= 0 && a.b >= 0;
+}
+
+/* Veach's power heuristic with beta = 2, written as 1 / (1 + (b/a)^2) so that
+ * large pdfs do not overflow when squared. */
+static float power_heuristic(float pdf_a, float pdf_b)
+{
+    if (!(pdf_a > 0)) return 0;
+    if (!(pdf_b > 0)) return 1;
+    float r = pdf_b / pdf_a;
+    return 1.0f / (1.0f + r * r);
+}
+
+/* The material at a hit: the block's BSDF on a ball, the checker Lambert on
+ * the ground. */
+typedef struct surface {
+    const hit *at;
+    int is_ball;
+    rgb albedo; /* ground */
+    mtl_bsdf bsdf; /* ball */
+} surface;
+
+static void surface_setup(surface *s, const hit *h, const mtl_block *block)
+{
+    s->at = h;
+    s->is_ball = h->kind == HIT_BALL;
+    if (!s->is_ball) {
+        s->albedo = scene_ground_albedo(h);
+        return;
+    }
+    mtl_shading_point sp = {h->normal, h->tangent, h->u, h->v, 0};
+    (void)mtl_bsdf_setup(&s->bsdf, block, &sp, NULL);
+}
+
+/* f and pdf of the ground's Lambert: albedo / pi on the upper side only. */
+static void ground_eval(const surface *s, vec3 wo, vec3 wi, mtl_bsdf_eval_result *out)
+{
+    float co = wo.y, ci = wi.y;
+    int upper = co > 0 && ci > 0;
+    out->value = upper ? rgb_scale(s->albedo, inv_pi) : rgb_make(0, 0, 0);
+    out->pdf = upper ? ci * inv_pi : 0;
+}
+
+/* Cosine-weighted hemisphere about +y (Malley's method on a uniform disc). */
+static int ground_sample(const surface *s, vec3 wo, const float u[3], mtl_bsdf_sample_result *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!(wo.y > 0)) return 0;
+    float r = sqrtf(u[0]), phi = two_pi * u[1];
+    float y = sqrtf(fmaxf(0.0f, 1.0f - u[0]));
+    if (!(y > 0)) return 0;
+    out->wi = vec3_make(r * cosf(phi), y, r * sinf(phi));
+    out->value = rgb_scale(s->albedo, inv_pi);
+    out->pdf = y * inv_pi;
+    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_DIFFUSE;
+    out->eta = 1;
+    out->lobe = MTL_LOBE_DIFFUSE;
+    return 1;
+}
+
+static void surface_eval(const surface *s, vec3 wo, vec3 wi, mtl_bsdf_eval_result *out)
+{
+    if (s->is_ball)
+        mtl_bsdf_eval(&s->bsdf, wo, wi, out);
+    else
+        ground_eval(s, wo, wi, out);
+}
+
+static int surface_sample(const surface *s, vec3 wo, pcg32 *rng, mtl_bsdf_sample_result *out)
+{
+    float u[3] = {pcg32_float(rng), pcg32_float(rng), pcg32_float(rng)};
+    return s->is_ball ? mtl_bsdf_sample(&s->bsdf, wo, u, out) : ground_sample(s, wo, u, out);
+}
+
+/* Whether a ray that hit the ball skips it: with probability 1 - presence. */
+static int passes_through(const mtl_block *block, pcg32 *rng)
+{
+    float presence = block->params.presence;
+    return presence < 1.0f && pcg32_float(rng) >= presence;
+}
+
+/* Visibility of the environment from hit `from` along wi: 0 behind the
+ * ground or an opaque ball, times 1 - presence per cut-out surface crossed. */
+static float transmittance(const integrator *it, const mtl_block *block, const hit *from, vec3 wi)
+{
+    ray r = scene_spawn(from, wi);
+    float t = 1.0f;
+    for (int i = 0; i < MAX_PASSES; i++) {
+        hit h = scene_intersect(it->world, &r, RAY_TMAX);
+        if (h.kind == HIT_NONE) return t;
+        if (h.kind == HIT_GROUND) return 0;
+        t *= 1.0f - block->params.presence;
+        if (!(t > 0)) return 0;
+        r = scene_spawn(&h, wi);
+    }
+    return 0;
+}
+
+/* Light sampling at surface s: one environment sample, weighted against the
+ * BSDF's pdf. `lobes` (NULL: not wanted) receives each lobe's share. */
+static rgb direct_light(const integrator *it, const mtl_block *block, const surface *s, vec3 wo,
+                        pcg32 *rng, rgb *lobes)
+{
+    rgb none = {0, 0, 0};
+    float u0 = pcg32_float(rng), u1 = pcg32_float(rng), pdf_light = 0;
+    vec3 wi;
+    rgb le = envmap_sample(it->env, u0, u1, &wi, &pdf_light);
+    if (!(pdf_light > 0) || rgb_is_black(le)) return none;
+    mtl_bsdf_eval_result ev;
+    surface_eval(s, wo, wi, &ev);
+    if (rgb_is_black(ev.value)) return none;
+    float vis = transmittance(it, block, s->at, wi);
+    if (!(vis > 0)) return none;
+    float cos_i = fabsf(vec3_dot(s->at->normal, wi));
+    float scale = cos_i * vis * power_heuristic(pdf_light, ev.pdf) / pdf_light;
+    if (lobes)
+        for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
+            lobes[l] = rgb_add(lobes[l], rgb_scale(rgb_mul(ev.lobe_value[l], le), scale));
+    return rgb_scale(rgb_mul(ev.value, le), scale);
+}
+
+/* Light found by a BSDF-sampled (or camera) ray that left the scene. */
+static rgb escaped(const integrator *it, vec3 dir, int after_delta, float bsdf_pdf)
+{
+    rgb le = envmap_eval(it->env, dir);
+    if (after_delta) return le;
+    return rgb_scale(le, power_heuristic(bsdf_pdf, envmap_pdf(it->env, dir)));
+}
+
+/* The lobe shares of the first scattering event: f_L / f at the sampled
+ * direction, or all of it for the lobe of a delta sample. */
+static void primary_shares(const surface *s, vec3 wo, const mtl_bsdf_sample_result *sm,
+                           rgb share[MTL_LOBE_REAL_COUNT])
+{
+    memset(share, 0, sizeof(rgb) * MTL_LOBE_REAL_COUNT);
+    if (sm->flags & MTL_BSDF_SPECULAR) {
+        if (sm->lobe >= 0 && sm->lobe < MTL_LOBE_REAL_COUNT) share[sm->lobe] = rgb_make(1, 1, 1);
+        return;
+    }
+    mtl_bsdf_eval_result ev;
+    mtl_bsdf_eval(&s->bsdf, wo, sm->wi, &ev);
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) share[l] = rgb_ratio(ev.lobe_value[l], ev.value);
+}
+
+/* Per-path record of what the lobe AOVs need. */
+typedef struct path_aov {
+    rgb *lobes;                     /* NULL: no AOVs; else MTL_LOBE_REAL_COUNT sums */
+    int split;                      /* the first event was on a ball */
+    rgb share[MTL_LOBE_REAL_COUNT]; /* its lobe shares */
+    rgb before;                     /* radiance gathered up to and including its light sample */
+} path_aov;
+
+/* Russian roulette on throughput *beta; returns 0 when the path ends. */
+static int roulette(rgb *beta, pcg32 *rng)
+{
+    float q = fminf(RR_MAX, fmaxf(RR_MIN, rgb_luminance(*beta)));
+    if (pcg32_float(rng) >= q) return 0;
+    *beta = rgb_scale(*beta, 1.0f / q);
+    return 1;
+}
+
+/* Radiance along camera ray r in the cell of `block`. */
+static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *rng, path_aov *aov)
+{
+    rgb sum = {0, 0, 0}, beta = {1, 1, 1};
+    int after_delta = 1, passes = 0;
+    float bsdf_pdf = 0;
+    for (uint32_t depth = 0;;) {
+        hit h = scene_intersect(it->world, &r, RAY_TMAX);
+        if (h.kind == HIT_NONE) {
+            sum = rgb_add(sum, rgb_mul(beta, escaped(it, r.dir, after_delta, bsdf_pdf)));
+            break;
+        }
+        if (h.kind == HIT_BALL && passes < MAX_PASSES && passes_through(block, rng)) {
+            passes++;
+            r = scene_spawn(&h, r.dir);
+            continue;
+        }
+        if (depth >= it->max_depth) break;
+        surface s;
+        surface_setup(&s, &h, block);
+        vec3 wo = vec3_scale(r.dir, -1.0f);
+        int primary = depth == 0 && aov->lobes && s.is_ball;
+        sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
+                                                      primary ? aov->lobes : NULL)));
+        mtl_bsdf_sample_result sm;
+        if (!surface_sample(&s, wo, rng, &sm) || !(sm.pdf > 0)) break;
+        if (primary) {
+            primary_shares(&s, wo, &sm, aov->share);
+            aov->split = 1;
+            aov->before = sum;
+        }
+        beta = rgb_mul(beta, rgb_scale(sm.value, fabsf(vec3_dot(h.normal, sm.wi)) / sm.pdf));
+        after_delta = (sm.flags & MTL_BSDF_SPECULAR) != 0;
+        bsdf_pdf = sm.pdf;
+        depth++;
+        if (rgb_is_black(beta)) break;
+        if (depth >= RR_START_DEPTH && !roulette(&beta, rng)) break;
+        r = scene_spawn(&h, sm.wi);
+    }
+    return sum;
+}
+
+/* Add the split of one path's radiance to the AOV sums. */
+static void add_path_aovs(const path_aov *aov, rgb total, double sums[][3])
+{
+    rgb after = rgb_sub(total, aov->before);
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) {
+        rgb v = aov->lobes[l];
+        if (aov->split) v = rgb_add(v, rgb_mul(aov->share[l], after));
+        sums[l][0] += v.r, sums[l][1] += v.g, sums[l][2] += v.b;
+    }
+}
+
+/* Mean and variance of the mean from the sums of n values and squares. */
+static void finish_moments(const double sum[3], const double sq[3], uint32_t n, pixel_result *out)
+{
+    double m[3], v[3];
+    for (int c = 0; c < 3; c++) {
+        m[c] = sum[c] / n;
+        v[c] = n > 1 ? (sq[c] - sum[c] * m[c]) / ((double)n * (n - 1)) : 0;
+        if (v[c] < 0) v[c] = 0;
+    }
+    out->mean = rgb_make((float)m[0], (float)m[1], (float)m[2]);
+    out->variance = rgb_make((float)v[0], (float)v[1], (float)v[2]);
+}
+
+void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out)
+{
+    memset(out, 0, sizeof *out);
+    uint32_t cx, cy;
+    int cell = scene_cell_of(&it->world->grid, x, y, &cx, &cy);
+    if (cell < 0) return;
+    const mtl_block *block = it->world->blocks[cell];
+    pcg32 rng;
+    pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
+    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, lobe_sums[MTL_LOBE_REAL_COUNT][3];
+    memset(lobe_sums, 0, sizeof lobe_sums);
+    rgb lobes[MTL_LOBE_REAL_COUNT];
+    for (uint32_t s = 0; s < it->spp; s++) {
+        path_aov aov = {it->want_aovs ? lobes : NULL, 0, {{0, 0, 0}}, {0, 0, 0}};
+        if (aov.lobes) memset(lobes, 0, sizeof lobes);
+        float jx = pcg32_float(&rng), jy = pcg32_float(&rng);
+        rgb l = radiance(it, block, scene_camera_ray(it->world, cx, cy, jx, jy), &rng, &aov);
+        if (!rgb_valid(l)) {
+            out->invalid++;
+            continue;
+        }
+        sum[0] += l.r, sum[1] += l.g, sum[2] += l.b;
+        sq[0] += (double)l.r * l.r, sq[1] += (double)l.g * l.g, sq[2] += (double)l.b * l.b;
+        if (aov.lobes) add_path_aovs(&aov, l, lobe_sums);
+    }
+    finish_moments(sum, sq, it->spp, out);
+    for (int l = 0; it->want_aovs && l < MTL_LOBE_REAL_COUNT; l++)
+        out->lobe[l] = rgb_make((float)(lobe_sums[l][0] / it->spp),
+                                (float)(lobe_sums[l][1] / it->spp),
+                                (float)(lobe_sums[l][2] / it->spp));
+}

@@ -1,0 +1,44 @@
+/*
+ * runtime/src/preview/integrator.h - the preview's unidirectional path
+ * tracer: one pixel at a time, from its own random stream.
+ *
+ * Per scattering event: environment light sampling and BSDF sampling,
+ * combined with the power heuristic (Veach 1997, sec. 9.2.4, beta = 2); a
+ * delta (MTL_BSDF_SPECULAR) sample takes no part in MIS and the light it finds
+ * counts in full. Russian roulette after the third event, with survival
+ * probability the throughput's luminance clamped to [RR_MIN, RR_MAX].
+ * Presence (cut-out): a ball hit is skipped with probability 1 - presence
+ * (the ray goes on, the depth does not count it); shadow rays multiply by
+ * 1 - presence instead.
+ */
+#ifndef MTL_PREVIEW_INTEGRATOR_H
+#define MTL_PREVIEW_INTEGRATOR_H
+
+#include <stdint.h>
+
+#include "envmap.h"
+#include "scene.h"
+
+typedef struct integrator {
+    const scene *world;
+    const envmap *env;
+    uint32_t spp;
+    uint32_t max_depth;
+    uint64_t seed;
+    int want_aovs; /* non-zero: fill pixel_result.lobe */
+} integrator;
+
+/* One pixel's estimate. */
+typedef struct pixel_result {
+    mtl_rgb mean;     /* mean radiance of the spp paths */
+    mtl_rgb variance; /* variance of that mean: sample variance / spp (0 when spp is 1) */
+    mtl_rgb lobe[MTL_LOBE_REAL_COUNT]; /* per-lobe AOVs (mtl/preview.h); only with want_aovs */
+    uint32_t invalid; /* paths whose radiance was not finite and >= 0 (counted as 0) */
+} pixel_result;
+
+/* Trace every sample of pixel (x, y) of the image. Pixels in no cell of the
+ * layout are black. Reads only shared immutable data: any number of threads
+ * may call it at once. */
+void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out);
+
+#endif /* MTL_PREVIEW_INTEGRATOR_H */

@@ -1,0 +1,704 @@
+/*
+ * test_lobes_basic.c - properties of the diffuse-like, fuzz, iridescence and
+ * single-scatter lobes (runtime/src/lobes/lobe.h), checked through the lobe
+ * functions themselves:
+ *   - sample consistency: sample's f, pdf and pdf_rev equal eval's for its wi;
+ *   - pdf normalisation: the integral of pdf over the sphere is <= 1;
+ *   - white furnace: Lambert and EON with rho = 1 reflect 1 (+-0.2 %), EON's
+ *     albedo matches its analytic form, back diffuse reflects rho;
+ *   - energy bounds: fuzz <= gain, single scatter <= albedo, iridescence <= 1;
+ *   - iridescence with a film of thickness 0 equals the substrate's Fresnel lobe;
+ *   - reciprocity where the lobe is reciprocal (fuzz: its symmetric part);
+ *   - sigma = 0 EON is Lambert bit for bit;
+ *   - no NaN, Inf or negative value over 10^6 random parameter and direction
+ *     combinations, with NaN / Inf parameters, z = 0 and wo = +-wi.
+ * Albedos come from a midpoint quadrature over (cos theta, phi) that shares no
+ * code with the lobes' sampling (REFERENCES.md sec. 1.2, 1.3).
+ */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "harness.h"
+#include "lobe.h"
+
+/* ------------------------------------------------------------ helpers -- */
+
+#define PI_D 3.14159265358979323846
+
+/* One state for any of the lobes under test. */
+typedef union any_state {
+    diffuse_state diffuse;
+    back_diffuse_state back;
+    subsurface_state sss;
+    single_scatter_state ss;
+    fuzz_state fuzz;
+    iridescence_state irid;
+} any_state;
+
+/* The lobe functions behind one signature (radiance transport throughout). */
+typedef struct lobe_api {
+    const char *name;
+    mtl_lobe lobe;
+    int (*setup)(any_state *s, const mtl_params *p);
+    void (*eval)(const any_state *s, vec3 wo, vec3 wi, lobe_eval *out);
+    int (*sample)(const any_state *s, vec3 wo, const float u[3], lobe_sample *out);
+    float (*pdf)(const any_state *s, vec3 wo, vec3 wi);
+    float (*weight)(const any_state *s, vec3 wo);
+} lobe_api;
+
+#define WRAP(X, field)                                                                   \
+    static int X##_w_setup(any_state *s, const mtl_params *p) { return X##_setup(&s->field, p); } \
+    static void X##_w_eval(const any_state *s, vec3 wo, vec3 wi, lobe_eval *o)          \
+    {                                                                                    \
+        X##_eval(&s->field, wo, wi, MTL_TRANSPORT_RADIANCE, o);                          \
+    }                                                                                    \
+    static int X##_w_sample(const any_state *s, vec3 wo, const float u[3], lobe_sample *o) \
+    {                                                                                    \
+        return X##_sample(&s->field, wo, u, MTL_TRANSPORT_RADIANCE, o);                  \
+    }                                                                                    \
+    static float X##_w_pdf(const any_state *s, vec3 wo, vec3 wi)                         \
+    {                                                                                    \
+        return X##_pdf(&s->field, wo, wi, MTL_TRANSPORT_RADIANCE);                       \
+    }                                                                                    \
+    static float X##_w_weight(const any_state *s, vec3 wo) { return X##_weight(&s->field, wo); }
+
+WRAP(diffuse, diffuse)
+WRAP(back_diffuse, back)
+WRAP(subsurface, sss)
+WRAP(single_scatter, ss)
+WRAP(fuzz, fuzz)
+WRAP(iridescence, irid)
+
+#define API(X, L) {#X, L, X##_w_setup, X##_w_eval, X##_w_sample, X##_w_pdf, X##_w_weight}
+
+static const lobe_api DIFFUSE = API(diffuse, MTL_LOBE_DIFFUSE);
+static const lobe_api BACK = API(back_diffuse, MTL_LOBE_BACK_DIFFUSE);
+static const lobe_api SSS = API(subsurface, MTL_LOBE_SUBSURFACE);
+static const lobe_api SS = API(single_scatter, MTL_LOBE_SINGLE_SCATTER);
+static const lobe_api FUZZ = API(fuzz, MTL_LOBE_FUZZ);
+static const lobe_api IRID = API(iridescence, MTL_LOBE_IRIDESCENCE);
+
+/* xorshift64* in [0, 1). */
+static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
+static float rnd(void)
+{
+    rng_state ^= rng_state >> 12;
+    rng_state ^= rng_state << 25;
+    rng_state ^= rng_state >> 27;
+    uint64_t x = rng_state * 0x2545F4914F6CDD1Dull;
+    return (float)(x >> 40) * (1.0f / 16777216.0f);
+}
+
+static vec3 dir_from_mu(double mu, double phi)
+{
+    double s = sqrt(fmax(0.0, 1 - mu * mu));
+    return v3((float)(s * cos(phi)), (float)(s * sin(phi)), (float)mu);
+}
+
+static vec3 random_dir(void)
+{
+    return dir_from_mu(2.0 * rnd() - 1, 2 * PI_D * rnd());
+}
+
+static int finite_nonneg(float x)
+{
+    return x >= 0 && x <= 3.0e38f;
+}
+
+static int rgb_ok(rgb c)
+{
+    return finite_nonneg(c.r) && finite_nonneg(c.g) && finite_nonneg(c.b);
+}
+
+/* |a - b| <= rel max(|a|, |b|) + 1e-30. */
+static int near_rel(double a, double b, double rel)
+{
+    return fabs(a - b) <= rel * fmax(fabs(a), fabs(b)) + 1e-30;
+}
+
+static int rgb_near_rel(rgb a, rgb b, double rel)
+{
+    return near_rel(a.r, b.r, rel) && near_rel(a.g, b.g, rel) && near_rel(a.b, b.b, rel);
+}
+
+static mtl_params defaults(void)
+{
+    mtl_params p;
+    mtl_params_default(&p);
+    return p;
+}
+
+/* --------------------------------------------------------- quadrature -- */
+
+/* Directional albedo, integral of f(wo, wi) |mu_i| over the hemisphere on
+ * side `side` (+1 upper, -1 lower), and the integral of pdf over the same
+ * hemisphere, by an n x 2n midpoint rule in (mu, phi). */
+typedef struct quad_result {
+    double albedo[3];
+    double pdf_mass;
+} quad_result;
+
+static quad_result quadrature(const lobe_api *api, const any_state *s, vec3 wo, int side, int n)
+{
+    quad_result q = {{0, 0, 0}, 0};
+    double dmu = 1.0 / n, dphi = PI_D / n;
+    for (int i = 0; i < n; i++) {
+        double mu = side * (i + 0.5) * dmu;
+        for (int j = 0; j < 2 * n; j++) {
+            lobe_eval e;
+            api->eval(s, wo, dir_from_mu(mu, (j + 0.5) * dphi), &e);
+            double w = dmu * dphi;
+            q.albedo[0] += e.f.r * fabs(mu) * w;
+            q.albedo[1] += e.f.g * fabs(mu) * w;
+            q.albedo[2] += e.f.b * fabs(mu) * w;
+            q.pdf_mass += e.pdf * w;
+        }
+    }
+    return q;
+}
+
+/* Luminance of the quadrature albedo over both hemispheres, and the pdf mass. */
+static double sphere_albedo(const lobe_api *api, const any_state *s, vec3 wo, int n,
+                            double *pdf_mass, double rgb_out[3])
+{
+    quad_result up = quadrature(api, s, wo, 1, n), down = quadrature(api, s, wo, -1, n);
+    for (int c = 0; c < 3; c++)
+        rgb_out[c] = up.albedo[c] + down.albedo[c];
+    *pdf_mass = up.pdf_mass + down.pdf_mass;
+    return 0.2126 * rgb_out[0] + 0.7152 * rgb_out[1] + 0.0722 * rgb_out[2];
+}
+
+/* The lobe's own estimator of the albedo luminance: mean of f |mu_i| / pdf over
+ * n samples (failed samples count 0); *accept receives the success fraction. */
+static double sampled_albedo(const lobe_api *api, const any_state *s, vec3 wo, int n,
+                             double *accept)
+{
+    double sum = 0;
+    int ok = 0;
+    for (int k = 0; k < n; k++) {
+        float u[3] = {rnd(), rnd(), rnd()};
+        lobe_sample smp;
+        if (!api->sample(s, wo, u, &smp) || !(smp.pdf > 0))
+            continue;
+        ok++;
+        sum += rgb_luminance(smp.f) * fabsf(smp.wi.z) / smp.pdf;
+    }
+    *accept = (double)ok / n;
+    return sum / n;
+}
+
+/* ------------------------------------------------ sample consistency -- */
+
+/* n samples from wo: each returned (f, pdf, pdf_rev) equals eval and pdf at the
+ * returned wi to 1e-4 relative; delta samples are flagged and absent from eval. */
+static void check_sample_consistency(const lobe_api *api, const any_state *s, vec3 wo, int n)
+{
+    int bad = 0, delta_bad = 0;
+    for (int k = 0; k < n; k++) {
+        float u[3] = {rnd(), rnd(), rnd()};
+        lobe_sample smp;
+        if (!api->sample(s, wo, u, &smp))
+            continue;
+        lobe_eval e;
+        api->eval(s, wo, smp.wi, &e);
+        if (smp.flags & MTL_BSDF_SPECULAR) {
+            delta_bad += e.pdf != 0 || e.f.r != 0 || e.f.g != 0 || e.f.b != 0;
+            continue;
+        }
+        float pdf = api->pdf(s, wo, smp.wi);
+        bad += !rgb_near_rel(smp.f, e.f, 1e-4) || !near_rel(smp.pdf, e.pdf, 1e-4) ||
+               !near_rel(smp.pdf_rev, e.pdf_rev, 1e-4) || pdf != e.pdf ||
+               !(smp.pdf > 0) || !(fabsf(v3_length(smp.wi) - 1) < 1e-4f);
+    }
+    CHECK_MSG(bad == 0, "%s: %d of %d samples disagree with eval (wo.z %g)", api->name, bad, n,
+              wo.z);
+    CHECK_MSG(delta_bad == 0, "%s: delta samples visible to eval", api->name);
+}
+
+/* ----------------------------------------------------- parameter sets -- */
+
+static mtl_params diffuse_params(float rho, float sigma)
+{
+    mtl_params p = defaults();
+    p.diffuseGain = 1;
+    p.diffuseColor = (mtl_rgb){rho, rho, rho};
+    p.diffuseRoughness = sigma;
+    return p;
+}
+
+static mtl_params fuzz_params(float cone)
+{
+    mtl_params p = defaults();
+    p.fuzzGain = 1;
+    p.fuzzColor = (mtl_rgb){1, 1, 1};
+    p.fuzzConeAngle = cone;
+    return p;
+}
+
+static mtl_params ss_params(float g, float eta)
+{
+    mtl_params p = defaults();
+    p.singlescatterGain = 1;
+    p.singlescatterColor = (mtl_rgb){1, 1, 1};
+    p.singlescatterDirectionality = g;
+    p.singlescatterIor = eta;
+    return p;
+}
+
+static mtl_params irid_params(int mode, float rough, float d_nm, float film, float substrate)
+{
+    mtl_params p = defaults();
+    p.iridescenceMode = mode;
+    p.iridescenceFaceGain = p.iridescenceEdgeGain = 1;
+    p.iridescenceRoughness = rough;
+    p.iridescenceThickness = d_nm;
+    p.iridescenceFilmIor = film;
+    p.iridescenceSubstrateIor = substrate;
+    p.iridescencePrimaryColor = (mtl_rgb){1, 0.8f, 0.2f};
+    p.iridescenceSecondaryColor = (mtl_rgb){0.1f, 0.5f, 1};
+    p.iridescenceScale = 2.5f;
+    return p;
+}
+
+static const float TEST_MUS[] = {1.0f, 0.5f, 0.05f, 1e-4f};
+#define N_MUS ((int)(sizeof TEST_MUS / sizeof TEST_MUS[0]))
+
+/* ------------------------------------------------------------ diffuse -- */
+
+/* EON's directional albedo, written out independently of diffuse.c (Portsmouth
+ * et al. 2024; MaterialX mx_oren_nayar_compensated_diffuse_dir_albedo):
+ * E = mix(rho_ms, rho, E_FON), E_FON = A + (sigma A / pi) G(mu). */
+static double eon_albedo_reference(double rho, double sigma, double mu)
+{
+    double A = 1 / (1 + (0.5 - 2 / (3 * PI_D)) * sigma);
+    double avg = A * (1 + (2.0 / 3 - 28 / (15 * PI_D)) * sigma);
+    double S = sqrt(1 - mu * mu), th = acos(mu);
+    double G = S * (th - S * mu) + (2.0 / 3) * (mu > 0 ? (S / mu) * (1 - S * S * S) - S : -1);
+    double e = A + sigma * A / PI_D * G;
+    double ms = rho * rho * avg / (1 - rho * (1 - avg));
+    return ms + (rho - ms) * e;
+}
+
+static void test_diffuse_furnace(void)
+{
+    static const float sigmas[] = {0, 0.3f, 0.7f, 1};
+    double worst = 0;
+    for (int a = 0; a < 4; a++)
+        for (int m = 0; m < N_MUS; m++) {
+            any_state s;
+            mtl_params p = diffuse_params(1, sigmas[a]);
+            CHECK(DIFFUSE.setup(&s, &p) != 0);
+            vec3 wo = dir_from_mu(TEST_MUS[m], 0.3);
+            quad_result q = quadrature(&DIFFUSE, &s, wo, 1, 256);
+            CHECK_MSG(fabs(q.albedo[1] - 1) < 2e-3, "EON furnace sigma %g mu %g: %.6f",
+                      sigmas[a], TEST_MUS[m], q.albedo[1]);
+            CHECK_MSG(q.pdf_mass <= 1 + 1e-3, "diffuse pdf mass %.6f", q.pdf_mass);
+            worst = fmax(worst, fabs(q.albedo[1] - 1));
+            CHECK_NEAR(DIFFUSE.weight(&s, wo), 1, 1e-4);
+        }
+    printf("diffuse: white furnace |E - 1| <= %.2e (Lambert and EON)\n", worst);
+    /* Coloured EON against its analytic albedo, and the weight against it. */
+    for (int m = 0; m < 3; m++) {
+        any_state s;
+        mtl_params p = diffuse_params(0.5f, 0.8f);
+        DIFFUSE.setup(&s, &p);
+        vec3 wo = dir_from_mu(TEST_MUS[m], 1.0);
+        quad_result q = quadrature(&DIFFUSE, &s, wo, 1, 256);
+        double ref = eon_albedo_reference(0.5, 0.8, TEST_MUS[m]);
+        CHECK_MSG(fabs(q.albedo[0] - ref) < 2e-3 * ref, "EON albedo %.6f vs analytic %.6f",
+                  q.albedo[0], ref);
+        CHECK_NEAR(DIFFUSE.weight(&s, wo), ref, 1e-4);
+    }
+}
+
+/* sigma = 0 is Lambert bit for bit; sigma -> 0 tends to it continuously. */
+static void test_diffuse_lambert_limit(void)
+{
+    any_state s, t, l;
+    mtl_params p = diffuse_params(0.7f, 0);
+    p.diffuseColor = (mtl_rgb){0.7f, 0.3f, 0.05f};
+    DIFFUSE.setup(&s, &p);
+    p.diffuseRoughness = 1e-6f;
+    DIFFUSE.setup(&t, &p);
+    mtl_params q = defaults();
+    q.subsurfaceGain = 1;
+    q.subsurfaceColor = p.diffuseColor;
+    SSS.setup(&l, &q);
+    rgb lambert = rgb_scale(rgb_make(0.7f, 0.3f, 0.05f), MTL_INV_PI);
+    int exact = 1, close = 1;
+    for (int k = 0; k < 10000; k++) {
+        vec3 wo = random_dir(), wi = random_dir();
+        wo.z = fabsf(wo.z) + 1e-3f;
+        wi.z = fabsf(wi.z) + 1e-3f;
+        wo = v3_normalize(wo);
+        wi = v3_normalize(wi);
+        lobe_eval a, b, c;
+        DIFFUSE.eval(&s, wo, wi, &a);
+        DIFFUSE.eval(&t, wo, wi, &b);
+        SSS.eval(&l, wo, wi, &c);
+        exact &= memcmp(&a.f, &lambert, sizeof lambert) == 0 && memcmp(&c.f, &lambert,
+                                                                       sizeof lambert) == 0;
+        close &= rgb_near_rel(a.f, b.f, 1e-4);
+    }
+    CHECK_MSG(exact, "sigma = 0 diffuse (and subsurface) differ from rho / pi");
+    CHECK_MSG(close, "sigma = 1e-6 is not continuous with Lambert");
+}
+
+static void test_back_diffuse(void)
+{
+    any_state s;
+    mtl_params p = defaults();
+    p.diffuseBackGain = 0.8f;
+    p.diffuseBackColor = (mtl_rgb){0.9f, 0.5f, 0.25f};
+    CHECK(BACK.setup(&s, &p) == (MTL_BSDF_TRANSMISSION | MTL_BSDF_DIFFUSE));
+    for (int m = 0; m < N_MUS; m++)
+        for (int side = -1; side <= 1; side += 2) {
+            vec3 wo = dir_from_mu(side * TEST_MUS[m], 2.0);
+            quad_result through = quadrature(&BACK, &s, wo, -side, 128);
+            quad_result same = quadrature(&BACK, &s, wo, side, 64);
+            CHECK_NEAR(through.albedo[0], 0.72, 1e-4);
+            CHECK_NEAR(through.albedo[2], 0.2, 1e-4);
+            CHECK_NEAR(through.pdf_mass, 1, 1e-3);
+            CHECK(same.albedo[0] == 0 && same.pdf_mass == 0);
+            check_sample_consistency(&BACK, &s, wo, 2000);
+        }
+    printf("back diffuse: albedo = rho (0.72, 0.4, 0.2) on the far side, 0 on the near side\n");
+}
+
+/* --------------------------------------------------------------- fuzz -- */
+
+/* Fuzz albedo <= gain (in fact <= gain / 2), the pdf mass equals the fraction
+ * of samples that land above the surface, and the sampled albedo estimate
+ * agrees with the quadrature (the two estimators of sec. 1.2). */
+static void test_fuzz(void)
+{
+    static const float cones[] = {1, 8, 30, 89};
+    printf("fuzz albedo (gain 1) by cone angle / mu_o:");
+    for (int c = 0; c < 4; c++)
+        for (int m = 0; m < N_MUS; m++) {
+            any_state s;
+            mtl_params p = fuzz_params(cones[c]);
+            CHECK(FUZZ.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
+            vec3 wo = dir_from_mu(TEST_MUS[m], 0.7);
+            double mass, col[3];
+            double e = sphere_albedo(&FUZZ, &s, wo, 1024, &mass, col);
+            double accept, est = sampled_albedo(&FUZZ, &s, wo, 40000, &accept);
+            printf("%s %g/%g: %.4f", m == 0 ? "\n " : ",", cones[c], TEST_MUS[m], e);
+            CHECK_MSG(e <= 0.5 + 1e-3, "fuzz albedo %.5f > gain / 2", e);
+            CHECK_MSG(mass <= 1 + 1e-3, "fuzz pdf mass %.5f", mass);
+            CHECK_MSG(fabs(mass - accept) < 0.01 + 1e-3 * cones[c],
+                      "fuzz cone %g mu %g: pdf mass %.4f, accepted %.4f", cones[c],
+                      TEST_MUS[m], mass, accept);
+            CHECK_MSG(fabs(est - e) < 0.03 * e + 2e-3, "fuzz cone %g mu %g: %.5f vs %.5f",
+                      cones[c], TEST_MUS[m], est, e);
+            check_sample_consistency(&FUZZ, &s, wo, 2000);
+        }
+    printf("\n");
+}
+
+/* ------------------------------------------------------ single scatter -- */
+
+static void test_single_scatter(void)
+{
+    static const float gs[] = {0, -0.9f, 0.9f, 0.99f};
+    static const float etas[] = {1.3f, 1.0001f, 2.4f, 1 / 1.5f};
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++)
+            for (int m = 0; m < N_MUS; m++) {
+                any_state s;
+                mtl_params p = ss_params(gs[a], etas[b]);
+                CHECK(SS.setup(&s, &p) != 0);
+                vec3 wo = dir_from_mu(TEST_MUS[m], -0.4);
+                quad_result q = quadrature(&SS, &s, wo, 1, 256);
+                CHECK_MSG(q.albedo[1] <= 1 + 1e-3, "single scatter g %g eta %g mu %g: %.5f",
+                          gs[a], etas[b], TEST_MUS[m], q.albedo[1]);
+                if (a == 0 && b == 0)
+                    printf("single scatter albedo (albedo 1, g 0, eta 1.3), mu_o %g: %.5f\n",
+                           TEST_MUS[m], q.albedo[1]);
+                check_sample_consistency(&SS, &s, wo, 1000);
+            }
+}
+
+/* -------------------------------------------------------- iridescence -- */
+
+/* The substrate-only lobe, from the microfacet and Fresnel functions. */
+static float substrate_lobe(const microfacet *mf, float eta, vec3 wo, vec3 wi)
+{
+    vec3 h = v3_normalize(v3_add(wo, wi));
+    return fresnel_dielectric(v3_dot(wo, h), eta) * microfacet_D(mf, h) *
+           microfacet_G2(mf, wo, wi) / (4 * wo.z * wi.z);
+}
+
+/* A film thinner than 1 nm is the substrate's Fresnel lobe; at 1.5 nm it is
+ * still within 1 % of it (the film fades in continuously). */
+static void test_iridescence_thin_film_limit(void)
+{
+    int bad = 0, far = 0;
+    for (int k = 0; k < 20000; k++) {
+        float d = (k & 1) ? 0.5f : 0, sub = 1.2f + 1.3f * rnd();
+        any_state s, t;
+        mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.5f, d, 1.8f, sub);
+        IRID.setup(&s, &p);
+        p.iridescenceThickness = 1.5f;
+        IRID.setup(&t, &p);
+        vec3 wo = random_dir(), wi = random_dir();
+        wo.z = fabsf(wo.z);
+        wi.z = fabsf(wi.z);
+        lobe_eval e, e2;
+        IRID.eval(&s, wo, wi, &e);
+        IRID.eval(&t, wo, wi, &e2);
+        if (!(wo.z > 1e-6f && wi.z > 1e-6f))
+            continue;
+        float ref = substrate_lobe(&s.irid.mf, sub, wo, wi);
+        bad += !near_rel(e.f.r, ref, 1e-5) || !near_rel(e.f.g, ref, 1e-5) ||
+               !near_rel(e.f.b, ref, 1e-5);
+        far += !rgb_near_rel(e.f, e2.f, 1e-2);
+    }
+    CHECK_MSG(bad == 0, "iridescence d < 1 nm differs from the substrate lobe in %d cases", bad);
+    CHECK_MSG(far == 0, "iridescence d = 1.5 nm is far from d = 0 in %d cases", far);
+}
+
+/* Energy <= 1 per channel for physical films and the artistic ramp, by
+ * quadrature (rough) and by the lobe's own estimator (all roughnesses). */
+static void test_iridescence_energy(void)
+{
+    static const float ds[] = {0, 100, 250, 500, 800, 3000};
+    static const float films[] = {1.33f, 2.0f, 1.1f};
+    static const float subs[] = {1.5f, 1.2f, 3.0f};
+    double worst = 0;
+    for (int a = 0; a < 6; a++)
+        for (int b = 0; b < 3; b++)
+            for (int m = 0; m < 3; m++) {
+                any_state s;
+                mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.6f, ds[a], films[b],
+                                           subs[b]);
+                CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
+                vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
+                quad_result q = quadrature(&IRID, &s, wo, 1, 384);
+                for (int c = 0; c < 3; c++) {
+                    CHECK_MSG(q.albedo[c] <= 1 + 2e-3, "iridescence d %g mu %g: %.5f", ds[a],
+                              TEST_MUS[m], q.albedo[c]);
+                    worst = fmax(worst, q.albedo[c]);
+                }
+                CHECK(q.pdf_mass <= 1 + 2e-3);
+                check_sample_consistency(&IRID, &s, wo, 1000);
+            }
+    printf("iridescence (physical, roughness 0.6): largest channel albedo %.4f\n", worst);
+    static const float roughs[] = {0.05f, 0.2f, 1.0f};
+    for (int r = 0; r < 3; r++)
+        for (int mode = 0; mode < 2; mode++)
+            for (int m = 0; m < N_MUS; m++) {
+                any_state s;
+                mtl_params p = irid_params(mode, roughs[r], 450, 1.33f, 1.5f);
+                IRID.setup(&s, &p);
+                vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
+                double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
+                CHECK_MSG(est <= 1.02, "iridescence r %g mode %d mu %g: %.4f", roughs[r], mode,
+                          TEST_MUS[m], est);
+                check_sample_consistency(&IRID, &s, wo, 1000);
+            }
+}
+
+/* Roughness 0 is a delta lobe: sample gives the mirror direction with f |cos| / pdf = F,
+ * eval and pdf give 0. */
+static void test_iridescence_delta(void)
+{
+    any_state s;
+    mtl_params p = irid_params(MTL_IRIDESCENCE_ARTISTIC, 0, 500, 1.33f, 1.5f);
+    CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_SPECULAR));
+    vec3 wo = dir_from_mu(0.5, 1.0);
+    float u[3] = {0.3f, 0.6f, 0.1f};
+    lobe_sample smp;
+    CHECK(IRID.sample(&s, wo, u, &smp) == 1);
+    CHECK(smp.flags == (MTL_BSDF_REFLECTION | MTL_BSDF_SPECULAR) && smp.pdf == 1);
+    CHECK_NEAR(smp.wi.x, -wo.x, 1e-7);
+    CHECK_NEAR(smp.wi.z, wo.z, 1e-7);
+    CHECK(rgb_ok(smp.f) && smp.f.r * smp.wi.z <= 1 + 1e-6f);
+    lobe_eval e;
+    IRID.eval(&s, wo, smp.wi, &e);
+    CHECK(e.f.r == 0 && e.pdf == 0 && IRID.pdf(&s, wo, smp.wi) == 0);
+    check_sample_consistency(&IRID, &s, wo, 100);
+}
+
+/* ---------------------------------------------- consistency, reciprocity -- */
+
+/* Sample consistency and pdf mass <= 1 for the cosine-sampled lobes. */
+static void test_cosine_lobes(void)
+{
+    mtl_params ps[5];
+    const lobe_api *apis[5] = {&DIFFUSE, &DIFFUSE, &DIFFUSE, &SSS, &SS};
+    ps[0] = diffuse_params(0.6f, 0);
+    ps[1] = diffuse_params(0.6f, 0.5f);
+    ps[2] = diffuse_params(1, 1);
+    ps[3] = defaults();
+    ps[3].subsurfaceGain = 0.5f;
+    ps[4] = ss_params(0.5f, 1.5f);
+    for (int k = 0; k < 5; k++)
+        for (int m = 0; m < N_MUS; m++) {
+            any_state s;
+            CHECK(apis[k]->setup(&s, &ps[k]) != 0);
+            vec3 wo = dir_from_mu(TEST_MUS[m], 2.5);
+            check_sample_consistency(apis[k], &s, wo, 4000);
+            double mass, col[3];
+            sphere_albedo(apis[k], &s, wo, 128, &mass, col);
+            CHECK_MSG(fabs(mass - 1) < 1e-3, "%s pdf mass %.5f", apis[k]->name, mass);
+            CHECK(apis[k]->sample(&s, v3(0.6f, 0.8f, 0), (float[3]){0.5f, 0.5f, 0}, &(lobe_sample){0}) == 0);
+        }
+}
+
+/* f(wo, wi) == f(wi, wo) and pdf_rev(wo, wi) == pdf(wi, wo), to 1e-4. For the fuzz
+ * lobe only its symmetric part f / cos_theta_fibre(wi) is reciprocal (sec. 9). */
+static void check_reciprocity(const lobe_api *api, const mtl_params *p, int is_fuzz)
+{
+    any_state s;
+    api->setup(&s, p);
+    int bad = 0;
+    for (int k = 0; k < 20000; k++) {
+        vec3 wo = random_dir(), wi = random_dir();
+        if (api == &BACK)
+            wi.z = -fabsf(wi.z), wo.z = fabsf(wo.z);
+        else
+            wi.z = fabsf(wi.z), wo.z = fabsf(wo.z);
+        if (fabsf(wo.z) < 1e-3f || fabsf(wi.z) < 1e-3f)
+            continue;
+        lobe_eval a, b;
+        api->eval(&s, wo, wi, &a);
+        api->eval(&s, wi, wo, &b);
+        rgb fa = a.f, fb = b.f;
+        if (is_fuzz) {
+            fa = rgb_scale(fa, 1 / sqrtf(wi.x * wi.x + wi.y * wi.y));
+            fb = rgb_scale(fb, 1 / sqrtf(wo.x * wo.x + wo.y * wo.y));
+        }
+        bad += !rgb_near_rel(fa, fb, 1e-4) || !near_rel(a.pdf_rev, b.pdf, 1e-4);
+    }
+    CHECK_MSG(bad == 0, "%s: %d reciprocity failures", api->name, bad);
+}
+
+static void test_reciprocity(void)
+{
+    mtl_params p = diffuse_params(0.8f, 0.6f);
+    p.diffuseColor = (mtl_rgb){0.9f, 0.4f, 0.1f};
+    check_reciprocity(&DIFFUSE, &p, 0);
+    p = diffuse_params(1, 1);
+    check_reciprocity(&DIFFUSE, &p, 0);
+    p = defaults();
+    p.diffuseBackGain = 1;
+    check_reciprocity(&BACK, &p, 0);
+    p = defaults();
+    p.subsurfaceGain = 1;
+    check_reciprocity(&SSS, &p, 0);
+    p = ss_params(0.6f, 1.5f);
+    check_reciprocity(&SS, &p, 0);
+    p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.4f, 600, 1.6f, 1.4f);
+    check_reciprocity(&IRID, &p, 0);
+    p = irid_params(MTL_IRIDESCENCE_ARTISTIC, 0.4f, 600, 1.6f, 1.4f);
+    check_reciprocity(&IRID, &p, 0);
+    p = fuzz_params(20);
+    check_reciprocity(&FUZZ, &p, 1);
+}
+
+/* ------------------------------------------------------------ NaN fuzz -- */
+
+static float special_float(void)
+{
+    static const float v[] = {NAN, INFINITY, -INFINITY, -1, 0, -0.0f, 1e-4f, 1, 1.0001f,
+                              1.33f, 2.4f, 1 / 1.5f, 5, 89, 3000, 1e30f, -1e30f, 1e-38f,
+                              0.99f, -0.99f, 1e-3f, 0.0316f};
+    return v[(int)(rnd() * (sizeof v / sizeof v[0]))];
+}
+
+/* Every parameter of `lobe` set to a random value in its documented range, or to
+ * a special value (NaN, +-Inf, bounds, out-of-range); enums to any small integer. */
+static void randomize_params(mtl_params *p, mtl_lobe lobe)
+{
+    for (int id = 0; id < MTL_PARAM_COUNT; id++) {
+        const mtl_param_info *info = mtl_param_get((mtl_param_id)id);
+        if (info->lobe != lobe)
+            continue;
+        for (uint32_t k = 0; k < info->slots; k++) {
+            unsigned char *slot = (unsigned char *)p + 4 * (info->slot + k);
+            if (info->type == MTL_TYPE_ENUM) {
+                int32_t e = (int32_t)(rnd() * 7) - 2;
+                memcpy(slot, &e, 4);
+                continue;
+            }
+            float x = rnd() < 0.5f ? info->lo + (info->hi - info->lo) * rnd() : special_float();
+            memcpy(slot, &x, 4);
+        }
+    }
+}
+
+/* A direction for the fuzzer: random, +-z, in the surface, equal, opposite or
+ * mirrored to `other`, or grazing. */
+static vec3 fuzz_dir(vec3 other)
+{
+    switch ((int)(rnd() * 8)) {
+    case 0: return v3(0, 0, 1);
+    case 1: return v3(0, 0, -1);
+    case 2: return dir_from_mu(0, 2 * PI_D * rnd());
+    case 3: return other;
+    case 4: return v3_neg(other);
+    case 5: return v3(-other.x, -other.y, other.z);
+    case 6: return dir_from_mu((rnd() < 0.5f ? 1 : -1) * 1e-7 * pow(1e3, rnd()), 2 * PI_D * rnd());
+    default: return random_dir();
+    }
+}
+
+static int sample_ok(int ret, const lobe_sample *smp)
+{
+    if (!ret)
+        return smp->pdf == 0 && smp->f.r == 0 && smp->f.g == 0 && smp->f.b == 0;
+    return rgb_ok(smp->f) && finite_nonneg(smp->pdf) && finite_nonneg(smp->pdf_rev) &&
+           fabsf(v3_length(smp->wi) - 1) < 1e-3f;
+}
+
+/* One random configuration through setup, eval, sample, pdf and weight; 1 if every
+ * output is finite and >= 0. */
+static int fuzz_once(const lobe_api *api)
+{
+    mtl_params p = defaults();
+    randomize_params(&p, api->lobe);
+    any_state s;
+    api->setup(&s, &p);
+    vec3 wo = fuzz_dir(random_dir());
+    vec3 wi = fuzz_dir(wo);
+    float u[3] = {rnd(), rnd(), rnd()};
+    if (rnd() < 0.1f)
+        u[(int)(rnd() * 3)] = rnd() < 0.5f ? 0 : 0.99999994f;
+    lobe_eval e;
+    lobe_sample smp;
+    api->eval(&s, wo, wi, &e);
+    int ret = api->sample(&s, wo, u, &smp);
+    float pdf = api->pdf(&s, wo, wi), w = api->weight(&s, wo);
+    return rgb_ok(e.f) && finite_nonneg(e.pdf) && finite_nonneg(e.pdf_rev) &&
+           sample_ok(ret, &smp) && finite_nonneg(pdf) && finite_nonneg(w);
+}
+
+static void test_nan_fuzz(void)
+{
+    const lobe_api *apis[6] = {&DIFFUSE, &BACK, &SSS, &SS, &FUZZ, &IRID};
+    int bad[6] = {0};
+    for (int k = 0; k < 1000000; k++)
+        bad[k % 6] += !fuzz_once(apis[k % 6]);
+    for (int l = 0; l < 6; l++)
+        CHECK_MSG(bad[l] == 0, "%s: %d NaN/Inf/negative outputs in the fuzz", apis[l]->name,
+                  bad[l]);
+}
+
+int main(void)
+{
+    test_diffuse_furnace();
+    test_diffuse_lambert_limit();
+    test_back_diffuse();
+    test_cosine_lobes();
+    test_fuzz();
+    test_single_scatter();
+    test_iridescence_thin_film_limit();
+    test_iridescence_energy();
+    test_iridescence_delta();
+    test_reciprocity();
+    test_nan_fuzz();
+    return test_summary("test_lobes_basic");
+}

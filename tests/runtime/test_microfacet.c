@@ -1,0 +1,311 @@
+/*
+ * test_microfacet.c - the microfacet core (runtime/src/lobes/microfacet.c):
+ * normalisation of D and of the visible-normal density by an independent
+ * slope-space quadrature, golden Beckmann and GGX values (Mitsuba 0.6 data,
+ * as pinned by mitsuba3 src/render/tests/test_microfacet.py), the
+ * roughness/anisotropy map, the visible-normal samplers against the density
+ * they claim (moments of m by Monte Carlo vs quadrature), and degenerate
+ * inputs.
+ */
+#include <float.h>
+#include <stdint.h>
+
+#include "harness.h"
+#include "lobe.h"
+
+#define PI_D 3.14159265358979323846
+
+/* ------------------------------------------------------------ helpers -- */
+
+static uint64_t rng_state = 0x853c49e6748fea9bull;
+
+/* xorshift64* in [0, 1) */
+static double rnd(void)
+{
+    rng_state ^= rng_state >> 12;
+    rng_state ^= rng_state << 25;
+    rng_state ^= rng_state >> 27;
+    return (double)((rng_state * 2685821657736338717ull) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static float rndf(void)
+{
+    float u = (float)rnd();
+    return u < 1.0f ? u : 0.99999994f;
+}
+
+static vec3 dir_at(double mu, double phi)
+{
+    double s = sqrt(fmax(0.0, 1 - mu * mu));
+    return v3((float)(s * cos(phi)), (float)(s * sin(phi)), (float)mu);
+}
+
+static microfacet make_mf(int ndf, double alpha, double anisotropy)
+{
+    int delta = 0;
+    return microfacet_make(ndf, (float)sqrt(alpha), (float)anisotropy, &delta);
+}
+
+/* A function of the microfacet normal, integrated by quad_normals. */
+typedef double (*normal_fn)(const microfacet *d, vec3 wo, vec3 m, int k);
+
+/*
+ * The integral of g(m) over the upper hemisphere of normals, by the midpoint
+ * rule in stretched slope space: slopes (x, y) = (ax rho cos phi,
+ * ay rho sin phi), rho = tan(beta), so that dw = cos^3(theta_m) dx dy and
+ * dx dy = ax ay rho drho dphi. Independent of the library's code paths.
+ */
+static double quad_normals(const microfacet *d, vec3 wo, normal_fn g, int k, int nb, int np)
+{
+    double sum = 0, db = 0.5 * PI_D / nb, dp = 2 * PI_D / np;
+    for (int i = 0; i < nb; i++) {
+        double beta = (i + 0.5) * db, rho = tan(beta);
+        double jr = rho / (cos(beta) * cos(beta));
+        for (int j = 0; j < np; j++) {
+            double phi = (j + 0.5) * dp;
+            double sx = d->alpha_x * rho * cos(phi), sy = d->alpha_y * rho * sin(phi);
+            double n = sqrt(1 + sx * sx + sy * sy);
+            vec3 m = v3((float)(-sx / n), (float)(-sy / n), (float)(1 / n));
+            sum += g(d, wo, m, k) * d->alpha_x * d->alpha_y * jr / (n * n * n);
+        }
+    }
+    return sum * db * dp;
+}
+
+static double projected_D(const microfacet *d, vec3 wo, vec3 m, int k)
+{
+    return microfacet_D(d, m) * m.z;
+}
+
+/* The k-th test moment of m: 1, mx, my, mz, mx^2, my^2, mx my. */
+static double moment(vec3 m, int k)
+{
+    switch (k) {
+    case 0: return 1;
+    case 1: return m.x;
+    case 2: return m.y;
+    case 3: return m.z;
+    case 4: return (double)m.x * m.x;
+    case 5: return (double)m.y * m.y;
+    default: return (double)m.x * m.y;
+    }
+}
+#define MOMENTS 7
+
+static double visible_moment(const microfacet *d, vec3 wo, vec3 m, int k)
+{
+    return microfacet_pdf_visible(d, wo, m) * moment(m, k);
+}
+
+static const char *ndf_name(int ndf) { return ndf == MTL_NDF_GGX ? "GGX" : "Beckmann"; }
+
+/* -------------------------------------------------------------- tests -- */
+
+/* Widths tested, and anisotropy values (through microfacet_make). */
+static const double alphas[] = {0.05, 0.3, 1.0};
+static const double anisos[] = {0.0, 0.9, -0.5};
+
+/* The integral of D(m) m.z over the hemisphere is 1 (REFERENCES.md sec. 2.4). */
+static void test_D_normalisation(void)
+{
+    for (int ndf = 0; ndf <= 1; ndf++)
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                microfacet d = make_mf(ndf, alphas[a], anisos[b]);
+                double v = quad_normals(&d, v3(0, 0, 1), projected_D, 0, 400, 200);
+                CHECK_MSG(fabs(v - 1) < 1e-4, "%s alpha %g aniso %g: int D cos = %.6f",
+                          ndf_name(ndf), alphas[a], anisos[b], v);
+            }
+}
+
+/* The integral of D_wo(m) is 1 for mu in {1, 0.5, 0.1, 0.01}: a test of Lambda. */
+static void test_visible_normalisation(void)
+{
+    static const double mus[] = {1.0, 0.5, 0.1, 0.01};
+    for (int ndf = 0; ndf <= 1; ndf++)
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++)
+                for (int i = 0; i < 4; i++) {
+                    microfacet d = make_mf(ndf, alphas[a], anisos[b]);
+                    vec3 wo = dir_at(mus[i], 0.7);
+                    double v = quad_normals(&d, wo, visible_moment, 0, 400, 400);
+                    CHECK_MSG(fabs(v - 1) < 1e-4,
+                              "%s alpha %g aniso %g mu %g: int D_wo = %.6f", ndf_name(ndf),
+                              alphas[a], anisos[b], mus[i], v);
+                }
+}
+
+static double rel(double a, double b) { return fabs(a - b) / fmax(fabs(b), 1e-30); }
+
+/* Beckmann D and Smith G1 against Mitsuba 0.6 data. */
+static void test_golden_beckmann(void)
+{
+    microfacet iso = {MTL_NDF_BECKMANN, 0.1f, 0.1f};
+    microfacet aniso = {MTL_NDF_BECKMANN, 0.1f, 0.3f};
+    CHECK(rel(microfacet_D(&iso, v3(0, 0, 1)), 31.8309879) < 1e-5);
+    CHECK(rel(microfacet_D(&iso, dir_at(cos(0.1), 0)), 11.86709118) < 1e-5);
+    CHECK(rel(microfacet_D(&iso, dir_at(cos(0.1), 2.0)), 11.86709118) < 1e-5);
+    CHECK(rel(microfacet_D(&iso, dir_at(cos(PI_D / 19), PI_D / 2)), 2.07673073) < 1e-5);
+    CHECK(rel(microfacet_D(&aniso, dir_at(cos(0.1), 0)), 3.95569706) < 1e-5);
+    CHECK(rel(microfacet_D(&aniso, dir_at(cos(PI_D / 19), PI_D / 2)), 8.22650051) < 1e-5);
+    CHECK(rel(microfacet_D(&aniso, dir_at(cos(2 * PI_D / 19), PI_D / 2)), 3.57923722) < 1e-5);
+    /* G1 at theta = 0.98 pi/2, alpha = 0.1. Mitsuba's 0.67333597 comes from
+     * Walter's rational fit (< 0.35 % error); ours is the exact erf form, whose
+     * value by the formula in double is pinned below. */
+    vec3 w = dir_at(cos(0.98 * PI_D / 2), 1.0);
+    double a = 1 / (0.1 * tan(0.98 * PI_D / 2));
+    double exact = 1 / (1 + 0.5 * (erf(a) - 1) + exp(-a * a) / (2 * a * sqrt(PI_D)));
+    CHECK(rel(microfacet_G1(&iso, w), 0.67333597) < 0.0035);
+    CHECK(rel(microfacet_G1(&iso, w), exact) < 1e-5);
+    /* anisotropic: phi = 0 sees alpha_x = 0.1 */
+    CHECK(rel(microfacet_G1(&aniso, dir_at(cos(0.98 * PI_D / 2), 0)), exact) < 1e-5);
+}
+
+/* GGX G1 against Mitsuba 0.6 data and the closed form in mu. */
+static void test_golden_ggx(void)
+{
+    microfacet iso = {MTL_NDF_GGX, 0.1f, 0.1f};
+    microfacet aniso = {MTL_NDF_GGX, 0.1f, 0.3f};
+    vec3 w = dir_at(cos(0.98 * PI_D / 2), 0);
+    CHECK(rel(microfacet_G1(&iso, w), 0.46130955) < 1e-5);
+    CHECK(rel(microfacet_G1(&aniso, w), 0.46130955) < 1e-5);
+    CHECK(rel(microfacet_D(&iso, v3(0, 0, 1)), 1 / (PI_D * 0.01)) < 1e-5);
+    for (int i = 1; i <= 20; i++) {
+        double mu = i / 20.0, al = 0.37;
+        microfacet d = {MTL_NDF_GGX, (float)al, (float)al};
+        double g1 = 2 * mu / (mu + sqrt(al * al + (1 - al * al) * mu * mu));
+        CHECK(rel(microfacet_G1(&d, dir_at(mu, 0.3 * i)), g1) < 1e-5);
+        vec3 wi = dir_at(1 - mu / 2, 1.1 * i);
+        double g2 = 1 / (1 / g1 - 1 + 1 / microfacet_G1(&d, wi));
+        CHECK(rel(microfacet_G2(&d, dir_at(mu, 0.3 * i), wi), g2) < 1e-5);
+    }
+}
+
+/* alpha = r^2, the anisotropy map, the delta switch and the clamps. */
+static void test_make(void)
+{
+    int delta = -1;
+    microfacet d = microfacet_make(MTL_NDF_GGX, 0.5f, 0, &delta);
+    CHECK(d.ndf == MTL_NDF_GGX && delta == 0);
+    CHECK_NEAR(d.alpha_x, 0.25, 1e-7);
+    CHECK_NEAR(d.alpha_y, 0.25, 1e-7);
+    d = microfacet_make(MTL_NDF_BECKMANN, 0.5f, 0.9f, &delta);
+    double aspect = sqrt(1 - 0.9 * 0.9);
+    CHECK(d.ndf == MTL_NDF_BECKMANN);
+    CHECK_NEAR(d.alpha_x, 0.25 / aspect, 1e-6);
+    CHECK_NEAR(d.alpha_y, 0.25 * aspect, 1e-6);
+    d = microfacet_make(MTL_NDF_GGX, 0.5f, -0.9f, &delta);
+    CHECK_NEAR(d.alpha_x, 0.25 * aspect, 1e-6);
+    CHECK_NEAR(d.alpha_y, 0.25 / aspect, 1e-6);
+    d = microfacet_make(7, 0.03f, 0, &delta); /* alpha 9e-4: delta; junk ndf -> GGX */
+    CHECK(delta == 1 && d.ndf == MTL_NDF_GGX);
+    d = microfacet_make(MTL_NDF_GGX, 0.0317f, 0, &delta); /* alpha 1.005e-3 */
+    CHECK(delta == 0);
+    d = microfacet_make(MTL_NDF_GGX, NAN, NAN, &delta);
+    CHECK(delta == 1 && d.alpha_x >= MTL_MIN_ALPHA && d.alpha_y >= MTL_MIN_ALPHA);
+    d = microfacet_make(MTL_NDF_GGX, 0.04f, 1.0f, &delta); /* one narrow axis */
+    CHECK(delta == 0 && d.alpha_y >= MTL_MIN_ALPHA && d.alpha_x > d.alpha_y);
+    d = microfacet_make(MTL_NDF_GGX, INFINITY, -INFINITY, &delta);
+    CHECK(delta == 0 && isfinite(d.alpha_x) && isfinite(d.alpha_y));
+}
+
+/* Monte Carlo moments of sampled normals vs quadrature of D_wo: the sampler
+ * draws exactly the density microfacet_pdf_visible describes. */
+static void check_sampler(const microfacet *d, vec3 wo, int n, const char *what)
+{
+    double sum[MOMENTS] = {0}, sum2[MOMENTS] = {0};
+    int bad = 0;
+    for (int s = 0; s < n; s++) {
+        vec3 m = microfacet_sample_visible(d, wo, rndf(), rndf());
+        if (!(m.z > 0) || fabs(v3_length(m) - 1) > 1e-4 || !(v3_dot(m, wo) >= -1e-6))
+            bad++;
+        for (int k = 0; k < MOMENTS; k++) {
+            double g = moment(m, k);
+            sum[k] += g;
+            sum2[k] += g * g;
+        }
+    }
+    CHECK_MSG(bad == 0, "%s: %d sampled normals invalid or back-facing", what, bad);
+    for (int k = 1; k < MOMENTS; k++) {
+        double mean = sum[k] / n, var = fmax(sum2[k] / n - mean * mean, 0);
+        double ref = quad_normals(d, wo, visible_moment, k, 300, 300);
+        double tol = 5 * sqrt(var / n) + 1e-3 * fabs(ref) + 2e-4;
+        CHECK_MSG(fabs(mean - ref) < tol, "%s: moment %d sampled %.6f, quadrature %.6f (tol %.2g)",
+                  what, k, mean, ref, tol);
+    }
+}
+
+static void test_sampling(void)
+{
+    static const double mus[] = {1.0, 0.5, 0.05};
+    char what[128];
+    for (int ndf = 0; ndf <= 1; ndf++)
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 2; b++)
+                for (int i = 0; i < 3; i++) {
+                    microfacet d = make_mf(ndf, alphas[a], anisos[b]);
+                    vec3 wo = dir_at(mus[i], 0.7);
+                    snprintf(what, sizeof what, "%s alpha %g aniso %g mu %g", ndf_name(ndf),
+                             alphas[a], anisos[b], mus[i]);
+                    check_sampler(&d, wo, 40000, what);
+                }
+}
+
+/* A wo below the surface samples the visible normals of -wo. */
+static void test_flipped_wo(void)
+{
+    for (int ndf = 0; ndf <= 1; ndf++) {
+        microfacet d = make_mf(ndf, 0.2, 0.5);
+        vec3 wo = dir_at(0.4, 2.0);
+        for (int s = 0; s < 100; s++) {
+            float u0 = rndf(), u1 = rndf();
+            vec3 a = microfacet_sample_visible(&d, wo, u0, u1);
+            vec3 b = microfacet_sample_visible(&d, v3_neg(wo), u0, u1);
+            CHECK(a.x == b.x && a.y == b.y && a.z == b.z);
+            CHECK(microfacet_pdf_visible(&d, wo, a) == microfacet_pdf_visible(&d, v3_neg(wo), a));
+        }
+    }
+}
+
+/* z = 0, back-facing normals, NaN and extreme inputs give finite values. */
+static void test_degenerate(void)
+{
+    int bad = 0;
+    for (int ndf = 0; ndf <= 1; ndf++) {
+        microfacet ds[] = {{ndf, MTL_MIN_ALPHA, MTL_DELTA_ALPHA}, {ndf, 1e-3f, 1e-3f},
+                           {ndf, 3.2f, 3.2f}, {ndf, 0.5f, 0.5f}};
+        for (int i = 0; i < 4; i++) {
+            const microfacet *d = &ds[i];
+            CHECK(microfacet_D(d, v3(1, 0, 0)) == 0);
+            CHECK(microfacet_D(d, v3(0, 0, -1)) == 0);
+            CHECK(microfacet_G1(d, v3(1, 0, 0)) < 1e-6f);
+            CHECK(microfacet_G1(d, v3(0, 0, 1)) == 1);
+            CHECK(microfacet_pdf_visible(d, v3(1, 0, 0), v3(0, 0, 1)) == 0);
+            CHECK(isfinite(microfacet_G2(d, v3(1, 0, 0), v3(0, 1, 0))));
+            vec3 ws[] = {v3(1, 0, 0), v3(0, 0, 1), v3(0, 0, -1), v3(0.6f, 0.8f, 1e-30f),
+                         v3(NAN, 0, 1), v3(0, 0, 0), dir_at(1e-4, 1), dir_at(-0.3, 2)};
+            for (int a = 0; a < 8; a++)
+                for (int b = 0; b < 8; b++) {
+                    float D = microfacet_D(d, ws[b]), G = microfacet_G2(d, ws[a], ws[b]);
+                    float p = microfacet_pdf_visible(d, ws[a], ws[b]);
+                    vec3 m = microfacet_sample_visible(d, ws[a], b / 8.0f, 0.99999994f);
+                    bad += !(isfinite(D) && D >= 0 && isfinite(G) && G >= 0 && G <= 1 &&
+                             isfinite(p) && p >= 0 && m.z > 0 && isfinite(m.x + m.y));
+                }
+        }
+    }
+    CHECK_MSG(bad == 0, "%d degenerate microfacet outputs not finite/valid", bad);
+}
+
+int main(void)
+{
+    test_make();
+    test_golden_beckmann();
+    test_golden_ggx();
+    test_D_normalisation();
+    test_visible_normalisation();
+    test_sampling();
+    test_flipped_wo();
+    test_degenerate();
+    return test_summary("test_microfacet");
+}
