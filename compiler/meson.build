@@ -15,7 +15,8 @@ mtl_compiler_dep = declare_dependency(link_with : mtl_compiler_lib,
 install_headers('include/mtl/compiler.h', subdir : 'mtl')
 
 mtl_exe = executable('mtl', files('src/main.c', 'src/cli_args.c', 'src/cli_commands.c',
-                                  'src/cli_eval.c', 'src/cli_bench.c'),
+                                  'src/cli_eval.c', 'src/cli_bench.c',
+                                  'src/cli_preview.c'),
   c_args : common_defines + ['-DMTL_VERSION="' + meson.project_version() + '"'],
   dependencies : [mtl_compiler_dep],
   install : true)

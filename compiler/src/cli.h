@@ -38,7 +38,16 @@ enum {
     X(SAMPLES, "samples", 0, "N", "number of samples (default 1e6)")                        \
     X(SEED, "seed", 0, "S", "seed of the random numbers (default 1)")                       \
     X(ESTIMATOR, "estimator", 0, "bsdf|uniform", "sample the BSDF (default) or the sphere") \
-    X(REPEAT, "repeat", 0, "N", "timed repeats; the median is reported (default 5)")
+    X(REPEAT, "repeat", 0, "N", "timed repeats; the median is reported (default 5)")      \
+    X(EXR, "exr", 0, "OUT.exr", "also write the scene-linear image (and AOVs) as EXR")     \
+    X(SIZE, "size", 0, "WxH", "image size in pixels (default 256x256)")                     \
+    X(SPP, "spp", 0, "N", "camera samples per pixel (default 64)")                         \
+    X(ENV, "env", 0, "FILE|studio|furnace", "environment light (default studio)")          \
+    X(SCENE, "scene", 0, "ball|grid", "one ball, or a contact sheet (default ball)")       \
+    X(THREADS, "threads", 0, "N", "render threads (default: the online CPUs)")             \
+    X(VIEW, "view", 0, "DISPLAY/VIEW", "OCIO display and view (default sRGB/Standard)")    \
+    X(AOV, "aov", 0, "LOBE,...", "per-lobe AOV images (lobe names, or all)")               \
+    X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")
 
 typedef enum cli_option_id {
 #define CLI_X_(id, ...) CLI_OPT_##id,
@@ -127,6 +136,7 @@ int cli_run_help(const cli_command *cmd, const cli_args *args);
 int cli_run_eval(const cli_command *cmd, const cli_args *args);   /* cli_eval.c */
 int cli_run_albedo(const cli_command *cmd, const cli_args *args); /* cli_eval.c */
 int cli_run_bench(const cli_command *cmd, const cli_args *args);  /* cli_bench.c */
+int cli_run_preview(const cli_command *cmd, const cli_args *args); /* cli_preview.c */
 
 /* Load the block `path` names for a command that evaluates it: a file ending
  * in ".mtlb" is read and validated, anything else is compiled (--surface, -I,

@@ -187,6 +187,15 @@ static int apply(parser *p, const cli_option *o, const char *value)
     case CLI_OPT_SEED:
     case CLI_OPT_ESTIMATOR:
     case CLI_OPT_REPEAT: break; /* read from a->value by the command */
+    case CLI_OPT_EXR:
+    case CLI_OPT_SIZE:
+    case CLI_OPT_SPP:
+    case CLI_OPT_ENV:
+    case CLI_OPT_SCENE:
+    case CLI_OPT_THREADS:
+    case CLI_OPT_VIEW:
+    case CLI_OPT_AOV:
+    case CLI_OPT_MAX_DEPTH: break; /* read from a->value by `mtl preview` */
     case CLI_OPT_COUNT: break;
     }
     return CLI_EXIT_OK;

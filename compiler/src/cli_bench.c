@@ -521,6 +521,22 @@ static void print_json(const bench_set *set, const cli_args *args, const char *c
     printf("\n]}\n");
 }
 
+/* Time every case and print the table (or JSON) with the machine. */
+static void time_and_print(bench_set *set, bench_inputs *in, const cli_args *args,
+                           uint32_t repeat, double *runs)
+{
+    make_inputs(in);
+    for (int i = 0; i < set->count; i++) time_case(&set->cases[i], in, repeat, runs);
+    struct utsname u;
+    char cpu[256];
+    cpu_model(cpu, sizeof cpu);
+    const char *arch = uname(&u) == 0 ? u.machine : "unknown";
+    if (args->json)
+        print_json(set, args, cpu, arch, repeat);
+    else
+        print_table(set, args, cpu, arch, repeat);
+}
+
 /* `mtl bench [--json] [--repeat N] [--stdlib DIR]`. */
 int cli_run_bench(const cli_command *cmd, const cli_args *args)
 {
@@ -537,18 +553,7 @@ int cli_run_bench(const cli_command *cmd, const cli_args *args)
     bench_inputs *in = malloc(sizeof *in);
     double *runs = malloc((size_t)repeat * sizeof *runs);
     int rc = set && in && runs ? build_cases(set, stdlib_dir) : cli_input_error("out of memory");
-    if (rc == CLI_EXIT_OK) {
-        make_inputs(in);
-        for (int i = 0; i < set->count; i++) time_case(&set->cases[i], in, (uint32_t)repeat, runs);
-        struct utsname u;
-        char cpu[256];
-        cpu_model(cpu, sizeof cpu);
-        const char *arch = uname(&u) == 0 ? u.machine : "unknown";
-        if (args->json)
-            print_json(set, args, cpu, arch, (uint32_t)repeat);
-        else
-            print_table(set, args, cpu, arch, (uint32_t)repeat);
-    }
+    if (rc == CLI_EXIT_OK) time_and_print(set, in, args, (uint32_t)repeat, runs);
     free(runs);
     free(in);
     free(set);

@@ -8,6 +8,7 @@
  *   mtl eval FILE --wo --wi  a block's BSDF at one pair of directions
  *   mtl albedo FILE --mu M   its directional albedo by Monte Carlo
  *   mtl bench                runtime timings per lobe and material
+ *   mtl preview FILE -o PNG  path-traced material ball (or contact sheet)
  *   mtl help [COMMAND]       usage
  *
  * Every command's help, accepted options and handler come from the one table
@@ -87,6 +88,29 @@ static const cli_command command_table[] = {
      CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_JSON) | CLI_OPT_BIT(CLI_OPT_REPEAT) |
          CLI_OPT_BIT(CLI_OPT_STDLIB),
      cli_run_bench},
+    {"preview", "path-trace a material ball (or a contact sheet) to PNG and EXR",
+     "FILE -o OUT.png [--exr OUT.exr] [options]",
+     "Render FILE (a .mtl file is compiled, a .mtlb block read; --surface and --set\n"
+     "apply) on a material ball: a unit sphere on a grey checker ground, lit by an\n"
+     "environment (--env: an equirectangular EXR or HDR file, the built-in 'studio',\n"
+     "or 'furnace', a uniform white light with no ground). Unidirectional path\n"
+     "tracing, BSDF and light sampling combined by MIS, Russian roulette after 3\n"
+     "bounces, at most --max-depth bounces. The same --seed gives the same image for\n"
+     "any --threads. -o writes 8 bits through the OCIO --view (the project's\n"
+     "config.ocio unless $OCIO names another); --exr writes scene-linear floats.\n"
+     "--aov adds one image per lobe: EXR layers with --exr, else OUT.LOBE.png files.\n"
+     "--scene grid renders a labelled contact sheet of every surface of FILE, of\n"
+     "every .mtl file when FILE is a folder, or of the standard library for FILE\n"
+     "'stdlib'; --size is then the whole sheet. Progress goes to stderr on a\n"
+     "terminal, then the time and camera samples per second. Nothing is written\n"
+     "when anything fails or the render is interrupted (Ctrl-C: exit 130).",
+     "FILE", 1, 1,
+     COMPILE_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_SURFACE) | CLI_OPT_BIT(CLI_OPT_SET) |
+         CLI_OPT_BIT(CLI_OPT_OUTPUT) | CLI_OPT_BIT(CLI_OPT_EXR) | CLI_OPT_BIT(CLI_OPT_SIZE) |
+         CLI_OPT_BIT(CLI_OPT_SPP) | CLI_OPT_BIT(CLI_OPT_ENV) | CLI_OPT_BIT(CLI_OPT_SCENE) |
+         CLI_OPT_BIT(CLI_OPT_THREADS) | CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_VIEW) |
+         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH),
+     cli_run_preview},
     {"help", "show the usage of mtl or of one command", "[COMMAND]",
      "Show the list of commands, or the usage of COMMAND.",
      "COMMAND", 0, 1, CLI_OPT_BIT(CLI_OPT_HELP), cli_run_help},

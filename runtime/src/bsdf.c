@@ -6,11 +6,19 @@
  * The world-to-local frame change happens once here; every lobe works in its
  * local frame (runtime/src/lobes/lobe.h). Lobe selection follows the course
  * notes sec. 3.1 and REFERENCES.md sec. 13: probabilities from an importance
- * estimate of wo alone, floored so that no lobe that can be non-zero is never
- * picked; with MIS the sampled direction gets the value and pdf of the whole
- * mixture (Veach 1997, one-sample model with the balance heuristic). The one
- * function select_probabilities gives the probabilities to sample, eval and pdf
- * alike, and is called again with wi for the reverse pdfs.
+ * estimate of wo alone, floored so that every lobe that can be non-zero can
+ * be picked; with MIS the sampled direction gets the value and pdf of the
+ * whole mixture (Veach 1997, one-sample model with the balance heuristic). The
+ * one function select_probabilities gives the probabilities to sample, eval
+ * and pdf alike, and is called again with wi for the reverse pdfs. Delta lobes
+ * are only ever sampled; they add nothing to eval and pdf.
+ *
+ * Layering: the clearcoat is the top layer, and its Beer-Lambert absorption
+ * (specular_coat_transmittance) multiplies the value of every other lobe. The
+ * selection uses each lobe's own weight, without attenuation from above.
+ *
+ * A BSDF with one lobe skips the mixture (its selection probability is 1 in
+ * both directions, so the sums are the lobe itself); benchmarks: `mtl bench`.
  */
 #include <stddef.h>
 #include <string.h>
@@ -22,6 +30,10 @@
  * renormalisation: a lobe with P = 0 but f != 0 loses its energy on
  * BSDF-sampled paths (REFERENCES.md sec. 13, "Floor it"). */
 #define SELECT_FLOOR 1e-3f
+
+/* |w|^2 within this of 1 counts as unit length (about 4 ulp of the length):
+ * such directions, which is what callers pass, skip the sqrt and divide. */
+#define UNIT_TOLERANCE 1e-6f
 
 /* The largest float below 1: a remapped uniform number must stay in [0, 1). */
 #define ONE_MINUS_EPSILON 0x1.fffffep-1f
@@ -76,6 +88,16 @@ static const bsdf_impl *impl_const(const mtl_bsdf *b)
 
 /* ------------------------------------------------------------ frame -- */
 
+/* a made unit length (a itself when it already is); zero when a is zero or
+ * not finite (NaN fails the tolerance test and then v3_normalize). */
+static inline vec3 unit(vec3 a)
+{
+    if (fabsf(v3_dot(a, a) - 1.0f) <= UNIT_TOLERANCE) return a;
+    return v3_normalize(a);
+}
+
+static inline int is_zero(vec3 a) { return a.x == 0 && a.y == 0 && a.z == 0; }
+
 /* Any unit vector perpendicular to the unit n: Duff et al. 2017, "Building an
  * Orthonormal Basis, Revisited" (JCGT 6(1)), listing 3, first column. */
 static vec3 any_perpendicular(vec3 n)
@@ -90,11 +112,11 @@ static vec3 any_perpendicular(vec3 n)
  * Returns 0 when the normal is unusable. */
 static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
 {
-    vec3 n = v3_normalize(sp->normal);
-    if (n.x == 0 && n.y == 0 && n.z == 0) return 0;
+    vec3 n = unit(sp->normal);
+    if (is_zero(n)) return 0;
     vec3 t = sp->tangent;
-    t = v3_normalize(v3_sub(t, v3_scale(n, v3_dot(n, t))));
-    if (t.x == 0 && t.y == 0 && t.z == 0) t = any_perpendicular(n);
+    t = unit(v3_sub(t, v3_scale(n, v3_dot(n, t))));
+    if (is_zero(t)) t = any_perpendicular(n);
     d->normal = n;
     d->tangent = t;
     d->bitangent = v3_cross(n, t);
@@ -102,14 +124,13 @@ static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
 }
 
 /* w in the local frame, unit length; 0 when w is zero or not finite. */
-static int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
+static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
 {
-    vec3 l = v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal));
-    *out = v3_normalize(l);
-    return out->x != 0 || out->y != 0 || out->z != 0;
+    *out = unit(v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal)));
+    return !is_zero(*out);
 }
 
-static vec3 to_world(const bsdf_impl *d, vec3 l)
+static inline vec3 to_world(const bsdf_impl *d, vec3 l)
 {
     return v3_add(v3_add(v3_scale(d->tangent, l.x), v3_scale(d->bitangent, l.y)),
                   v3_scale(d->normal, l.z));
@@ -273,12 +294,8 @@ static float lobe_albedo(const bsdf_lobe *l)
  * renormalised (REFERENCES.md sec. 13). Every lobe in the list can be
  * non-zero, so every lobe is floored; when all estimates are zero the floor
  * makes the selection uniform. */
-static void select_probabilities(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_REAL_COUNT])
+static void select_among_several(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_REAL_COUNT])
 {
-    if (d->count == 1) {
-        P[0] = 1.0f;
-        return;
-    }
     float sum = 0.0f;
     for (int k = 0; k < d->count; k++) {
         const bsdf_lobe *l = &d->lobes[k];
@@ -290,11 +307,23 @@ static void select_probabilities(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_RE
     float inv_sum = sum > 0.0f && sum <= 3.0e38f ? 1.0f / sum : 0.0f;
     float total = 0.0f;
     for (int k = 0; k < d->count; k++) {
-        P[k] = fmaxf(P[k] * inv_sum, SELECT_FLOOR);
+        float p = P[k] * inv_sum;
+        P[k] = p > SELECT_FLOOR ? p : SELECT_FLOOR; /* not fmaxf: a libm call at -O2 */
         total += P[k];
     }
     float inv_total = 1.0f / total;
     for (int k = 0; k < d->count; k++) P[k] *= inv_total;
+}
+
+/* select_among_several, or 1 for a single lobe (floored and renormalised,
+ * a lone lobe's probability is 1), without the call. */
+static inline void select_probabilities(const bsdf_impl *d, vec3 w,
+                                        float P[MTL_LOBE_REAL_COUNT])
+{
+    if (d->count == 1)
+        P[0] = 1.0f;
+    else
+        select_among_several(d, w, P);
 }
 
 /* The lobe whose slice of [0, 1) holds *u0, and *u0 remapped to [0, 1)
@@ -331,8 +360,8 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     l->flags = lobe_setup(l, p);
     if (l->flags == 0) return;
     l->has_density = (l->flags & (MTL_BSDF_DIFFUSE | MTL_BSDF_GLOSSY)) != 0;
-    l->fixed_weight = d->opt.selection == MTL_SELECT_UNIFORM ? 1.0f
-                                                             : sanitize_nonneg(lobe_albedo(l));
+    l->fixed_weight = 1.0f;
+    if (d->opt.selection == MTL_SELECT_ALBEDO) l->fixed_weight = sanitize_nonneg(lobe_albedo(l));
     d->density_count += l->has_density;
     if (kind == MTL_LOBE_CLEARCOAT && (l->state.specular.absorption.r > 0 ||
                                        l->state.specular.absorption.g > 0 ||
@@ -377,22 +406,26 @@ static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
     return 1;
 }
 
+/* Where mixture_sums writes: straight into the caller's result record, so
+ * that no temporary is copied through memory. lobe_value may be NULL. */
+typedef struct mixture_out {
+    rgb *value;
+    float *pdf, *pdf_rev;
+    rgb *lobe_value; /* [MTL_LOBE_REAL_COUNT], by mtl_lobe */
+} mixture_out;
+
 /* The sums over the lobes with a density (delta lobes give nothing):
  * value = sum f_j(wo, wi), pdf = sum P_j(wo) p_j(wi | wo) and pdf_rev =
  * sum P_j(wi) p_j(wo | wi), P from select_probabilities (REFERENCES.md sec. 13).
  * Lobe `skip` (or -1) is taken from *known instead of being evaluated again. */
-typedef struct mixture {
-    rgb value;
-    float pdf, pdf_rev;
-} mixture;
-
-static mixture mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
-                            const lobe_eval *known, rgb lobe_value[MTL_LOBE_REAL_COUNT])
+static inline void mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
+                                const lobe_eval *known, const mixture_out *out)
 {
     float P_wo[MTL_LOBE_REAL_COUNT], P_wi[MTL_LOBE_REAL_COUNT];
     select_probabilities(d, wo, P_wo);
     select_probabilities(d, wi, P_wi);
-    mixture m = {{0, 0, 0}, 0, 0};
+    rgb value = {0, 0, 0};
+    float pdf = 0.0f, pdf_rev = 0.0f;
     rgb coat_t = rgb_gray(1);
     int coated = coat_factor(d, -1, wo, wi, &coat_t);
     for (int k = 0; k < d->count; k++) {
@@ -404,30 +437,46 @@ static mixture mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
         else
             lobe_eval_call(l, wo, wi, d->opt.mode, &e);
         if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
-        if (lobe_value) lobe_value[l->kind] = e.f;
-        m.value = rgb_add(m.value, e.f);
-        m.pdf += P_wo[k] * e.pdf;
-        m.pdf_rev += P_wi[k] * e.pdf_rev;
+        if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
+        value = rgb_add(value, e.f);
+        pdf += P_wo[k] * e.pdf;
+        pdf_rev += P_wi[k] * e.pdf_rev;
     }
-    m.value = sanitize_rgb(m.value);
-    m.pdf = sanitize_nonneg(m.pdf);
-    m.pdf_rev = sanitize_nonneg(m.pdf_rev);
-    return m;
+    *out->value = sanitize_rgb(value);
+    *out->pdf = sanitize_nonneg(pdf);
+    *out->pdf_rev = sanitize_nonneg(pdf_rev);
+}
+
+/* Zero *out with plain stores (a memset of this size becomes `rep stos`,
+ * whose start-up cost is most of a Lambert eval). */
+static inline void zero_eval_result(mtl_bsdf_eval_result *out)
+{
+    float *f = &out->value.r;
+    _Static_assert(sizeof *out == (5 + 3 * MTL_LOBE_REAL_COUNT) * sizeof(float),
+                   "mtl_bsdf_eval_result is not all floats");
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC unroll 40
+#endif
+    for (size_t i = 0; i < sizeof *out / sizeof(float); i++) f[i] = 0.0f;
 }
 
 /* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */
 void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out)
 {
-    memset(out, 0, sizeof *out);
+    zero_eval_result(out);
     const bsdf_impl *d = impl_const(b);
     vec3 lo, li;
     if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) return;
-    mixture m = mixture_sums(d, lo, li, -1, NULL, out->lobe_value);
-    for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++)
-        out->lobe_value[k] = sanitize_rgb(out->lobe_value[k]);
-    out->value = m.value;
-    out->pdf = m.pdf;
-    out->pdf_reverse = m.pdf_rev;
+    if (d->count == 1) { /* a lone lobe: its selection probability is 1 both ways */
+        lobe_eval e;
+        lobe_eval_call(&d->lobes[0], lo, li, d->opt.mode, &e);
+        out->value = out->lobe_value[d->lobes[0].kind] = sanitize_rgb(e.f);
+        out->pdf = sanitize_nonneg(e.pdf);
+        out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
+        return;
+    }
+    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, out->lobe_value};
+    mixture_sums(d, lo, li, -1, NULL, &m);
 }
 
 /* The pdf of sampling wi from wo; see mtl/bsdf.h. */
@@ -468,7 +517,8 @@ void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
 static void finish_sample(const bsdf_impl *d, vec3 wo, int k, float P_k, const lobe_sample *s,
                           mtl_bsdf_sample_result *out)
 {
-    if ((s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis) {
+    /* A lone lobe is its own mixture: the sums would give back s itself. */
+    if ((s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1) {
         float P_wi[MTL_LOBE_REAL_COUNT];
         select_probabilities(d, s->wi, P_wi);
         rgb t;
@@ -478,10 +528,8 @@ static void finish_sample(const bsdf_impl *d, vec3 wo, int k, float P_k, const l
         return;
     }
     lobe_eval known = {s->f, s->pdf, s->pdf_rev};
-    mixture m = mixture_sums(d, wo, s->wi, k, &known, NULL);
-    out->value = m.value;
-    out->pdf = m.pdf;
-    out->pdf_reverse = m.pdf_rev;
+    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, NULL};
+    mixture_sums(d, wo, s->wi, k, &known, &m);
 }
 
 /* Sample a direction for wo; see mtl/bsdf.h. */
@@ -499,8 +547,8 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     int k = pick_lobe(P, d->count, &uu[0]);
     lobe_sample s;
     if (!lobe_sample_call(&d->lobes[k], lo, uu, d->opt.mode, &s) || !(s.pdf > 0.0f)) return 0;
-    vec3 wi = v3_normalize(s.wi);
-    if (wi.x == 0 && wi.y == 0 && wi.z == 0) return 0;
+    vec3 wi = unit(s.wi);
+    if (is_zero(wi)) return 0;
     s.wi = wi;
     finish_sample(d, lo, k, P[k], &s, out);
     if (!(out->pdf > 0.0f)) {

@@ -6,3 +6,11 @@ bench_compile = executable('bench_compile', files('compile_bench.c'),
   build_by_default : true,
   install : false)
 benchmark('compile', bench_compile, timeout : 1200)
+
+# The preview renderer: camera samples per second, 1 and 2 threads.
+bench_preview = executable('bench_preview', files('preview_bench.c'),
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep],
+  build_by_default : true,
+  install : false)
+benchmark('preview', bench_preview, timeout : 1200)

@@ -14,3 +14,10 @@ test('install', find_program('sh'),
     sanitize_flag],
   depends : [mtl_exe, batch_compile_exe],
   suite : 'compiler', timeout : 120)
+
+# The BSDF commands: `mtl eval`, `mtl albedo` (a white Lambert's value, pdfs and
+# albedo with both estimators), `mtl bench`, their usage errors.
+test('cli_bsdf', find_program('sh'),
+  args : [files('cli_bsdf_test.sh'), mtl_exe.full_path(), meson.project_source_root()],
+  depends : mtl_exe,
+  suite : 'compiler', timeout : 300)

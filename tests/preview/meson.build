@@ -7,3 +7,19 @@ foreach t : ['test_image_io', 'test_envmap']
     dependencies : [mtl_runtime_dep])
   test(t, exe, suite : 'preview', timeout : 120)
 endforeach
+
+# The preview renderer: furnace, determinism and API behaviour, render
+# regression against tests/preview/ref/ (regenerate with make_refs.sh).
+foreach t : ['test_preview_furnace', 'test_preview_threads', 'test_preview_regress']
+  exe = executable(t, t + '.c',
+    include_directories : [inc_tests, inc_preview],
+    c_args : common_defines,
+    dependencies : [mtl_compiler_dep])
+  test(t, exe, suite : 'preview', timeout : 300)
+endforeach
+
+# `mtl preview` on the command line: outputs, determinism, bad input, Ctrl-C.
+test('test_preview_cli', find_program('sh'),
+  args : [files('test_preview_cli.sh'), mtl_exe.full_path(), meson.project_source_root()],
+  depends : mtl_exe,
+  suite : 'preview', timeout : 120)

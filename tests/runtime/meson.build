@@ -26,3 +26,13 @@ if get_option('fuzzers') and cc.get_id() == 'clang'
     link_args : ['-fsanitize=fuzzer'],
     dependencies : [zlib_dep, m_dep])
 endif
+
+# Microfacet core, Fresnel, specular and glass lobes, through the internal
+# lobe contract (runtime/src/lobes/lobe.h).
+foreach t : ['test_microfacet', 'test_specular_glass']
+  exe = executable(t, t + '.c',
+    include_directories : [inc_tests, include_directories('../../runtime/src/lobes')],
+    c_args : common_defines,
+    dependencies : [mtl_runtime_dep])
+  test(t, exe, suite : 'runtime', timeout : 120)
+endforeach

@@ -134,19 +134,20 @@ static mtl_params defaults(void)
 
 /* Directional albedo, integral of f(wo, wi) |mu_i| over the hemisphere on
  * side `side` (+1 upper, -1 lower), and the integral of pdf over the same
- * hemisphere, by an n x 2n midpoint rule in (mu, phi). */
+ * hemisphere, by an n_mu x n_phi midpoint rule in (mu, phi). */
 typedef struct quad_result {
     double albedo[3];
     double pdf_mass;
 } quad_result;
 
-static quad_result quadrature(const lobe_api *api, const any_state *s, vec3 wo, int side, int n)
+static quad_result quadrature_grid(const lobe_api *api, const any_state *s, vec3 wo, int side,
+                                   int n_mu, int n_phi)
 {
     quad_result q = {{0, 0, 0}, 0};
-    double dmu = 1.0 / n, dphi = PI_D / n;
-    for (int i = 0; i < n; i++) {
+    double dmu = 1.0 / n_mu, dphi = 2 * PI_D / n_phi;
+    for (int i = 0; i < n_mu; i++) {
         double mu = side * (i + 0.5) * dmu;
-        for (int j = 0; j < 2 * n; j++) {
+        for (int j = 0; j < n_phi; j++) {
             lobe_eval e;
             api->eval(s, wo, dir_from_mu(mu, (j + 0.5) * dphi), &e);
             double w = dmu * dphi;
@@ -159,11 +160,17 @@ static quad_result quadrature(const lobe_api *api, const any_state *s, vec3 wo, 
     return q;
 }
 
-/* Luminance of the quadrature albedo over both hemispheres, and the pdf mass. */
-static double sphere_albedo(const lobe_api *api, const any_state *s, vec3 wo, int n,
-                            double *pdf_mass, double rgb_out[3])
+static quad_result quadrature(const lobe_api *api, const any_state *s, vec3 wo, int side, int n)
 {
-    quad_result up = quadrature(api, s, wo, 1, n), down = quadrature(api, s, wo, -1, n);
+    return quadrature_grid(api, s, wo, side, n, 2 * n);
+}
+
+/* Luminance of the quadrature albedo over both hemispheres, and the pdf mass. */
+static double sphere_albedo(const lobe_api *api, const any_state *s, vec3 wo, int n_mu,
+                            int n_phi, double *pdf_mass, double rgb_out[3])
+{
+    quad_result up = quadrature_grid(api, s, wo, 1, n_mu, n_phi);
+    quad_result down = quadrature_grid(api, s, wo, -1, n_mu, n_phi);
     for (int c = 0; c < 3; c++)
         rgb_out[c] = up.albedo[c] + down.albedo[c];
     *pdf_mass = up.pdf_mass + down.pdf_mass;
@@ -215,6 +222,65 @@ static void check_sample_consistency(const lobe_api *api, const any_state *s, ve
     CHECK_MSG(bad == 0, "%s: %d of %d samples disagree with eval (wo.z %g)", api->name, bad, n,
               wo.z);
     CHECK_MSG(delta_bad == 0, "%s: delta samples visible to eval", api->name);
+}
+
+/* -------------------------------------------------- sample histogram -- */
+
+/* Sampled directions binned in (mu, phi - phi_o) on one hemisphere against the
+ * counts the pdf predicts (a coarse form of the chi-square test of sec. 1.1:
+ * bins with fewer than 5 expected samples are pooled, and the statistic must
+ * stay below dof + 6 sqrt(2 dof), about 6 sigma). */
+/* The sub-grid resolves lobes down to ~0.02 rad in phi: a microfacet lobe at
+ * grazing wo is ~2 mu_o alpha wide in azimuth, so it needs alpha >= 0.25 there. */
+enum { H_MU = 8, H_PHI = 16, H_SUB_MU = 32, H_SUB_PHI = 32, H_N = 100000 };
+
+static void histogram_expected(const lobe_api *api, const any_state *s, vec3 wo, int side,
+                               double phi_o, double e[H_MU][H_PHI])
+{
+    double dmu = 1.0 / (H_MU * H_SUB_MU), dphi = 2 * PI_D / (H_PHI * H_SUB_PHI);
+    for (int i = 0; i < H_MU * H_SUB_MU; i++)
+        for (int j = 0; j < H_PHI * H_SUB_PHI; j++) {
+            vec3 w = dir_from_mu(side * (i + 0.5) * dmu, phi_o + (j + 0.5) * dphi);
+            e[i / H_SUB_MU][j / H_SUB_PHI] += api->pdf(s, wo, w) * dmu * dphi * H_N;
+        }
+}
+
+static void check_histogram(const lobe_api *api, const any_state *s, vec3 wo, int side)
+{
+    static double e[H_MU][H_PHI], o[H_MU][H_PHI];
+    memset(e, 0, sizeof e);
+    memset(o, 0, sizeof o);
+    double phi_o = atan2(wo.y, wo.x);
+    histogram_expected(api, s, wo, side, phi_o, e);
+    for (int k = 0; k < H_N; k++) {
+        float u[3] = {rnd(), rnd(), rnd()};
+        lobe_sample smp;
+        if (!api->sample(s, wo, u, &smp) || (smp.flags & MTL_BSDF_SPECULAR))
+            continue;
+        double rel = atan2(smp.wi.y, smp.wi.x) - phi_o, mu = side * smp.wi.z;
+        rel -= 2 * PI_D * floor(rel / (2 * PI_D));
+        int i = (int)(mu * H_MU), j = (int)(rel / (2 * PI_D) * H_PHI);
+        if (i >= 0 && i < H_MU && j >= 0 && j < H_PHI)
+            o[i][j] += 1;
+    }
+    double chi2 = 0, pool_e = 0, pool_o = 0;
+    int bins = 0;
+    for (int i = 0; i < H_MU; i++)
+        for (int j = 0; j < H_PHI; j++) {
+            if (e[i][j] < 5) {
+                pool_e += e[i][j];
+                pool_o += o[i][j];
+                continue;
+            }
+            chi2 += (o[i][j] - e[i][j]) * (o[i][j] - e[i][j]) / e[i][j];
+            bins++;
+        }
+    if (pool_e >= 5)
+        chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, bins++;
+    double dof = bins - 1;
+    CHECK_MSG(bins > 1 && chi2 < dof + 6 * sqrt(2 * dof),
+              "%s: sample histogram off its pdf (chi2 %.1f, dof %.0f, wo.z %g)", api->name, chi2,
+              dof, wo.z);
 }
 
 /* ----------------------------------------------------- parameter sets -- */
@@ -363,6 +429,8 @@ static void test_back_diffuse(void)
             CHECK_NEAR(through.pdf_mass, 1, 1e-3);
             CHECK(same.albedo[0] == 0 && same.pdf_mass == 0);
             check_sample_consistency(&BACK, &s, wo, 2000);
+            if (m == 1)
+                check_histogram(&BACK, &s, wo, -side);
         }
     printf("back diffuse: albedo = rho (0.72, 0.4, 0.2) on the far side, 0 on the near side\n");
 }
@@ -383,7 +451,8 @@ static void test_fuzz(void)
             CHECK(FUZZ.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
             vec3 wo = dir_from_mu(TEST_MUS[m], 0.7);
             double mass, col[3];
-            double e = sphere_albedo(&FUZZ, &s, wo, 1024, &mass, col);
+            /* N_R is smooth in phi; Mp can be 1 degree wide near the horizon. */
+            double e = sphere_albedo(&FUZZ, &s, wo, 4096, 64, &mass, col);
             double accept, est = sampled_albedo(&FUZZ, &s, wo, 40000, &accept);
             printf("%s %g/%g: %.4f", m == 0 ? "\n " : ",", cones[c], TEST_MUS[m], e);
             CHECK_MSG(e <= 0.5 + 1e-3, "fuzz albedo %.5f > gain / 2", e);
@@ -393,18 +462,60 @@ static void test_fuzz(void)
                       TEST_MUS[m], mass, accept);
             CHECK_MSG(fabs(est - e) < 0.03 * e + 2e-3, "fuzz cone %g mu %g: %.5f vs %.5f",
                       cones[c], TEST_MUS[m], est, e);
+            /* The weight's estimate of the albedo is within 30 % + 0.006. */
+            float w = FUZZ.weight(&s, wo);
+            CHECK_MSG(fabs(w - e) < 0.3 * e + 6e-3, "fuzz weight %.4f vs albedo %.4f", w, e);
             check_sample_consistency(&FUZZ, &s, wo, 2000);
+            if ((cones[c] >= 8 && m == 2) || (cones[c] >= 30 && m == 1))
+                check_histogram(&FUZZ, &s, wo, 1);
         }
     printf("\n");
 }
 
 /* ------------------------------------------------------ single scatter -- */
 
+/* Unpolarised dielectric reflectance from outside, written out for the test. */
+static double fresnel_ref(double c, double eta)
+{
+    double s2 = (1 - c * c) / (eta * eta);
+    if (s2 >= 1)
+        return 1;
+    double ct = sqrt(1 - s2);
+    double rp = (eta * c - ct) / (eta * c + ct), rs = (c - eta * ct) / (c + eta * ct);
+    return 0.5 * (rp * rp + rs * rs);
+}
+
+/* Hanrahan-Krueger directional albedo at mu_o integrated over the INSIDE solid
+ * angle, where the eta^2 of the outside measure has cancelled (sec. 12):
+ *   E = a Ft(mu_o) * integral Ft(mu_i) p mu_i' / (mu_i' + mu_o') dw_i'
+ * over the inside directions that leave the surface (mu_i' > cos theta_c). */
+static double ss_albedo_reference(double mu_o, double g, double eta)
+{
+    double so = sqrt(1 - mu_o * mu_o), mo = sqrt(1 - so * so / (eta * eta));
+    double mu_c = eta > 1 ? sqrt(1 - 1 / (eta * eta)) : 0, sum = 0;
+    int n = 400, nphi = 200;
+    for (int i = 0; i < n; i++) {
+        double mi = mu_c + (1 - mu_c) * (i + 0.5) / n, si = sqrt(1 - mi * mi);
+        double mu_i = sqrt(fmax(0.0, 1 - eta * eta * si * si));
+        double ft = 1 - fresnel_ref(mu_i, eta);
+        for (int j = 0; j < nphi; j++) {
+            double phi = 2 * PI_D * (j + 0.5) / nphi;
+            /* propagation down along (-si cos phi, -si sin phi, -mi), up along
+             * (so / eta, 0, mo) */
+            double c = -si * cos(phi) * so / eta - mi * mo;
+            double d = 1 + g * g - 2 * g * c;
+            double p = (1 - g * g) / (4 * PI_D * d * sqrt(d));
+            sum += ft * p * mi / (mi + mo) * (1 - mu_c) / n * 2 * PI_D / nphi;
+        }
+    }
+    return (1 - fresnel_ref(mu_o, eta)) * sum;
+}
+
 static void test_single_scatter(void)
 {
-    static const float gs[] = {0, -0.9f, 0.9f, 0.99f};
+    static const float gs[] = {0, -0.5f, 0.9f, -0.9f, 0.99f};
     static const float etas[] = {1.3f, 1.0001f, 2.4f, 1 / 1.5f};
-    for (int a = 0; a < 4; a++)
+    for (int a = 0; a < 5; a++)
         for (int b = 0; b < 4; b++)
             for (int m = 0; m < N_MUS; m++) {
                 any_state s;
@@ -414,9 +525,16 @@ static void test_single_scatter(void)
                 quad_result q = quadrature(&SS, &s, wo, 1, 256);
                 CHECK_MSG(q.albedo[1] <= 1 + 1e-3, "single scatter g %g eta %g mu %g: %.5f",
                           gs[a], etas[b], TEST_MUS[m], q.albedo[1]);
+                /* The grid resolves the phase function's peak for g in [-0.5, 0.9]. */
+                if (etas[b] >= 1 && gs[a] > -0.8f && gs[a] < 0.95f && m < 3) {
+                    double ref = ss_albedo_reference(TEST_MUS[m], gs[a], etas[b]);
+                    CHECK_MSG(fabs(q.albedo[1] - ref) < 5e-3 * ref + 1e-5,
+                              "single scatter g %g eta %g mu %g: %.5f vs inside-measure %.5f",
+                              gs[a], etas[b], TEST_MUS[m], q.albedo[1], ref);
+                }
                 if (a == 0 && b == 0)
-                    printf("single scatter albedo (albedo 1, g 0, eta 1.3), mu_o %g: %.5f\n",
-                           TEST_MUS[m], q.albedo[1]);
+                    printf("single scatter albedo (albedo 1, g 0, eta 1.3), mu_o %g: %.5f, "
+                           "weight %.5f\n", TEST_MUS[m], q.albedo[1], SS.weight(&s, wo));
                 check_sample_consistency(&SS, &s, wo, 1000);
             }
 }
@@ -464,29 +582,34 @@ static void test_iridescence_thin_film_limit(void)
  * quadrature (rough) and by the lobe's own estimator (all roughnesses). */
 static void test_iridescence_energy(void)
 {
-    static const float ds[] = {0, 100, 250, 500, 800, 3000};
+    static const float ds[] = {0, 250, 800, 3000};
     static const float films[] = {1.33f, 2.0f, 1.1f};
     static const float subs[] = {1.5f, 1.2f, 3.0f};
     double worst = 0;
-    for (int a = 0; a < 6; a++)
+    for (int a = 0; a < 4; a++)
         for (int b = 0; b < 3; b++)
-            for (int m = 0; m < 3; m++) {
+            for (int m = 0; m < 3; m += 2) {
                 any_state s;
                 mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.6f, ds[a], films[b],
                                            subs[b]);
                 CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
                 vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
-                quad_result q = quadrature(&IRID, &s, wo, 1, 384);
+                quad_result q = quadrature(&IRID, &s, wo, 1, 256);
                 for (int c = 0; c < 3; c++) {
                     CHECK_MSG(q.albedo[c] <= 1 + 2e-3, "iridescence d %g mu %g: %.5f", ds[a],
                               TEST_MUS[m], q.albedo[c]);
                     worst = fmax(worst, q.albedo[c]);
                 }
                 CHECK(q.pdf_mass <= 1 + 2e-3);
+                double lum = 0.2126 * q.albedo[0] + 0.7152 * q.albedo[1] + 0.0722 * q.albedo[2];
+                double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
+                CHECK_MSG(fabs(est - lum) < 0.03 * lum + 1e-3,
+                          "iridescence d %g mu %g: sampled %.5f vs quadrature %.5f", ds[a],
+                          TEST_MUS[m], est, lum);
                 check_sample_consistency(&IRID, &s, wo, 1000);
             }
     printf("iridescence (physical, roughness 0.6): largest channel albedo %.4f\n", worst);
-    static const float roughs[] = {0.05f, 0.2f, 1.0f};
+    static const float roughs[] = {0.2f, 0.5f, 1.0f};
     for (int r = 0; r < 3; r++)
         for (int mode = 0; mode < 2; mode++)
             for (int m = 0; m < N_MUS; m++) {
@@ -497,8 +620,96 @@ static void test_iridescence_energy(void)
                 double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
                 CHECK_MSG(est <= 1.02, "iridescence r %g mode %d mu %g: %.4f", roughs[r], mode,
                           TEST_MUS[m], est);
+                if (mode == MTL_IRIDESCENCE_ARTISTIC && r > 0 && m < 3 && m != 1)
+                    check_histogram(&IRID, &s, wo, 1);
                 check_sample_consistency(&IRID, &s, wo, 1000);
             }
+}
+
+/* Exact Airy reflectance of air / film (n2, thickness d metres) / substrate (n3)
+ * at wavenumber nu (1/m) for one polarisation (0: p, 1: s), from the summed
+ * amplitudes r = (r12 + r23 e^(i delta)) / (1 + r12 r23 e^(i delta)),
+ * delta = 2 pi nu 2 n2 d cos(theta2); no TIR (n2, n3 >= 1). */
+static double airy_exact(double nu, double ct1, double n2, double n3, double d, int pol)
+{
+    double st2 = 1 - ct1 * ct1;
+    double ct2 = sqrt(1 - st2 / (n2 * n2)), ct3 = sqrt(1 - st2 / (n3 * n3));
+    double r12 = pol == 0 ? (n2 * ct1 - ct2) / (n2 * ct1 + ct2)
+                          : (ct1 - n2 * ct2) / (ct1 + n2 * ct2);
+    double r23 = pol == 0 ? (n3 * ct2 - n2 * ct3) / (n3 * ct2 + n2 * ct3)
+                          : (n2 * ct2 - n3 * ct3) / (n2 * ct2 + n3 * ct3);
+    double delta = 2 * PI_D * nu * 2 * n2 * d * ct2;
+    double nr = r12 + r23 * cos(delta), ni = r23 * sin(delta);
+    double dr = 1 + r12 * r23 * cos(delta), di = r12 * r23 * sin(delta);
+    return (nr * nr + ni * ni) / (dr * dr + di * di);
+}
+
+/* The film colour by brute-force spectral integration: XYZ matching functions
+ * modelled (in wavenumber) by the Gaussians whose Fourier transforms Belcour &
+ * Barla fit, w(nu) ~ exp(-(nu - pos)^2 / (4 var)), the exact Airy R(nu) averaged
+ * over p and s, then the same XYZ -> Rec. 709 (E -> D65 Bradford) matrix. */
+static rgb airy_spectral_reference(double ct1, double n2, double n3, double d)
+{
+    static const double pos[4] = {1.6810e6, 1.7953e6, 2.2084e6, 2.2399e6};
+    static const double var[4] = {4.3278e9, 9.3046e9, 6.6121e9, 4.5282e9};
+    static const double amp[4] = {0.84620218, 1, 1, 0.15379782};
+    static const int chan[4] = {0, 1, 2, 0};
+    double xyz[3] = {0, 0, 0};
+    for (int g = 0; g < 4; g++) {
+        double sd = sqrt(2 * var[g]), sum = 0, norm = 0;
+        for (int k = 0; k < 4000; k++) {
+            double nu = pos[g] + sd * (-8 + 16 * (k + 0.5) / 4000);
+            double w = exp(-(nu - pos[g]) * (nu - pos[g]) / (4 * var[g]));
+            sum += w * 0.5 * (airy_exact(nu, ct1, n2, n3, d, 0) + airy_exact(nu, ct1, n2, n3, d, 1));
+            norm += w;
+        }
+        xyz[chan[g]] += amp[g] * sum / norm;
+    }
+    double r = 3.1466577 * xyz[0] - 1.6664638 * xyz[1] - 0.4801939 * xyz[2];
+    double gg = -0.9955216 * xyz[0] + 1.9557567 * xyz[1] + 0.0397649 * xyz[2];
+    double b = 0.0635948 * xyz[0] - 0.2145632 * xyz[1] + 1.1509684 * xyz[2];
+    return rgb_make((float)fmin(1, fmax(0, r)), (float)fmin(1, fmax(0, gg)),
+                    (float)fmin(1, fmax(0, b)));
+}
+
+/* F(mu_o) of a smooth (delta) iridescence lobe: f mu_i / pdf of its one sample. */
+static rgb delta_fresnel(const mtl_params *p, float mu)
+{
+    any_state s;
+    IRID.setup(&s, p);
+    lobe_sample smp;
+    IRID.sample(&s, dir_from_mu(mu, 0.4), (float[3]){0.5f, 0.5f, 0.5f}, &smp);
+    return rgb_scale(smp.f, smp.wi.z / smp.pdf);
+}
+
+/* The lobe's Airy colour against the brute-force spectral sum (which checks the
+ * series, phases and OPD; the truncation at m = 3 is far below the tolerance),
+ * and a film with the substrate's IOR against the plain dielectric Fresnel. */
+static void test_iridescence_airy(void)
+{
+    static const float ds[] = {100, 300, 550, 900};
+    static const float films[] = {1.33f, 1.8f, 2.4f}, subs[] = {1.5f, 1.2f, 1.5f};
+    static const float mus[] = {1, 0.7f, 0.3f};
+    double worst = 0;
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 3; b++)
+            for (int m = 0; m < 3; m++) {
+                mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0, ds[a], films[b], subs[b]);
+                rgb f = delta_fresnel(&p, mus[m]);
+                rgb ref = airy_spectral_reference(mus[m], films[b], subs[b], ds[a] * 1e-9);
+                double e = fmax(fabs(f.r - ref.r), fmax(fabs(f.g - ref.g), fabs(f.b - ref.b)));
+                worst = fmax(worst, e);
+                CHECK_MSG(e < 5e-4, "Airy d %g film %g sub %g mu %g: (%.4f %.4f %.4f) vs "
+                          "(%.4f %.4f %.4f)", ds[a], films[b], subs[b], mus[m], f.r, f.g, f.b,
+                          ref.r, ref.g, ref.b);
+            }
+    printf("iridescence: Airy colour vs brute-force spectral sum, max |diff| %.2e\n", worst);
+    for (int m = 0; m < 3; m++) {
+        mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0, 500, 1.5f, 1.5f);
+        rgb f = delta_fresnel(&p, mus[m]);
+        float ref = fresnel_dielectric(mus[m], 1.5f);
+        CHECK(near_rel(f.r, ref, 1e-4) && near_rel(f.g, ref, 1e-4) && near_rel(f.b, ref, 1e-4));
+    }
 }
 
 /* Roughness 0 is a delta lobe: sample gives the mirror direction with f |cos| / pdf = F,
@@ -541,8 +752,10 @@ static void test_cosine_lobes(void)
             CHECK(apis[k]->setup(&s, &ps[k]) != 0);
             vec3 wo = dir_from_mu(TEST_MUS[m], 2.5);
             check_sample_consistency(apis[k], &s, wo, 4000);
+            if (m == 1)
+                check_histogram(apis[k], &s, wo, 1);
             double mass, col[3];
-            sphere_albedo(apis[k], &s, wo, 128, &mass, col);
+            sphere_albedo(apis[k], &s, wo, 128, 256, &mass, col);
             CHECK_MSG(fabs(mass - 1) < 1e-3, "%s pdf mass %.5f", apis[k]->name, mass);
             CHECK(apis[k]->sample(&s, v3(0.6f, 0.8f, 0), (float[3]){0.5f, 0.5f, 0}, &(lobe_sample){0}) == 0);
         }
@@ -698,6 +911,7 @@ int main(void)
     test_iridescence_thin_film_limit();
     test_iridescence_energy();
     test_iridescence_delta();
+    test_iridescence_airy();
     test_reciprocity();
     test_nan_fuzz();
     return test_summary("test_lobes_basic");

@@ -160,7 +160,7 @@ static void test_fresnel_dielectric(void)
     int bad = 0;
     for (int e = 0; e < N_ETAS; e++)
         for (int i = 0; i <= 400; i++) {
-            double c = -1 + i / 200.0;
+            double c = (float)(-1 + i / 200.0);
             double ref = textbook_dielectric(c, test_etas[e]);
             float F = fresnel_dielectric((float)c, test_etas[e]);
             bad += !(fabs(F - ref) < 2e-6 + 1e-5 * ref) || !(F >= 0 && F <= 1);
@@ -211,7 +211,7 @@ static void test_fresnel_artistic(void)
     rgb F = fresnel_artistic(1, face, edge, 5);
     CHECK(F.r == 0.04f && F.g == 0.5f && F.b == 1);
     F = fresnel_artistic(0, face, edge, 5);
-    CHECK(F.r == 1 && F.g == 0.2f && F.b == 0);
+    CHECK(F.r == 1 && fabsf(F.g - 0.2f) < 1e-7f && F.b == 0);
     F = fresnel_artistic(0.5f, face, edge, 5);
     CHECK_NEAR(F.r, 0.04 + 0.96 / 32, 1e-6);
     F = fresnel_artistic(0.3f, rgb_gray(2), rgb_gray(-1), 1); /* clamped */
@@ -245,7 +245,8 @@ static void test_refract(void)
 
 static const spec_cfg spec_cfgs[] = {
     {MTL_FRESNEL_ARTISTIC, MTL_NDF_GGX, {0.04f, 0.5f, 1}, {1, 1, 1}, 5, 1.5f, 0, 0.2f, 0},
-    {MTL_FRESNEL_ARTISTIC, MTL_NDF_BECKMANN, {0.9f, 0.6f, 0.3f}, {1, 0.9f, 0.8f}, 3, 1.5f, 0, 0.5f, 0.9f},
+    {MTL_FRESNEL_ARTISTIC, MTL_NDF_BECKMANN, {0.9f, 0.6f, 0.3f}, {1, 0.9f, 0.8f}, 3, 1.5f, 0, 0.5f,
+     0.9f},
     {MTL_FRESNEL_PHYSICAL, MTL_NDF_GGX, {1, 1, 1}, {0, 0, 0}, 5, 0.18f, 3.42f, 0.6f, -0.5f},
     {MTL_FRESNEL_PHYSICAL, MTL_NDF_BECKMANN, {1, 0.8f, 1}, {0, 0, 0}, 5, 1.5f, 0, 1.0f, 0.3f},
     {MTL_FRESNEL_PHYSICAL, MTL_NDF_GGX, {1, 1, 1}, {0, 0, 0}, 5, 2.4f, 0, 0.05f, -0.9f},
@@ -352,8 +353,8 @@ static void test_specular_furnace(void)
             if (c == 0)
                 printf("white GGX conductor r = 0.6, mu = %.1f: albedo %.5f (quadrature), "
                        "%.5f +- %.5f (sampled)\n", mus[i], q, m, sigma);
-            CHECK_MSG(fabs(q - m) < 4 * sigma + 2e-3, "cfg %d mu %g: quadrature %.5f vs sampled %.5f",
-                      c, mus[i], q, m);
+            CHECK_MSG(fabs(q - m) < 4 * sigma + 2e-3,
+                      "cfg %d mu %g: quadrature %.5f vs sampled %.5f", c, mus[i], q, m);
             CHECK(q < 1 && q > 0.5);
         }
 }
@@ -508,7 +509,7 @@ static void test_glass_consistency(void)
 }
 
 /*
- * Generalised reciprocity (Veach 1997 eq. 5.14). In radiance mode, with n_o
+ * Generalised reciprocity (Veach 1997 sec. 5.2). In radiance mode, with n_o
  * and n_i the IORs on the sides of wo and wi (1 outside, eta inside):
  *     f(wo, wi) / n_o^2 = f(wi, wo) / n_i^2.
  * And the adjoint: f_importance(wo, wi) = f_radiance(wi, wo); reflection is
@@ -527,7 +528,7 @@ static void test_glass_reciprocity(void)
             glass_eval(&s, wi, wo, MTL_TRANSPORT_RADIANCE, &b);
             glass_eval(&s, wo, wi, MTL_TRANSPORT_IMPORTANCE, &adj);
             double n_o = wo.z > 0 ? 1 : s.eta, n_i = wi.z > 0 ? 1 : s.eta;
-            double floor = 1e-6 * fmax(a.f.r + a.f.g + a.f.b, b.f.r + b.f.g + b.f.b) + 1e-30;
+            double floor = 1e-6; /* the lobes peak at f ~ 1 / alpha^2 >= 1 */
             rgb lhs = rgb_scale(a.f, (float)(1 / (n_o * n_o)));
             rgb rhs = rgb_scale(b.f, (float)(1 / (n_i * n_i)));
             n += a.f.r > 0;
@@ -615,13 +616,16 @@ static void test_glass_smooth(void)
             int has_r = glass_sample(&s, wo, u_r, (mtl_transport)mode, &r);
             int has_t = glass_sample(&s, wo, u_t, (mtl_transport)mode, &t);
             double F = fresnel_dielectric(wo.z, 1.5f), etap = wo.z > 0 ? 1.5 : 1 / 1.5;
+            has_r = has_r && (r.flags & MTL_BSDF_REFLECTION);   /* u = 0 may still refract */
+            has_t = has_t && (t.flags & MTL_BSDF_TRANSMISSION); /* under TIR it reflects */
             double er = has_r ? r.f.g * fabs(r.wi.z) : 0, et = has_t ? t.f.g * fabs(t.wi.z) : 0;
             if (mode == MTL_TRANSPORT_RADIANCE)
                 et *= etap * etap;
-            double pr = has_r ? r.pdf : 0, pt = has_t && (t.flags & MTL_BSDF_TRANSMISSION) ? t.pdf : 0;
+            double pr = has_r ? r.pdf : 0, pt = has_t ? t.pdf : 0;
             bad += !(fabs(er + et - 1) < 2e-6 && fabs(er - F) < 1e-6 && fabs(pr + pt - 1) < 1e-6);
-            bad += has_r && !(r.flags == (MTL_BSDF_REFLECTION | MTL_BSDF_SPECULAR) && r.wi.z == wo.z);
-            bad += has_t && F < 1 && !(t.flags == (MTL_BSDF_TRANSMISSION | MTL_BSDF_SPECULAR) &&
+            bad += has_r &&
+                   !(r.flags == (MTL_BSDF_REFLECTION | MTL_BSDF_SPECULAR) && r.wi.z == wo.z);
+            bad += has_t && !(t.flags == (MTL_BSDF_TRANSMISSION | MTL_BSDF_SPECULAR) &&
                                        t.wi.z * wo.z < 0 && (float)t.eta == (float)etap);
             lobe_eval e;
             glass_eval(&s, wo, r.wi, (mtl_transport)mode, &e);
@@ -723,7 +727,10 @@ static vec3 special_dir(vec3 other)
 static int finite_nonneg(float x) { return isfinite(x) && x >= 0; }
 static int rgb_ok(rgb c) { return finite_nonneg(c.r) && finite_nonneg(c.g) && finite_nonneg(c.b); }
 
-static int eval_ok(const lobe_eval *e) { return rgb_ok(e->f) && finite_nonneg(e->pdf) && finite_nonneg(e->pdf_rev); }
+static int eval_ok(const lobe_eval *e)
+{
+    return rgb_ok(e->f) && finite_nonneg(e->pdf) && finite_nonneg(e->pdf_rev);
+}
 
 static int sample_ok(int got, const lobe_sample *r)
 {

@@ -5,7 +5,7 @@
  *
  * Everything here works through the public API only (mtl/bsdf.h, mtl/block.h,
  * mtl/compiler.h): a test case is a block made by mtl_block_init and
- * mtl_block_set_param (one lobe alone) or compiled from stdlib_materials/*.mtl.
+ * mtl_block_set_param (one lobe alone) or compiled from stdlib_materials/NAME.mtl.
  * The numerical tools (sphere grid, adaptive cubature, incomplete gamma,
  * Pearson chi-square) share no code with the lobes.
  *
@@ -107,30 +107,38 @@ int stat_grid_cell(const stat_grid *g, mtl_vec3 w);
 #define STAT_MAX_CH 4
 typedef void (*stat_integrand)(void *ctx, mtl_vec3 w, double out[STAT_MAX_CH]);
 
-/* Adaptive cubature over the cells of a grid (tensor 3-point Gauss-Legendre
- * in (theta, phi) with the sin(theta) Jacobian, refined by halving both axes
- * while a cell's coarse and fine estimates differ by more than
- * tol(I) = tol_sqrt * sqrt(|I|) + tol_rel * |I| + tol_abs on channel 0..nch-1).
- * Cells near a `seed` direction (a known lobe peak: mirror, refraction, ...)
- * start `seed_depth` levels deep, so that a peak narrower than the nodes is not
- * missed. */
+/* Adaptive cubature over the cells of a grid: a tensor 3-point Gauss-Legendre
+ * rule in (theta, phi) with the sin(theta) Jacobian; each cell is refined
+ * globally adaptively (the region with the largest error is halved along the
+ * axis the integrand varies along) until its total error estimate is below
+ * tol_rel |I| + tol_abs on every channel. Cells near a `seed` direction (a
+ * known lobe peak: mirror, refraction, ...) are split at least `seed_depth`
+ * times first, so that a peak narrower than the nodes is not missed. */
+typedef struct stat_region stat_region;
 typedef struct stat_quad {
     stat_integrand f;
     void *ctx;
     int nch;
-    double tol_sqrt, tol_rel, tol_abs;
+    double tol_rel, tol_abs;
     const mtl_vec3 *seeds;
     int nseeds;
-    int seed_depth; /* levels for seeded cells (0: none) */
-    int max_depth;  /* deepest level of refinement */
+    int seed_depth; /* binary levels for seeded cells (0: none) */
+    int max_depth;  /* deepest binary level of refinement */
     long evals;     /* integrand evaluations so far (output) */
-    long budget;    /* stop refining beyond this many evaluations */
-    int budget_hit; /* output: the budget stopped a refinement */
+    long budget;    /* stop refining beyond this many evaluations in all */
+    long cell_budget; /* ... or in one cell (an integrand with float noise
+                         never meets a tight tolerance; 0: no limit) */
+    int budget_hit; /* output: a refinement stopped before converging */
+    stat_region *regions; /* work space (zero-initialise; stat_quad_release) */
+    int regions_cap;
 } stat_quad;
 
+/* Free the work space of q. */
+void stat_quad_release(stat_quad *q);
+
 /* Integral of q->f over cell `cell` of g into out[0..nch-1], starting at least
- * `min_depth` levels deep (on top of seeding). *err gets the sum of |fine -
- * coarse| of the accepted pieces of channel 0 (an error estimate). */
+ * `min_depth` binary levels deep (on top of seeding). *err gets the error
+ * estimate (sum over the final regions of their largest change). */
 void stat_quad_cell(stat_quad *q, const stat_grid *g, int cell, int min_depth, double *out,
                     double *err);
 /* Integral over the whole sphere (all cells of g); err as above, summed. */
@@ -169,6 +177,8 @@ typedef struct stat_chi2_result {
     int dof;
     double integral;         /* of the density */
     double missing_observed; /* fraction of samples without a histogram direction */
+    double mass_pvalue;      /* two-sided binomial test of that fraction against
+                                1 - integral (the pdf's missing mass) */
     int pass;
     char why[160];           /* first reason of a failure, or "" */
 } stat_chi2_result;
@@ -176,8 +186,9 @@ typedef struct stat_chi2_result {
 /* Pearson chi-square of histogram obs (cells of g) plus a "missing" category
  * (missing samples of n: failed or delta) against e: cells with expected < 5
  * are pooled (in order of expected count) until each pool reaches 5. Fails
- * also when the density integrates above 1, or when samples fall into cells
- * whose expected count is ~0. */
+ * also when the fraction of missing samples disagrees with the density's
+ * missing mass (binomial z-test at alpha), when the density integrates above 1,
+ * or when samples fall into cells whose expected count is ~0. */
 void stat_chi2_run(const stat_grid *g, const long *obs, long missing, long n,
                    const stat_expected *e, double alpha, stat_chi2_result *r);
 

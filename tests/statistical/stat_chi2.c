@@ -21,26 +21,32 @@
 #define ZERO_EXPECTED 1e-6
 /* The density may integrate above 1 by this much (cubature error). */
 #define INTEGRAL_SLACK 1e-3
+/* Slack of the missing-mass test beyond the cubature's error estimate. */
+#define MASS_SLACK 1e-5
 /* Iterations and convergence of the incomplete gamma series/fraction. */
 #define GAMMA_ITER 100000
 #define GAMMA_EPS 1e-15
 #define GAMMA_TINY 1e-300
 
-/* Cubature tolerances of the expected counts, in samples: 1 % of a cell's
- * standard deviation plus 1 % of one sample, so that the cubature error is
- * negligible against the statistics (bias of chi2 < 1e-4 per cell). */
-#define EXPECT_TOL_SIGMA 0.01
+/* Cubature tolerances of the expected counts: relative 1e-4 (even a cell
+ * holding all 5e5 samples is then right to 7 % of its standard deviation,
+ * which adds 0.005 to chi2; tighter is below the float noise of a sharp lobe's
+ * pdf) plus 1 % of one sample per cell. */
+#define EXPECT_TOL_REL 1e-4
 #define EXPECT_TOL_COUNT 0.01
-/* Levels of refinement: seeded cells, cells the data question, maximum. */
-#define EXPECT_SEED_DEPTH 3
-#define EXPECT_DATA_DEPTH 5
-#define EXPECT_MAX_DEPTH 14
+/* Binary levels of refinement: seeded cells, cells the data question, and
+ * the maximum (2^-15 of a cell per axis). */
+#define EXPECT_SEED_DEPTH 6
+#define EXPECT_DATA_DEPTH 10
+#define EXPECT_MAX_DEPTH 30
 /* A cell is integrated again deeper when its count is this many standard
  * deviations away from the first estimate; at most this many cells. */
 #define EXPECT_RECHECK_SIGMA2 16.0
 #define EXPECT_RECHECK_MAX 256
-/* Integrand evaluations one expected-count computation may spend. */
-#define EXPECT_BUDGET 60000000L
+/* Integrand evaluations one expected-count computation, and one cell of it,
+ * may spend. */
+#define EXPECT_BUDGET 100000000L
+#define EXPECT_CELL_BUDGET 400000L
 
 /* ---- incomplete gamma (series and Lentz continued fraction; Abramowitz &
  * Stegun 6.5.29 and 6.5.31) ---- */
@@ -109,13 +115,14 @@ static stat_quad expected_quad(stat_integrand density, void *ctx, const mtl_vec3
     q.f = density;
     q.ctx = ctx;
     q.nch = 1;
-    q.tol_sqrt = EXPECT_TOL_SIGMA / sqrt((double)n);
+    q.tol_rel = EXPECT_TOL_REL;
     q.tol_abs = EXPECT_TOL_COUNT / (double)n;
     q.seeds = seeds;
     q.nseeds = nseeds;
     q.seed_depth = EXPECT_SEED_DEPTH;
     q.max_depth = EXPECT_MAX_DEPTH;
     q.budget = EXPECT_BUDGET;
+    q.cell_budget = EXPECT_CELL_BUDGET;
     return q;
 }
 
@@ -184,6 +191,7 @@ void stat_expected_compute(const stat_grid *g, stat_integrand density, void *ctx
     if (nobs > 0) recheck(&q, g, obs, nobs, n, out);
     out->evals = q.evals;
     out->budget_hit = q.budget_hit;
+    stat_quad_release(&q);
 }
 
 void stat_expected_free(stat_expected *e)
@@ -265,6 +273,18 @@ static int pearson(const stat_grid *g, const long *obs, long missing, long n,
     return m - 1;
 }
 
+/* Two-sided p-value of the missing fraction against the missing mass: normal
+ * approximation of the binomial, the deviation first reduced by the cubature
+ * error. */
+static double mass_pvalue(long missing, long n, const stat_expected *e)
+{
+    double p = fmin(1.0, fmax(0.0, 1.0 - e->integral));
+    double dev = fabs((double)missing / (double)n - p) - 10.0 * e->quad_err - MASS_SLACK;
+    if (dev <= 0) return 1.0;
+    double var = fmax(p * (1.0 - p), 1.0 / (double)n) / (double)n;
+    return erfc(dev / sqrt(2.0 * var));
+}
+
 void stat_chi2_run(const stat_grid *g, const long *obs, long missing, long n,
                    const stat_expected *e, double alpha, stat_chi2_result *r)
 {
@@ -274,10 +294,14 @@ void stat_chi2_run(const stat_grid *g, const long *obs, long missing, long n,
     r->missing_observed = n > 0 ? (double)missing / (double)n : 0;
     r->dof = pearson(g, obs, missing, n, e, &r->chi2);
     r->pvalue = stat_chi2_pvalue(r->chi2, r->dof);
+    r->mass_pvalue = n > 0 ? mass_pvalue(missing, n, e) : 1.0;
     long zero = zero_cell_samples(g, obs, e);
-    r->pass = r->pvalue >= alpha;
-    if (!r->pass)
+    r->pass = r->pvalue >= alpha && r->mass_pvalue >= alpha;
+    if (r->pvalue < alpha)
         snprintf(r->why, sizeof r->why, "p-value %.3g below %.3g", r->pvalue, alpha);
+    else if (r->mass_pvalue < alpha)
+        snprintf(r->why, sizeof r->why, "missing fraction %.6f vs missing mass %.6f (p %.3g)",
+                 r->missing_observed, 1.0 - e->integral, r->mass_pvalue);
     if (e->integral > 1.0 + INTEGRAL_SLACK + 10.0 * e->quad_err) {
         r->pass = 0;
         snprintf(r->why, sizeof r->why, "pdf integrates to %.6f > 1", e->integral);

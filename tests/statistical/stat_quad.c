@@ -6,6 +6,7 @@
  * a tensor Gauss-Legendre rule is refined instead).
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "stat.h"
@@ -88,50 +89,184 @@ static void rect_gl(stat_quad *q, rect r, double *out)
     q->evals += 9;
 }
 
-/* The four halves-by-halves children of r, integrated; fine = their sum. */
-static void split4(stat_quad *q, rect r, rect kid[4], double val[4][STAT_MAX_CH],
-                   double *fine)
+/* The two halves of r along theta (axis 0) or phi (axis 1), integrated;
+ * sum = their total. */
+static void split2(stat_quad *q, rect r, int axis, rect kid[2], double val[2][STAT_MAX_CH],
+                   double *sum)
 {
-    double tm = 0.5 * (r.t0 + r.t1), pm = 0.5 * (r.p0 + r.p1);
-    kid[0] = (rect){r.t0, tm, r.p0, pm};
-    kid[1] = (rect){tm, r.t1, r.p0, pm};
-    kid[2] = (rect){r.t0, tm, pm, r.p1};
-    kid[3] = (rect){tm, r.t1, pm, r.p1};
-    memset(fine, 0, sizeof(double) * STAT_MAX_CH);
-    for (int k = 0; k < 4; k++) {
-        rect_gl(q, kid[k], val[k]);
-        for (int c = 0; c < q->nch; c++) fine[c] += val[k][c];
+    kid[0] = kid[1] = r;
+    if (axis == 0) kid[0].t1 = kid[1].t0 = 0.5 * (r.t0 + r.t1);
+    else kid[0].p1 = kid[1].p0 = 0.5 * (r.p0 + r.p1);
+    for (int k = 0; k < 2; k++) rect_gl(q, kid[k], val[k]);
+    for (int c = 0; c < q->nch; c++) sum[c] = val[0][c] + val[1][c];
+}
+
+/* The axis along which r is longer on the sphere (phi lengths shrink by
+ * sin(theta)): forced splits of a seeded cell, where the integrand is still
+ * flat, alternate so that both axes get resolved. */
+static int longer_axis(rect r)
+{
+    double s = sin(0.5 * (r.t0 + r.t1));
+    return (r.t1 - r.t0) >= (r.p1 - r.p0) * s ? 0 : 1;
+}
+
+/* A region of a cell, already split in two along its better axis. */
+struct stat_region {
+    rect kid[2];
+    double val[2][STAT_MAX_CH]; /* the halves' integrals; their sum is the estimate */
+    double err;                 /* |halves - whole| on the worse of the two axes */
+    int depth;
+};
+typedef struct stat_region region;
+
+/* Split r in two along theta and along phi: the axis whose halves change the
+ * estimate more is the one the integrand varies along (near a pole only theta
+ * matters, so a peak there costs a 1-D refinement); when neither changes it,
+ * the longer axis. The error estimate is the larger change of the two. */
+static void make_region(stat_quad *q, rect r, const double *whole, int depth, region *out)
+{
+    rect kid[2][2];
+    double val[2][2][STAT_MAX_CH], sum[2][STAT_MAX_CH], d[2] = {0, 0};
+    for (int axis = 0; axis < 2; axis++) {
+        split2(q, r, axis, kid[axis], val[axis], sum[axis]);
+        for (int c = 0; c < q->nch; c++) d[axis] = fmax(d[axis], fabs(sum[axis][c] - whole[c]));
+    }
+    int axis = d[0] > d[1] ? 0 : (d[1] > d[0] ? 1 : longer_axis(r));
+    memcpy(out->kid, kid[axis], sizeof out->kid);
+    memcpy(out->val, val[axis], sizeof out->val);
+    out->err = fmax(d[0], d[1]);
+    out->depth = depth;
+}
+
+/* Max-heap of regions by priority: forced (shallower than min_depth) first,
+ * then by error. */
+typedef struct heap {
+    region *r;
+    int n, cap, min_depth;
+} heap;
+
+static double priority(const heap *h, const region *r)
+{
+    return r->depth < h->min_depth ? HUGE_VAL : r->err;
+}
+
+static void heap_swap(heap *h, int a, int b)
+{
+    region t = h->r[a];
+    h->r[a] = h->r[b];
+    h->r[b] = t;
+}
+
+static void heap_push(heap *h, const region *r)
+{
+    int i = h->n++;
+    h->r[i] = *r;
+    while (i > 0 && priority(h, &h->r[(i - 1) / 2]) < priority(h, &h->r[i])) {
+        heap_swap(h, i, (i - 1) / 2);
+        i = (i - 1) / 2;
     }
 }
 
-/* Recursive refinement state shared by one cell's recursion. */
-typedef struct adapt_ctx {
-    stat_quad *q;
-    int min_depth;
-    double *out, *err;
-} adapt_ctx;
-
-/* Accept the four children's sum when it agrees with the parent's estimate
- * within tol (per channel) below min_depth, else recurse with tol / 2 each
- * (the accepted fine value is much more accurate than the difference says). */
-static void adapt(adapt_ctx *a, rect r, const double *coarse, const double *tol, int depth)
+static region heap_pop(heap *h)
 {
-    stat_quad *q = a->q;
-    rect kid[4];
-    double val[4][STAT_MAX_CH], fine[STAT_MAX_CH];
-    split4(q, r, kid, val, fine);
-    int ok = depth >= a->min_depth;
-    for (int c = 0; c < q->nch && ok; c++) ok = fabs(fine[c] - coarse[c]) <= tol[c];
-    int stop = ok || depth >= q->max_depth || (q->budget > 0 && q->evals > q->budget);
-    if (stop) {
-        if (!ok && depth < q->max_depth && depth >= a->min_depth) q->budget_hit = 1;
-        for (int c = 0; c < q->nch; c++) a->out[c] += fine[c];
-        *a->err += fabs(fine[0] - coarse[0]);
-        return;
+    region top = h->r[0];
+    h->r[0] = h->r[--h->n];
+    for (int i = 0;;) {
+        int l = 2 * i + 1, r = l + 1, m = i;
+        if (l < h->n && priority(h, &h->r[l]) > priority(h, &h->r[m])) m = l;
+        if (r < h->n && priority(h, &h->r[r]) > priority(h, &h->r[m])) m = r;
+        if (m == i) break;
+        heap_swap(h, i, m);
+        i = m;
     }
-    double half[STAT_MAX_CH];
-    for (int c = 0; c < q->nch; c++) half[c] = 0.5 * tol[c];
-    for (int k = 0; k < 4; k++) adapt(a, kid[k], val[k], half, depth + 1);
+    return top;
+}
+
+/* Sum of the estimates (out) and of the errors of every region in h. */
+static double heap_total(const stat_quad *q, const heap *h, double *out)
+{
+    double err = 0;
+    for (int i = 0; i < h->n; i++) {
+        for (int c = 0; c < q->nch; c++) out[c] += h->r[i].val[0][c] + h->r[i].val[1][c];
+        err += h->r[i].err;
+    }
+    return err;
+}
+
+/* Whether the refinement may stop: forced splits done and the total error
+ * below tol_rel |I| + tol_abs (I: the running estimate). */
+static int converged(const stat_quad *q, const heap *h, const double *est, double err)
+{
+    if (priority(h, &h->r[0]) == HUGE_VAL) return 0;
+    double scale = 0;
+    for (int c = 0; c < q->nch; c++) scale = fmax(scale, fabs(est[c]));
+    return err <= q->tol_rel * scale + q->tol_abs;
+}
+
+/* est += sign * (region's estimate). */
+static void account(const stat_quad *q, double *est, const region *r, double sign)
+{
+    for (int c = 0; c < q->nch; c++) est[c] += sign * (r->val[0][c] + r->val[1][c]);
+}
+
+/* Out of room or evaluations for this cell. */
+static int exhausted(const stat_quad *q, const heap *h, long start)
+{
+    return h->n + 2 > h->cap || (q->cell_budget > 0 && q->evals - start > q->cell_budget) ||
+           (q->budget > 0 && q->evals > q->budget);
+}
+
+/* Globally adaptive refinement of one cell (QUADPACK qag-style): always split
+ * the region with the largest error, so that float noise in the integrand,
+ * which no tolerance can beat, only spends the budget where it matters.
+ * Regions at max_depth are frozen into done / done_err. */
+static void refine(stat_quad *q, heap *h, double *done, double *done_err)
+{
+    long start = q->evals;
+    double err = h->r[0].err, est[STAT_MAX_CH] = {0};
+    account(q, est, &h->r[0], 1);
+    while (h->n > 0 && !converged(q, h, est, err)) {
+        if (exhausted(q, h, start)) {
+            q->budget_hit = 1;
+            return;
+        }
+        region top = heap_pop(h);
+        err -= top.err;
+        account(q, est, &top, -1);
+        if (top.depth >= q->max_depth) {
+            for (int c = 0; c < q->nch; c++) done[c] += top.val[0][c] + top.val[1][c];
+            *done_err += top.err;
+            continue;
+        }
+        for (int k = 0; k < 2; k++) {
+            region kid;
+            make_region(q, top.kid[k], top.val[k], top.depth + 1, &kid);
+            heap_push(h, &kid);
+            err += kid.err;
+            account(q, est, &kid, 1);
+        }
+    }
+}
+
+/* Regions one cell may hold: the evaluation budget allows this many splits
+ * (36 evaluations each), or a fixed cap without a budget. */
+#define REGIONS_NO_BUDGET 65536
+
+static int ensure_heap(stat_quad *q)
+{
+    int cap = q->cell_budget > 0 ? (int)(q->cell_budget / 36) + 64 : REGIONS_NO_BUDGET;
+    if (q->regions && q->regions_cap >= cap) return 0;
+    free(q->regions);
+    q->regions = malloc(sizeof(region) * (size_t)cap);
+    q->regions_cap = q->regions ? cap : 0;
+    return q->regions ? 0 : -1;
+}
+
+void stat_quad_release(stat_quad *q)
+{
+    free(q->regions);
+    q->regions = NULL;
+    q->regions_cap = 0;
 }
 
 /* A seed within SEED_RADII cell radii of the cell centre. */
@@ -148,25 +283,26 @@ static int cell_seeded(const stat_quad *q, rect r)
     return 0;
 }
 
-/* tol(I) = tol_sqrt sqrt|I| + tol_rel |I| + tol_abs. */
-static double tolerance(const stat_quad *q, double v)
-{
-    return q->tol_sqrt * sqrt(fabs(v)) + q->tol_rel * fabs(v) + q->tol_abs;
-}
-
 void stat_quad_cell(stat_quad *q, const stat_grid *g, int cell, int min_depth, double *out,
                     double *err)
 {
     rect r = cell_rect(g, cell);
-    double coarse[STAT_MAX_CH], tol[STAT_MAX_CH];
-    rect_gl(q, r, coarse);
-    if (q->seed_depth > min_depth && q->nseeds > 0 && cell_seeded(q, r))
-        min_depth = q->seed_depth;
-    for (int c = 0; c < q->nch; c++) tol[c] = tolerance(q, coarse[c]);
+    double whole[STAT_MAX_CH], done_err = 0;
     memset(out, 0, sizeof(double) * (size_t)q->nch);
     *err = 0;
-    adapt_ctx a = {q, min_depth, out, err};
-    adapt(&a, r, coarse, tol, 0);
+    if (ensure_heap(q) != 0) {
+        q->budget_hit = 1;
+        return;
+    }
+    rect_gl(q, r, whole);
+    if (q->seed_depth > min_depth && q->nseeds > 0 && cell_seeded(q, r))
+        min_depth = q->seed_depth;
+    heap h = {q->regions, 0, q->regions_cap, min_depth};
+    region root;
+    make_region(q, r, whole, 0, &root);
+    heap_push(&h, &root);
+    refine(q, &h, out, &done_err);
+    *err = heap_total(q, &h, out) + done_err;
 }
 
 void stat_quad_sphere(stat_quad *q, const stat_grid *g, double *out, double *err)

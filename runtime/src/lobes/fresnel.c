@@ -17,54 +17,64 @@
 #define FRESNEL_MAX_ETA 1e4f
 /* A conductor denominator below this magnitude is the 0/0 of an index-matched
  * interface at exact grazing incidence; the limit there is F = 1. */
-#define CONDUCTOR_MIN_DENOM 1e-12f
+#define CONDUCTOR_MIN_DENOM 1e-24
 
 /*
  * Unpolarised reflectance of a dielectric interface. cos_i is the cosine
  * between the incident direction and the interface normal (negative: the
  * direction is inside); eta is the inside IOR over the outside one. Returns 1
  * under total internal reflection, a value in [0, 1] always.
+ *
+ * pbrt-v4's FrDielectric flips eta to 1/eta for an inside direction; here
+ * the flip is folded into the algebra instead, and the arithmetic is double,
+ * so that eta near 1 (1.0001) and eta far below 1 keep their precision near
+ * the critical angle. With e2m1 = eta^2 - 1 = (eta - 1)(eta + 1):
+ *   outside: cos_t^2 = (e2m1 + c^2) / eta^2,  inside: cos_t^2 = eta^2 c^2 - e2m1,
+ * and in both cases (the two amplitudes swap roles; the mean of their
+ * squares does not change)
+ *   F = ((eta c - cos_t)^2 / (eta c + cos_t)^2 + (c - eta cos_t)^2 / (c + eta cos_t)^2) / 2.
  */
 float fresnel_dielectric(float cos_i, float eta)
 {
-    float c = clampf_nan(cos_i, -1, 1, 0);
-    float e = clampf_nan(eta, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
-    if (c < 0) { /* from inside: swap the media (pbrt-v4 FrDielectric) */
-        e = 1 / e;
+    double c = clampf_nan(cos_i, -1, 1, 0);
+    double e = clampf_nan(eta, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
+    double e2m1 = (e - 1) * (e + 1), cos2_t;
+    if (c < 0) {
         c = -c;
+        cos2_t = e * e * c * c - e2m1;
+    } else {
+        cos2_t = (e2m1 + c * c) / (e * e);
     }
-    /* Snell: sin^2(theta_t) = sin^2(theta_i) / eta^2 */
-    float sin2_t = (1 - c * c) / (e * e);
-    if (sin2_t >= 1)
-        return 1;
-    float cos_t = safe_sqrtf(1 - sin2_t);
-    /* Fresnel amplitude coefficients, then the unpolarised average. */
-    float r_par = (e * c - cos_t) / (e * c + cos_t);
-    float r_perp = (c - e * cos_t) / (c + e * cos_t);
-    return clampf_nan(0.5f * (r_par * r_par + r_perp * r_perp), 0, 1, 1);
+    if (cos2_t <= 0)
+        return 1; /* total internal reflection (Snell: sin_t >= 1) */
+    double ct = sqrt(cos2_t);
+    double r1 = (e * c - ct) / (e * c + ct), r2 = (c - e * ct) / (c + e * ct);
+    return clampf_nan((float)(0.5 * (r1 * r1 + r2 * r2)), 0, 1, 1);
 }
 
-/* |z|^2 without the square root of cabsf. */
-static float norm2(float complex z)
+/* |z|^2 without the square root of cabs. */
+static double norm2(double complex z)
 {
-    return crealf(z) * crealf(z) + cimagf(z) * cimagf(z);
+    return creal(z) * creal(z) + cimag(z) * cimag(z);
 }
 
 /* Reflectance of one channel for complex IOR n + ik at cosine c in [0, 1]:
  * the dielectric algebra in complex arithmetic (pbrt-v4 FrComplex), with the
- * principal square root, so that n < 1 (gold, silver) and k = 0 TIR work. */
-static float conductor_channel(float c, float n, float k)
+ * principal square root, so that n < 1 (gold, silver) and k = 0 TIR work;
+ * double precision, as for the dielectric. */
+static float conductor_channel(float cos_i, float n, float k)
 {
-    float complex eta = CMPLXF(n, k);
-    float complex sin2_t = (1 - c * c) / (eta * eta);
-    float complex cos_t = csqrtf(1 - sin2_t);
-    float complex den_par = eta * c + cos_t;
-    float complex den_perp = c + eta * cos_t;
+    double c = cos_i;
+    double complex eta = n + k * I; /* n, k finite: no CMPLX needed */
+    double complex sin2_t = (1 - c * c) / (eta * eta);
+    double complex cos_t = csqrt(1 - sin2_t);
+    double complex den_par = eta * c + cos_t;
+    double complex den_perp = c + eta * cos_t;
     if (norm2(den_par) < CONDUCTOR_MIN_DENOM || norm2(den_perp) < CONDUCTOR_MIN_DENOM)
         return 1;
-    float complex r_par = (eta * c - cos_t) / den_par;
-    float complex r_perp = (c - eta * cos_t) / den_perp;
-    return clampf_nan(0.5f * (norm2(r_par) + norm2(r_perp)), 0, 1, 1);
+    double complex r_par = (eta * c - cos_t) / den_par;
+    double complex r_perp = (c - eta * cos_t) / den_perp;
+    return clampf_nan((float)(0.5 * (norm2(r_par) + norm2(r_perp))), 0, 1, 1);
 }
 
 /*

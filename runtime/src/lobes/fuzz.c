@@ -210,19 +210,39 @@ float fuzz_pdf(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode)
     return pdf;
 }
 
-/* Approximate directional albedo. The albedo is the integral over
- * sin_i in [0, 1] of Mp(theta_i) sin_i cos_i; with Mp ~ a Gaussian of variance v
- * about -theta_o and sin_i cos_i ~ theta_i near the horizon, it is
- * E[max(0, X)] for X ~ N(-theta_o, v): sqrt(v) phi(z) - theta_o Q(z), z =
- * theta_o / sqrt(v) (phi, Q the normal density and upper tail). Capped at the
- * bound 1/2. Only an importance estimate (sec. 13). */
+/* Approximate directional albedo for the lobe weight. Mp is the theta marginal
+ * of a von Mises-Fisher distribution of concentration k = 1 / v about the mirror
+ * direction d (d.z = -mu_o): that is how d'Eon's sampler draws it. With f / pdf =
+ * colour cos_i, the albedo is E[Z+ sqrt(1 - Z^2)] for Z = wi.z. Z is taken as
+ * Gaussian with the vMF's moments (Mardia & Jupp 2000, sec. 9.3.2: along d,
+ * mean A(k) = coth k - 1/k, variance 1 - A^2 - 2A/k; across it, variance A/k):
+ *   m = -A mu_o,  s^2 = mu_o^2 (1 - A^2 - 2A/k) + (1 - mu_o^2) A / k,
+ * and E ~ E[Z+] sqrt(1 - (E[Z+^2] / E[Z+])^2), with the Gaussian partial moments
+ * E[Z+] = s phi(m/s) + m Phi(m/s), E[Z+^2] = (m^2 + s^2) Phi(m/s) + m s phi(m/s).
+ * It is within 5 % of the quadrature albedo at grazing views and within 30 %
+ * wherever that albedo exceeds 0.02 (test_lobes_basic checks it). */
+static double fuzz_albedo_estimate(double v, double mu_o)
+{
+    double k = 1 / v, A = 1 + 2 / expm1(2 * k) - v; /* coth k = 1 + 2 / (e^2k - 1) */
+    double m = -A * mu_o;
+    double s2 = mu_o * mu_o * fmax(0.0, 1 - A * A - 2 * A * v) + (1 - mu_o * mu_o) * A * v;
+    if (!(s2 > 0))
+        return 0;
+    double s = sqrt(s2), z = m / s;
+    double pdf = 0.3989422804014327 * exp(-0.5 * z * z), cdf = 0.5 * erfc(-z * 0.7071067811865476);
+    double e1 = s * pdf + m * cdf, e2 = (m * m + s2) * cdf + m * s * pdf;
+    if (!(e1 > 0))
+        return 0;
+    double mean = e2 / e1;
+    return e1 * sqrt(fmax(0.0, 1 - mean * mean));
+}
+
+/* Luminance of colour times fuzz_albedo_estimate (course notes sec. 3.1: "fuzz:
+ * gain x its albedo"); 0 for wo on or below the surface. */
 float fuzz_weight(const fuzz_state *s, vec3 wo)
 {
     if (!(wo.z > 0))
         return 0;
-    float theta_o = asinf(clampf(wo.z, 0, 1));
-    float sd = sqrtf(s->v), z = theta_o / sd;
-    float e = sd * 0.39894228f * expf(-0.5f * z * z) - theta_o * 0.5f * erfcf(z * 0.70710678f);
-    e = clampf(e, 0, 0.5f);
-    return sanitize_nonneg(rgb_luminance(s->color) * e);
+    double e = fmin(0.5, fuzz_albedo_estimate(s->v, fmin(1.0, wo.z)));
+    return sanitize_nonneg(rgb_luminance(s->color) * (float)e);
 }

@@ -118,10 +118,16 @@ static rgb glass_value(const glass_state *s, vec3 wo, vec3 wi, mtl_transport mod
                        const glass_pair *g)
 {
     float dg = microfacet_D(&s->mf, g->m) * microfacet_G2(&s->mf, wo, wi);
-    float F = fresnel_dielectric(g->cos_om, s->eta);
     float cos2 = fabsf(wo.z * wi.z);
     if (g->reflect)
-        return rgb_gray(s->reflection_gain * F * dg / (4 * cos2));
+        return rgb_gray(s->reflection_gain * fresnel_dielectric(g->cos_om, s->eta) * dg /
+                        (4 * cos2));
+    /* F of a refraction pair is the same from both sides; take it from the
+     * direction on the less dense side, where it is well conditioned (from
+     * the denser side 1 - F has an infinite slope at the critical angle), so
+     * that f(wo, wi) and f(wi, wo) use the very same F. */
+    int wo_in_rarer = (wo.z > 0) == (s->eta > 1);
+    float F = fresnel_dielectric(wo_in_rarer ? g->cos_om : g->cos_im, s->eta);
     float denom = sqr(g->cos_im + g->cos_om / g->etap);
     float ft = dg * (1 - F) * fabsf(g->cos_im * g->cos_om) / (cos2 * denom);
     if (mode == MTL_TRANSPORT_RADIANCE)
@@ -284,7 +290,7 @@ int glass_sample(const glass_state *s, vec3 wo, const float u[3], mtl_transport 
  * index-matched. */
 float glass_weight(const glass_state *s, vec3 wo)
 {
-    if (!(wo.z == wo.z))
+    if (isnan(wo.z))
         return 0;
     if (s->index_matched)
         return sanitize_nonneg(refraction_weight(s));

@@ -43,6 +43,10 @@
  * value over the first 30 nm, so that the Airy sum tends to the substrate Fresnel
  * continuously as d -> 0 (their smoothstep(0, 0.03 um, d)). */
 #define IRID_FILM_FADE_NM 30.0
+/* The Airy series stops when the next pair of terms is below this reflectance,
+ * well under the 8-bit colour step, or after IRID_SERIES_MAX terms. */
+#define IRID_SERIES_TOL 1e-4
+#define IRID_SERIES_MAX 12
 /* Smallest mu_o, mu_i: D G2 / (4 mu_o mu_i) grows like 1 / mu at grazing, and the
  * delta weight F / mu_o as well; below this the lobe is 0 so values stay finite. */
 #define IRID_MIN_COS 1e-7f
@@ -76,44 +80,75 @@ static void fresnel_polarized(double ct1, double n1, double n2, double R[2], dou
 }
 
 /* Fourier transform of the CIE XYZ matching functions at optical path difference
- * opd (metres) with phase shift `shift`, by Belcour & Barla's Gaussian fits
- * (val, pos, var per channel, one extra Gaussian on X; REFERENCES.md sec. 8 step
- * 6). Each channel is divided by its own value at opd = 0 instead of by their
- * common 1.0685e-7, so that a constant reflectance maps to equal XYZ exactly
- * (the fits' zero-OPD values are 1.00046, 1.00022, 1.00112). */
-static void xyz_sensitivity(double opd, double shift, double xyz[3])
+ * opd (metres), by Belcour & Barla's Gaussian fits (val, pos, var per channel,
+ * one extra Gaussian on X; REFERENCES.md sec. 8 step 6):
+ *   S(opd, shift) = sum_g a_g cos(pos_g 2 pi opd + shift) exp(-var_g (2 pi opd)^2).
+ * It is returned as the coefficients of cos(shift) and -sin(shift), so that one
+ * evaluation serves both polarisations (cos(x + s) = cos x cos s - sin x sin s).
+ * Each channel is divided by its own value at opd = 0 instead of by the common
+ * 1.0685e-7, so that a constant reflectance maps to equal XYZ exactly (the
+ * fits' zero-OPD values are 1.00046, 1.00022, 1.00112). */
+typedef struct sensitivity {
+    double c[3], s[3];
+} sensitivity;
+
+static sensitivity xyz_sensitivity(double opd)
 {
-    static const double pos[3] = {1.6810e6, 1.7953e6, 2.2084e6};
-    static const double var[3] = {4.3278e9, 9.3046e9, 6.6121e9};
-    /* X's two Gaussians, val sqrt(2 pi var) normalised to sum to 1. */
-    static const double x_main = 0.84620218, x_extra = 0.15379782;
-    double ph = 2 * 3.14159265358979323846 * opd;
-    for (int c = 0; c < 3; c++)
-        xyz[c] = cos(pos[c] * ph + shift) * exp(-var[c] * ph * ph);
-    xyz[0] = x_main * xyz[0] + x_extra * cos(2.2399e6 * ph + shift) * exp(-4.5282e9 * ph * ph);
+    static const double pos[4] = {1.6810e6, 1.7953e6, 2.2084e6, 2.2399e6};
+    static const double var[4] = {4.3278e9, 9.3046e9, 6.6121e9, 4.5282e9};
+    /* val sqrt(2 pi var) per Gaussian over the channel's zero-OPD total; X has
+     * two Gaussians (0.84620218 + 0.15379782 = 1). */
+    static const double amp[4] = {0.84620218, 1, 1, 0.15379782};
+    double ph = 2 * 3.14159265358979323846 * opd, c[4], s[4];
+    for (int g = 0; g < 4; g++) {
+        double env = amp[g] * exp(-var[g] * ph * ph);
+        c[g] = env * cos(pos[g] * ph);
+        s[g] = env * sin(pos[g] * ph);
+    }
+    sensitivity out = {{c[0] + c[3], c[1], c[2]}, {s[0] + s[3], s[1], s[2]}};
+    return out;
 }
 
-/* One polarisation's spectrally integrated Airy reflectance (Belcour & Barla
- * 2017, eqs. 7-10; REFERENCES.md sec. 8 step 5), accumulated into xyz with
- * weight 1/2 (the average of p and s):
- *   R = R12 + T121^2 R23 / (1 - R12 R23)                       (DC term)
- *     + sum_m 2 C_m S(m OPD, m (phi21 + phi23)),  C_m = (Rs - T121) r123^m.
- * When R23 = 1 (TIR at the substrate) C_0 = T121 - T121 = 0: total reflection,
- * whatever the phase. */
-static void airy_pol(double R12, double phi12, double R23, double phi23, double opd,
-                     double xyz[3])
+/* One polarisation's interface data for the Airy sum (Belcour & Barla 2017,
+ * eqs. 7-10): DC term R12 + T121^2 R23 / (1 - R12 R23), first coefficient
+ * C_0 = Rs - T121, ratio r123 = sqrt(R12 R23) and phase phi21 + phi23 with
+ * phi21 = pi - phi12. When R23 = 1 (TIR at the substrate) Rs = T121 and every
+ * C_m is 0: total reflection, whatever the phase. */
+typedef struct airy_terms {
+    double dc, c, r123, phase;
+} airy_terms;
+
+static airy_terms airy_setup(double R12, double phi12, double R23, double phi23)
 {
-    double T121 = 1 - R12, R123 = R12 * R23, r123 = sqrt(R123);
+    double T121 = 1 - R12, R123 = R12 * R23;
     double Rs = (1 - R123 > 1e-12) ? T121 * T121 * R23 / (1 - R123) : 0;
-    double phi2 = (3.14159265358979323846 - phi12) + phi23; /* phi21 = pi - phi12 */
-    double Cm = Rs - T121, S[3];
-    for (int c = 0; c < 3; c++)
-        xyz[c] += 0.5 * (R12 + Rs);
-    for (int m = 1; m <= 3; m++) {
-        Cm *= r123;
-        xyz_sensitivity(m * opd, m * phi2, S);
-        for (int c = 0; c < 3; c++)
-            xyz[c] += 0.5 * Cm * 2 * S[c];
+    airy_terms t = {R12 + Rs, Rs - T121, sqrt(R123), (3.14159265358979323846 - phi12) + phi23};
+    return t;
+}
+
+/* The spectrally integrated Airy reflectance in XYZ, averaged over p and s
+ * (REFERENCES.md sec. 8 step 5):
+ *   R = DC + sum_m 2 C_m S(m OPD, m phase),  C_m = C_0 r123^m.
+ * Belcour & Barla stop at m = 3; the series is summed here until both
+ * polarisations' 2 |C_m| < IRID_SERIES_TOL (at most IRID_SERIES_MAX terms), since
+ * r123 reaches ~0.25 at grazing incidence on high-IOR films and m = 3 then
+ * leaves errors of ~3e-3. */
+static void airy_sum(const airy_terms t[2], double opd, double xyz[3])
+{
+    double c[2] = {t[0].c, t[1].c};
+    for (int k = 0; k < 3; k++)
+        xyz[k] = 0.5 * (t[0].dc + t[1].dc);
+    for (int m = 1; m <= IRID_SERIES_MAX; m++) {
+        c[0] *= t[0].r123;
+        c[1] *= t[1].r123;
+        if (2 * fmax(fabs(c[0]), fabs(c[1])) < IRID_SERIES_TOL)
+            break;
+        sensitivity S = xyz_sensitivity(m * opd);
+        for (int pol = 0; pol < 2; pol++) {
+            double cs = cos(m * t[pol].phase), sn = sin(m * t[pol].phase);
+            for (int k = 0; k < 3; k++) /* 1/2 (average) x 2 (pair of Diracs) */
+                xyz[k] += c[pol] * (S.c[k] * cs - S.s[k] * sn);
+        }
     }
 }
 
@@ -136,16 +171,16 @@ static rgb airy_reflectance(const iridescence_state *s, float c)
     double d = s->thickness_nm;
     if (d < IRID_MIN_THICKNESS_NM)
         return rgb_gray(fresnel_dielectric(c, s->substrate_eta));
-    double t = fmin(1.0, d / IRID_FILM_FADE_NM), fade = t * t * (3 - 2 * t);
+    double x = fmin(1.0, d / IRID_FILM_FADE_NM), fade = x * x * (3 - 2 * x);
     double eta2 = 1 + (s->film_eta - 1) * fade, eta3 = s->substrate_eta;
-    double R12[2], phi12[2], R23[2], phi23[2], ct2, ct3, xyz[3] = {0, 0, 0};
+    double R12[2], phi12[2], R23[2], phi23[2], ct2, ct3, xyz[3];
     fresnel_polarized(c, 1, eta2, R12, phi12, &ct2);
     if (ct2 <= 0)
         return rgb_gray(1);
     fresnel_polarized(ct2, eta2, eta3, R23, phi23, &ct3);
-    double opd = 2 * eta2 * (d * 1e-9) * ct2;
-    for (int pol = 0; pol < 2; pol++)
-        airy_pol(R12[pol], phi12[pol], R23[pol], phi23[pol], opd, xyz);
+    airy_terms t[2] = {airy_setup(R12[0], phi12[0], R23[0], phi23[0]),
+                       airy_setup(R12[1], phi12[1], R23[1], phi23[1])};
+    airy_sum(t, 2 * eta2 * (d * 1e-9) * ct2, xyz);
     return xyz_to_rec709(xyz);
 }
 

@@ -79,9 +79,9 @@ microfacet microfacet_make(int ndf, float roughness, float anisotropy, int *is_d
 /*
  * The normal distribution D(h) for a unit h (0 for h.z <= 0), normalised so
  * that the integral of D(h) h.z over the hemisphere is 1.
- *   GGX (Walter et al. 2007 eq. 33, anisotropic form of Heitz 2014 eq. 85):
+ *   GGX (Walter et al. 2007 eq. 33, in the anisotropic form of Heitz 2014):
  *     1 / (pi ax ay (hx^2/ax^2 + hy^2/ay^2 + hz^2)^2)
- *   Beckmann (Walter et al. 2007 eq. 25, Heitz 2014 eq. 84):
+ *   Beckmann (Walter et al. 2007 eq. 25, anisotropic as in Heitz 2014):
  *     exp(-(hx^2/ax^2 + hy^2/ay^2) / hz^2) / (pi ax ay hz^4)
  */
 float microfacet_D(const microfacet *m, vec3 h)
@@ -102,8 +102,9 @@ float microfacet_D(const microfacet *m, vec3 h)
     return isfinite(d) ? d : 0;
 }
 
-/* alpha(phi)^2 tan^2(theta) of w: (ax^2 wx^2 + ay^2 wy^2) / wz^2 (Heitz 2014
- * eq. 80); +Inf in the tangent plane. */
+/* alpha(phi)^2 tan^2(theta) of w: (ax^2 wx^2 + ay^2 wy^2) / wz^2, the
+ * projected roughness of anisotropic Smith masking (Heitz 2014); +Inf in the
+ * tangent plane. */
 static float stretched_tan2(const microfacet *m, vec3 w)
 {
     float t = sqr(m->alpha_x * w.x) + sqr(m->alpha_y * w.y);
@@ -111,7 +112,8 @@ static float stretched_tan2(const microfacet *m, vec3 w)
     return z2 > 0 ? t / z2 : INFINITY;
 }
 
-/* Beckmann Lambda (Walter et al. 2007 eq. 27 with a = 1/(alpha tan)):
+/* Beckmann Lambda (the exact Smith G1 = 1/(1 + Lambda) of Walter et al. 2007
+ * sec. 5.1, with a = 1/(alpha tan)):
  * (erf(a) - 1)/2 + exp(-a^2)/(2 a sqrt(pi)), in double, written with erfc
  * to keep the difference accurate for large a. */
 static float beckmann_lambda(float tan2)
@@ -123,7 +125,7 @@ static float beckmann_lambda(float tan2)
 
 /*
  * Smith Lambda(w) of the distribution for direction w (either hemisphere; it
- * depends on |w.z| only). GGX (Heitz 2014 eq. 86):
+ * depends on |w.z| only). GGX (Heitz 2014):
  * (-1 + sqrt(1 + alpha(phi)^2 tan^2)) / 2; Beckmann: see beckmann_lambda.
  * Finite: at grazing w it is LAMBDA_MAX.
  */
@@ -139,7 +141,7 @@ float microfacet_lambda(const microfacet *m, vec3 w)
     return beckmann_lambda(x);
 }
 
-/* Smith masking G1(w) = 1 / (1 + Lambda(w)) (Heitz 2014 eq. 43), in [0, 1].
+/* Smith masking G1(w) = 1 / (1 + Lambda(w)) (Heitz 2014), in [0, 1].
  * The facet back-facing test chi+(w.m) is the caller's. */
 float microfacet_G1(const microfacet *m, vec3 w)
 {
@@ -147,7 +149,7 @@ float microfacet_G1(const microfacet *m, vec3 w)
 }
 
 /* Height-correlated masking-shadowing 1 / (1 + Lambda(wo) + Lambda(wi))
- * (Heitz 2014 eq. 99), used for reflection and transmission alike (as pbrt-v4
+ * (Heitz 2014), used for reflection and transmission alike (as pbrt-v4
  * does), in [0, 1]. */
 float microfacet_G2(const microfacet *m, vec3 wo, vec3 wi)
 {
@@ -156,9 +158,9 @@ float microfacet_G2(const microfacet *m, vec3 wo, vec3 wi)
 
 /*
  * Visible-normal density D_wo(h) = G1(wo) max(0, wo.h) D(h) / wo.z
- * (Heitz 2014 eq. 16), for unit h in the upper hemisphere; a wo below the
- * surface is flipped first (the density microfacet_sample_visible draws).
- * 0 for wo.z = 0 or h.z <= 0.
+ * (the distribution of visible normals, Heitz 2014), for unit h in the
+ * upper hemisphere; a wo below the surface is flipped first (the density
+ * microfacet_sample_visible draws). 0 for wo.z = 0 or h.z <= 0.
  */
 float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h)
 {
@@ -173,8 +175,8 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h)
     return isfinite(p) ? p : 0;
 }
 
-/* GGX VNDF sample by Dupuy & Benyoub 2023 (listing 3): stretch wo (Heitz
- * 2018 step 1), sample the spherical cap z in (-v.z, 1] uniformly, add v,
+/* GGX VNDF sample by Dupuy & Benyoub 2023 (spherical caps): stretch wo
+ * (Heitz 2018 step 1), sample the spherical cap z in (-v.z, 1] uniformly, add v,
  * unstretch. wo.z >= 0. */
 static vec3 ggx_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
 {
@@ -219,7 +221,7 @@ static float erfinv(float x)
     return p * x;
 }
 
-/* The unit-roughness visible-slope CDF (Heitz & d'Eon 2014 eq. 10) in the erf
+/* The unit-roughness visible-slope CDF (Heitz & d'Eon 2014, Beckmann) in the erf
  * domain b = erf(x): C(b) = norm (1 + b + tan exp(-x^2)/sqrt(pi)); writes
  * dC/db = norm (1 - x tan) (Jakob's parameterisation, as in Mitsuba). */
 static float slope_cdf(float b, float tan_t, float norm, float *deriv)

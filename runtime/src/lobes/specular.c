@@ -126,11 +126,14 @@ static rgb specular_fresnel(const specular_state *s, float c)
     return rgb_mul(F, s->face);
 }
 
-/* Reflection pdf of wi given wo through the facet m: D_wo(m) / (4 wo.m)
- * (Walter et al. 2007 eq. 14 Jacobian; Heitz 2018 eq. 17). */
-static float reflection_pdf(const specular_state *s, vec3 wo, vec3 m, float cos_om)
+/* Reflection pdf of the mirror direction of w through the facet m (w.m > 0):
+ * D_w(m) / (4 w.m) = G1(w) D(m) / (4 w.z) (Heitz 2018's VNDF pdf with the
+ * reflection Jacobian of Walter et al. 2007 eq. 14). The w.m factors cancel
+ * analytically; leaving them out keeps pdf(wo, wi) and pdf(wi, wo) computed
+ * from one expression, whatever the rounding of |wo| and |wi|. */
+static float reflection_pdf(const specular_state *s, vec3 w, vec3 m)
 {
-    return microfacet_pdf_visible(&s->mf, wo, m) / (4 * cos_om);
+    return microfacet_G1(&s->mf, w) * microfacet_D(&s->mf, m) / (4 * w.z);
 }
 
 static int eval_is_finite(const lobe_eval *e)
@@ -157,8 +160,8 @@ void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
         return;
     float dg = microfacet_D(&s->mf, m) * microfacet_G2(&s->mf, wo, wi);
     out->f = rgb_scale(specular_fresnel(s, cos_om), dg / (4 * wo.z * wi.z));
-    out->pdf = reflection_pdf(s, wo, m, cos_om);
-    out->pdf_rev = reflection_pdf(s, wi, m, cos_om); /* wi.m = wo.m */
+    out->pdf = reflection_pdf(s, wo, m);
+    out->pdf_rev = reflection_pdf(s, wi, m);
     if (!eval_is_finite(out))
         *out = zero;
 }
@@ -192,7 +195,7 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
 {
     lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
     *out = zero;
-    if (!(wo.z > 0))
+    if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z))
         return 0;
     if (s->is_delta)
         return specular_sample_delta(s, wo, out);

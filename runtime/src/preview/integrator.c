@@ -62,8 +62,9 @@ typedef struct surface {
     mtl_bsdf bsdf; /* ball */
 } surface;
 
-static void surface_setup(surface *s, const hit *h, const mtl_block *block)
+static void surface_setup(surface *s, hit *h, const mtl_block *block)
 {
+    scene_shading_frame(h);
     s->at = h;
     s->is_ball = h->kind == HIT_BALL;
     if (!s->is_ball) {

@@ -113,11 +113,6 @@ static int intersect_ball(const ray *r, float tmax, hit *h)
     h->t = t;
     h->point = vec3_madd(r->origin, r->dir, t);
     h->normal = vec3_normalize(vec3_sub(h->point, vec3_make(0, BALL_RADIUS, 0)));
-    /* d/d(phi) of (sin theta cos phi, cos theta, -sin theta sin phi): (-z, 0, x)
-     * up to the factor sin theta; zero at the poles (the BSDF then picks one). */
-    h->tangent = vec3_normalize(vec3_make(-h->normal.z, 0, h->normal.x));
-    h->u = 0.5f + atan2f(-h->normal.z, h->normal.x) / (2.0f * pi);
-    h->v = acosf(fmaxf(-1.0f, fminf(1.0f, h->normal.y))) / pi;
     return 1;
 }
 
@@ -132,9 +127,6 @@ static int intersect_ground(const ray *r, float tmax, hit *h)
     h->t = t;
     h->point = vec3_make(p.x, 0, p.z);
     h->normal = vec3_make(0, 1, 0);
-    h->tangent = vec3_make(1, 0, 0);
-    h->u = p.x;
-    h->v = p.z;
     return 1;
 }
 
@@ -146,9 +138,24 @@ hit scene_intersect(const scene *s, const ray *r, float tmax)
     return h;
 }
 
+void scene_shading_frame(hit *h)
+{
+    if (h->kind == HIT_GROUND) {
+        h->tangent = vec3_make(1, 0, 0);
+        h->u = h->point.x, h->v = h->point.z;
+        return;
+    }
+    /* d/d(phi) of (sin theta cos phi, cos theta, -sin theta sin phi): (-z, 0, x)
+     * up to the factor sin theta; zero at the poles (the BSDF then picks one). */
+    vec3 n = h->normal;
+    h->tangent = vec3_normalize(vec3_make(-n.z, 0, n.x));
+    h->u = 0.5f + atan2f(-n.z, n.x) / (2.0f * pi);
+    h->v = acosf(fmaxf(-1.0f, fminf(1.0f, n.y))) / pi;
+}
+
 mtl_rgb scene_ground_albedo(const hit *h)
 {
-    int ix = (int)floorf(h->u / CHECKER_SIZE), iz = (int)floorf(h->v / CHECKER_SIZE);
+    int ix = (int)floorf(h->point.x / CHECKER_SIZE), iz = (int)floorf(h->point.z / CHECKER_SIZE);
     float a = ((ix + iz) & 1) ? CHECKER_DARK : CHECKER_LIGHT;
     mtl_rgb c = {a, a, a};
     return c;

@@ -51,6 +51,7 @@ typedef struct hit {
     float t;      /* distance along the ray */
     vec3 point;
     vec3 normal;  /* geometric normal, unit, outward (ball) or +y (ground) */
+    /* Filled by scene_shading_frame only (shadow rays do not need them): */
     vec3 tangent; /* ball: d point / d azimuth about +y; ground: +x */
     float u, v;   /* ball: azimuth / 2 pi and polar angle / pi; ground: x and z */
 } hit;
@@ -95,6 +96,9 @@ ray scene_camera_ray(const scene *s, uint32_t cx, uint32_t cy, float jx, float j
 
 /* The nearest hit of r with t in (0, tmax); kind HIT_NONE when none. */
 hit scene_intersect(const scene *s, const ray *r, float tmax);
+
+/* Fill the tangent and surface coordinates of a hit that is to be shaded. */
+void scene_shading_frame(hit *h);
 
 /* Albedo of the ground checker at a ground hit. */
 mtl_rgb scene_ground_albedo(const hit *h);

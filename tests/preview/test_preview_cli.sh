@@ -1,0 +1,148 @@
+#!/bin/sh
+# tests/preview/test_preview_cli.sh - `mtl preview` on the command line: the
+# outputs it writes, identical EXRs for 1 and 2 threads, AOV layers and files,
+# the contact sheet, and bad input (missing environment file, unknown view,
+# unwritable output, zero size or spp, unknown lobe, an interrupted render):
+# each a clear error with the right exit status and nothing written.
+#
+# Usage: test_preview_cli.sh MTL_EXECUTABLE SOURCE_ROOT
+set -u
+
+if [ $# -ne 2 ]; then
+    echo "usage: $0 MTL_EXECUTABLE SOURCE_ROOT" >&2
+    exit 2
+fi
+case $1 in /*) MTL=$1 ;; *) MTL=$(pwd)/$1 ;; esac
+case $2 in /*) ROOT=$2 ;; *) ROOT=$(pwd)/$2 ;; esac
+unset MTL_STDLIB_DIR OCIO
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/mtl-preview-cli.XXXXXX") || exit 1
+trap 'rm -rf "$work"' EXIT
+trap 'exit 1' HUP TERM
+cases=0
+failures=0
+
+fail() {
+    failures=$((failures + 1))
+    printf 'FAIL: %s\n' "$*"
+    sed -n '1,10s/^/    stderr: /p' "$work/err"
+}
+
+# run STATUS DESCRIPTION ARG...: `mtl preview ARG...` in $work.
+run() {
+    expected=$1 desc=$2
+    shift 2
+    cases=$((cases + 1))
+    (cd "$work" && exec "$MTL" preview "$@") >"$work/out" 2>"$work/err"
+    status=$?
+    [ "$status" -eq "$expected" ] || fail "$desc: exit status $status, expected $expected"
+}
+
+# says TEXT DESCRIPTION: the last stderr contains TEXT.
+says() {
+    cases=$((cases + 1))
+    grep -qF -- "$1" "$work/err" || fail "$2: stderr lacks '$1'"
+}
+
+exists() {
+    cases=$((cases + 1))
+    [ -s "$work/$1" ] || fail "$2: $1 was not written"
+}
+
+# absent DESCRIPTION: nothing but the fixtures is in $work.
+absent() {
+    cases=$((cases + 1))
+    left=$(cd "$work" && ls -A | grep -v -e '^white.mtl$' -e '^out$' -e '^err$' -e '^sheet$')
+    [ -z "$left" ] || fail "$1: left files behind: $left"
+}
+
+clean() { (cd "$work" && rm -f ./*.png ./*.exr ./.*.tmp* 2>/dev/null); }
+
+mcq=$ROOT/examples/mcqueen.mtl
+small="--size 24x20 --spp 2"
+cat >"$work/white.mtl" <<'MTL'
+material White { diffuse { diffuseGain = 1; diffuseColor = rgb(1); } }
+MTL
+
+# Success: PNG and EXR, the closing line, no progress bar when not a terminal.
+run 0 "preview" "$mcq" $small -o a.png --exr a.exr
+exists a.png "preview"
+exists a.exr "preview"
+says "camera samples/s" "closing line"
+cases=$((cases + 1))
+grep -q "rendering \[" "$work/err" && fail "a progress bar was drawn on a non-terminal"
+
+# 1 and 2 threads: the same image, to the bit.
+run 0 "1 thread" "$mcq" $small --threads 1 --exr t1.exr
+run 0 "2 threads" "$mcq" $small --threads 2 --exr t2.exr
+cases=$((cases + 1))
+cmp -s "$work/t1.exr" "$work/t2.exr" || fail "1 and 2 threads wrote different EXRs"
+run 0 "other seed" "$mcq" $small --threads 2 --seed 9 --exr t3.exr
+cases=$((cases + 1))
+cmp -s "$work/t1.exr" "$work/t3.exr" && fail "seeds 1 and 9 wrote the same EXR"
+
+# AOVs: files beside -o without --exr; --set, --surface, views, furnace, depth.
+run 0 "aov files" "$mcq" $small --aov diffuse,clearcoat -o b.png
+exists b.diffuse.png "aov files"
+exists b.clearcoat.png "aov files"
+run 0 "aov all in the EXR" "$mcq" $small --aov all --exr c.exr
+run 0 "options" "$mcq" $small --surface McQueenPaint --set diffuseGain=0.5 \
+    --view sRGB/ACES --env furnace --max-depth 3 -o d.png
+exists d.png "options"
+clean
+
+# The contact sheet: a folder, and the stdlib keyword.
+mkdir -p "$work/sheet"
+cp "$ROOT/stdlib_materials/Plastic.mtl" "$ROOT/stdlib_materials/Rubber.mtl" "$work/sheet/"
+run 0 "grid of a folder" sheet --scene grid --size 40x20 --spp 1 -o g.png
+exists g.png "grid of a folder"
+run 0 "grid of the stdlib" stdlib --scene grid --size 48x36 --spp 1 -o s.png
+exists s.png "grid of the stdlib"
+run 2 "grid with --surface" "$mcq" --scene grid --surface McQueen -o g.png
+clean
+
+# Bad input: a clear message, the right status, nothing written.
+run 1 "missing environment" "$mcq" $small --env nowhere.exr -o x.png --exr x.exr
+says "nowhere.exr" "missing environment"
+absent "missing environment"
+printf 'not an image' >"$work/bad.hdr"
+run 1 "unreadable environment" "$mcq" $small --env bad.hdr -o x.png
+says "bad.hdr" "unreadable environment"
+rm -f "$work/bad.hdr"
+run 1 "unknown view" "$mcq" $small --view sRGB/Bogus -o x.png --exr x.exr
+says "Bogus" "unknown view"
+absent "unknown view"
+run 2 "view without display" "$mcq" $small --view Standard -o x.png
+run 1 "unwritable output" "$mcq" $small -o nowhere/x.png --exr x.exr
+says "nowhere" "unwritable output"
+absent "unwritable output"
+run 1 "output is a folder" "$mcq" $small -o sheet --exr x.exr
+absent "output is a folder"
+run 2 "zero spp" "$mcq" --spp 0 -o x.png
+says "--spp" "zero spp"
+run 2 "zero size" "$mcq" --size 0x16 -o x.png
+says "--size" "zero size"
+run 2 "bad size" "$mcq" --size 16 -o x.png
+run 2 "unknown lobe" "$mcq" --aov diffuse,specualr -o x.png
+says "did you mean 'specular'" "unknown lobe"
+run 2 "unknown scene" "$mcq" --scene cube -o x.png
+run 2 "no output" "$mcq" $small
+run 2 "-o an EXR" "$mcq" $small -o x.exr
+run 1 "compile error" "$work/nothing.mtl" $small -o x.png
+absent "bad input"
+
+# Ctrl-C: exit 130, nothing written.
+cases=$((cases + 1))
+(cd "$work" && exec "$MTL" preview white.mtl --size 64x64 --spp 1000000 --threads 2 \
+    -o i.png --exr i.exr) >"$work/out" 2>"$work/err" &
+pid=$!
+sleep 1
+kill -INT $pid
+wait $pid
+status=$?
+[ "$status" -eq 130 ] || fail "interrupted render: exit status $status, expected 130"
+says "interrupted" "interrupted render"
+absent "interrupted render"
+
+echo "test_preview_cli: $cases checks, $failures failed"
+[ "$failures" -eq 0 ]
