@@ -89,14 +89,10 @@ static void probe(const mtl_bsdf *bsdf, mtl_vec3 n, mtl_vec3 wo, int count)
 
 int main(int argc, char **argv)
 {
-    if (argc < 2 || argc > 4) {
-        fprintf(stderr, "usage: bsdf_probe FILE [MU [COUNT]]\n");
-        return 2;
-    }
     float mu = argc > 2 ? (float)atof(argv[2]) : 0.5f;
     int count = argc > 3 ? atoi(argv[3]) : 8;
-    if (!(mu >= -1 && mu <= 1) || count < 0) {
-        fprintf(stderr, "bsdf_probe: MU must be in [-1, 1] and COUNT >= 0\n");
+    if (argc < 2 || argc > 4 || !(mu >= -1 && mu <= 1) || count < 0) {
+        fprintf(stderr, "usage: bsdf_probe FILE [MU in [-1, 1] [COUNT >= 0]]\n");
         return 2;
     }
     mtl_block *block = malloc(sizeof *block);

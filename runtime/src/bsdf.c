@@ -35,6 +35,10 @@
  * such directions, which is what callers pass, skip the sqrt and divide. */
 #define UNIT_TOLERANCE 1e-6f
 
+/* A tangent within asin(1e-3) of the normal counts as parallel to it (its
+ * direction is then lost in the rounding of t - n (n.t)), squared. */
+#define TANGENT_MIN_SIN2 1e-6f
+
 /* The largest float below 1: a remapped uniform number must stay in [0, 1). */
 #define ONE_MINUS_EPSILON 0x1.fffffep-1f
 
@@ -107,15 +111,24 @@ static vec3 any_perpendicular(vec3 n)
     return v3(1.0f + sign * n.x * n.x * a, sign * n.x * n.y * a, -sign * n.x);
 }
 
+/* t minus its component along the unit n (one Gram-Schmidt step). */
+static vec3 reject_from(vec3 t, vec3 n) { return v3_sub(t, v3_scale(n, v3_dot(n, t))); }
+
 /* The frame of sp: unit normal, the tangent Gram-Schmidt'ed against it (any
- * perpendicular when it is zero, parallel or not finite), b = n x t.
- * Returns 0 when the normal is unusable. */
+ * perpendicular when it is zero, (nearly) parallel or not finite), b = n x t.
+ * The step is done twice ("twice is enough", Parlett 1980, sec. 6.9) so that
+ * t.n is at rounding level even when t was close to n. Returns 0 when the
+ * normal is unusable. */
 static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
 {
     vec3 n = unit(sp->normal);
     if (is_zero(n)) return 0;
-    vec3 t = sp->tangent;
-    t = unit(v3_sub(t, v3_scale(n, v3_dot(n, t))));
+    vec3 t = sp->tangent, r = reject_from(t, n);
+    float t2 = v3_dot(t, t), r2 = v3_dot(r, r);
+    if (r2 > TANGENT_MIN_SIN2 * t2 && t2 <= 3.0e38f)
+        t = unit(reject_from(v3_normalize(r), n));
+    else
+        t = v3(0, 0, 0);
     if (is_zero(t)) t = any_perpendicular(n);
     d->normal = n;
     d->tangent = t;
@@ -417,12 +430,17 @@ typedef struct mixture_out {
 /* The sums over the lobes with a density (delta lobes give nothing):
  * value = sum f_j(wo, wi), pdf = sum P_j(wo) p_j(wi | wo) and pdf_rev =
  * sum P_j(wi) p_j(wo | wi), P from select_probabilities (REFERENCES.md sec. 13).
- * Lobe `skip` (or -1) is taken from *known instead of being evaluated again. */
+ * Lobe `skip` (or -1) is taken from *known instead of being evaluated again;
+ * P_wo, when not NULL, is select_probabilities(d, wo) already computed. */
 static inline void mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
-                                const lobe_eval *known, const mixture_out *out)
+                                const lobe_eval *known, const float *P_wo,
+                                const mixture_out *out)
 {
-    float P_wo[MTL_LOBE_REAL_COUNT], P_wi[MTL_LOBE_REAL_COUNT];
-    select_probabilities(d, wo, P_wo);
+    float P_wo_own[MTL_LOBE_REAL_COUNT], P_wi[MTL_LOBE_REAL_COUNT];
+    if (!P_wo) {
+        select_probabilities(d, wo, P_wo_own);
+        P_wo = P_wo_own;
+    }
     select_probabilities(d, wi, P_wi);
     rgb value = {0, 0, 0};
     float pdf = 0.0f, pdf_rev = 0.0f;
@@ -476,7 +494,7 @@ void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_re
         return;
     }
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, out->lobe_value};
-    mixture_sums(d, lo, li, -1, NULL, &m);
+    mixture_sums(d, lo, li, -1, NULL, NULL, &m);
 }
 
 /* The pdf of sampling wi from wo; see mtl/bsdf.h. */
@@ -510,12 +528,12 @@ void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
 
 /* ----------------------------------------------------------- sample -- */
 
-/* Fill *out from the lobe sample s of lobe k (probability P_k from wo):
- * a delta event or no MIS keeps the lobe's own value with the pdf times the
- * selection probabilities (from wo forward, from wi in reverse, course notes
- * sec. 3.1); with MIS a non-delta event gets the whole mixture. */
-static void finish_sample(const bsdf_impl *d, vec3 wo, int k, float P_k, const lobe_sample *s,
-                          mtl_bsdf_sample_result *out)
+/* Fill *out from the lobe sample s of lobe k (selection probabilities P
+ * from wo): a delta event or no MIS keeps the lobe's own value with the pdf
+ * times the selection probabilities (from wo forward, from wi in reverse,
+ * course notes sec. 3.1); with MIS a non-delta event gets the whole mixture. */
+static void finish_sample(const bsdf_impl *d, vec3 wo, int k, const float *P,
+                          const lobe_sample *s, mtl_bsdf_sample_result *out)
 {
     /* A lone lobe is its own mixture: the sums would give back s itself. */
     if ((s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1) {
@@ -523,13 +541,13 @@ static void finish_sample(const bsdf_impl *d, vec3 wo, int k, float P_k, const l
         select_probabilities(d, s->wi, P_wi);
         rgb t;
         out->value = sanitize_rgb(coat_factor(d, k, wo, s->wi, &t) ? rgb_mul(s->f, t) : s->f);
-        out->pdf = sanitize_nonneg(P_k * s->pdf);
+        out->pdf = sanitize_nonneg(P[k] * s->pdf);
         out->pdf_reverse = sanitize_nonneg(P_wi[k] * s->pdf_rev);
         return;
     }
     lobe_eval known = {s->f, s->pdf, s->pdf_rev};
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, NULL};
-    mixture_sums(d, wo, s->wi, k, &known, &m);
+    mixture_sums(d, wo, s->wi, k, &known, P, &m);
 }
 
 /* Sample a direction for wo; see mtl/bsdf.h. */
@@ -550,7 +568,7 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     vec3 wi = unit(s.wi);
     if (is_zero(wi)) return 0;
     s.wi = wi;
-    finish_sample(d, lo, k, P[k], &s, out);
+    finish_sample(d, lo, k, P, &s, out);
     if (!(out->pdf > 0.0f)) {
         memset(out, 0, sizeof *out);
         return 0;

@@ -72,14 +72,16 @@ says "camera samples/s" "closing line"
 cases=$((cases + 1))
 grep -q "rendering \[" "$work/err" && fail "a progress bar was drawn on a non-terminal"
 
-# 1 and 2 threads: the same image, to the bit.
-run 0 "1 thread" "$mcq" $small --threads 1 --exr t1.exr
-run 0 "2 threads" "$mcq" $small --threads 2 --exr t2.exr
+# 1 and 2 threads: the same image (the PNGs: an EXR header carries the time
+# it was written; test_preview_threads compares the floats bit for bit).
+run 0 "1 thread" "$mcq" $small --threads 1 -o t1.png
+run 0 "2 threads" "$mcq" $small --threads 2 -o t2.png
 cases=$((cases + 1))
-cmp -s "$work/t1.exr" "$work/t2.exr" || fail "1 and 2 threads wrote different EXRs"
-run 0 "other seed" "$mcq" $small --threads 2 --seed 9 --exr t3.exr
+cmp -s "$work/t1.png" "$work/t2.png" || fail "1 and 2 threads wrote different images"
+run 0 "other seed" "$mcq" $small --threads 2 --seed 9 -o t3.png
 cases=$((cases + 1))
-cmp -s "$work/t1.exr" "$work/t3.exr" && fail "seeds 1 and 9 wrote the same EXR"
+cmp -s "$work/t1.png" "$work/t3.png" && fail "seeds 1 and 9 wrote the same image"
+
 
 # AOVs: files beside -o without --exr; --set, --surface, views, furnace, depth.
 run 0 "aov files" "$mcq" $small --aov diffuse,clearcoat -o b.png
@@ -136,8 +138,15 @@ cases=$((cases + 1))
 (cd "$work" && exec "$MTL" preview white.mtl --size 64x64 --spp 1000000 --threads 2 \
     -o i.png --exr i.exr) >"$work/out" 2>"$work/err" &
 pid=$!
-sleep 1
-kill -INT $pid
+# An asynchronous command of a non-interactive shell starts with SIGINT
+# ignored, so signals sent before mtl installs its handler are lost: send one
+# every half second until it has ended (at most 60).
+tries=0
+while kill -0 $pid 2>/dev/null && ! grep -q interrupted "$work/err" && [ $tries -lt 60 ]; do
+    sleep 0.5
+    kill -INT $pid 2>/dev/null
+    tries=$((tries + 1))
+done
 wait $pid
 status=$?
 [ "$status" -eq 130 ] || fail "interrupted render: exit status $status, expected 130"

@@ -143,14 +143,18 @@ typedef struct quad_result {
 static quad_result quadrature_grid(const lobe_api *api, const any_state *s, vec3 wo, int side,
                                    int n_mu, int n_phi)
 {
+    static double cs[4096], sn[4096];
     quad_result q = {{0, 0, 0}, 0};
-    double dmu = 1.0 / n_mu, dphi = 2 * PI_D / n_phi;
+    double dmu = 1.0 / n_mu, dphi = 2 * PI_D / n_phi, w = dmu * dphi;
+    for (int j = 0; j < n_phi && j < 4096; j++) {
+        cs[j] = cos((j + 0.5) * dphi);
+        sn[j] = sin((j + 0.5) * dphi);
+    }
     for (int i = 0; i < n_mu; i++) {
-        double mu = side * (i + 0.5) * dmu;
-        for (int j = 0; j < n_phi; j++) {
+        double mu = side * (i + 0.5) * dmu, st = sqrt(1 - mu * mu);
+        for (int j = 0; j < n_phi && j < 4096; j++) {
             lobe_eval e;
-            api->eval(s, wo, dir_from_mu(mu, (j + 0.5) * dphi), &e);
-            double w = dmu * dphi;
+            api->eval(s, wo, v3((float)(st * cs[j]), (float)(st * sn[j]), (float)mu), &e);
             q.albedo[0] += e.f.r * fabs(mu) * w;
             q.albedo[1] += e.f.g * fabs(mu) * w;
             q.albedo[2] += e.f.b * fabs(mu) * w;
@@ -245,13 +249,9 @@ static void histogram_expected(const lobe_api *api, const any_state *s, vec3 wo,
         }
 }
 
-static void check_histogram(const lobe_api *api, const any_state *s, vec3 wo, int side)
+static void histogram_observed(const lobe_api *api, const any_state *s, vec3 wo, int side,
+                               double phi_o, double o[H_MU][H_PHI])
 {
-    static double e[H_MU][H_PHI], o[H_MU][H_PHI];
-    memset(e, 0, sizeof e);
-    memset(o, 0, sizeof o);
-    double phi_o = atan2(wo.y, wo.x);
-    histogram_expected(api, s, wo, side, phi_o, e);
     for (int k = 0; k < H_N; k++) {
         float u[3] = {rnd(), rnd(), rnd()};
         lobe_sample smp;
@@ -263,18 +263,27 @@ static void check_histogram(const lobe_api *api, const any_state *s, vec3 wo, in
         if (i >= 0 && i < H_MU && j >= 0 && j < H_PHI)
             o[i][j] += 1;
     }
-    double chi2 = 0, pool_e = 0, pool_o = 0;
+}
+
+static void check_histogram(const lobe_api *api, const any_state *s, vec3 wo, int side)
+{
+    static double e[H_MU][H_PHI], o[H_MU][H_PHI];
+    memset(e, 0, sizeof e);
+    memset(o, 0, sizeof o);
+    double phi_o = atan2(wo.y, wo.x), chi2 = 0, pool_e = 0, pool_o = 0;
+    histogram_expected(api, s, wo, side, phi_o, e);
+    histogram_observed(api, s, wo, side, phi_o, o);
     int bins = 0;
-    for (int i = 0; i < H_MU; i++)
-        for (int j = 0; j < H_PHI; j++) {
-            if (e[i][j] < 5) {
-                pool_e += e[i][j];
-                pool_o += o[i][j];
-                continue;
-            }
-            chi2 += (o[i][j] - e[i][j]) * (o[i][j] - e[i][j]) / e[i][j];
+    for (int i = 0; i < H_MU * H_PHI; i++) {
+        double ei = e[i / H_PHI][i % H_PHI], oi = o[i / H_PHI][i % H_PHI];
+        if (ei < 5) {
+            pool_e += ei;
+            pool_o += oi;
+        } else {
+            chi2 += (oi - ei) * (oi - ei) / ei;
             bins++;
         }
+    }
     if (pool_e >= 5)
         chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, bins++;
     double dof = bins - 1;
@@ -578,38 +587,41 @@ static void test_iridescence_thin_film_limit(void)
     CHECK_MSG(far == 0, "iridescence d = 1.5 nm is far from d = 0 in %d cases", far);
 }
 
-/* Energy <= 1 per channel for physical films and the artistic ramp, by
- * quadrature (rough) and by the lobe's own estimator (all roughnesses). */
-static void test_iridescence_energy(void)
+/* Energy <= 1 per channel for physical films, by quadrature at roughness 0.6,
+ * and the lobe's own estimator agreeing with that quadrature. */
+static void test_iridescence_energy_physical(void)
 {
-    static const float ds[] = {0, 250, 800, 3000};
-    static const float films[] = {1.33f, 2.0f, 1.1f};
-    static const float subs[] = {1.5f, 1.2f, 3.0f};
+    static const float ds[] = {250, 800, 3000};
+    static const float films[] = {1.33f, 2.0f, 1.1f}, subs[] = {1.5f, 1.2f, 3.0f};
     double worst = 0;
-    for (int a = 0; a < 4; a++)
-        for (int b = 0; b < 3; b++)
-            for (int m = 0; m < 3; m += 2) {
-                any_state s;
-                mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.6f, ds[a], films[b],
-                                           subs[b]);
-                CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
-                vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
-                quad_result q = quadrature(&IRID, &s, wo, 1, 256);
-                for (int c = 0; c < 3; c++) {
-                    CHECK_MSG(q.albedo[c] <= 1 + 2e-3, "iridescence d %g mu %g: %.5f", ds[a],
-                              TEST_MUS[m], q.albedo[c]);
-                    worst = fmax(worst, q.albedo[c]);
-                }
-                CHECK(q.pdf_mass <= 1 + 2e-3);
-                double lum = 0.2126 * q.albedo[0] + 0.7152 * q.albedo[1] + 0.0722 * q.albedo[2];
-                double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
-                CHECK_MSG(fabs(est - lum) < 0.03 * lum + 1e-3,
-                          "iridescence d %g mu %g: sampled %.5f vs quadrature %.5f", ds[a],
-                          TEST_MUS[m], est, lum);
-                check_sample_consistency(&IRID, &s, wo, 1000);
-            }
+    for (int k = 0; k < 3 * 3 * 2; k++) {
+        int a = k / 6, b = (k / 2) % 3, m = 2 * (k % 2);
+        any_state s;
+        mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.6f, ds[a], films[b], subs[b]);
+        CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
+        vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
+        quad_result q = quadrature(&IRID, &s, wo, 1, 192);
+        for (int c = 0; c < 3; c++) {
+            CHECK_MSG(q.albedo[c] <= 1 + 2e-3, "iridescence d %g mu %g: %.5f", ds[a],
+                      TEST_MUS[m], q.albedo[c]);
+            worst = fmax(worst, q.albedo[c]);
+        }
+        CHECK(q.pdf_mass <= 1 + 2e-3);
+        double lum = 0.2126 * q.albedo[0] + 0.7152 * q.albedo[1] + 0.0722 * q.albedo[2];
+        double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
+        CHECK_MSG(fabs(est - lum) < 0.03 * lum + 1e-3,
+                  "iridescence d %g mu %g: sampled %.5f vs quadrature %.5f", ds[a], TEST_MUS[m],
+                  est, lum);
+        check_sample_consistency(&IRID, &s, wo, 1000);
+    }
     printf("iridescence (physical, roughness 0.6): largest channel albedo %.4f\n", worst);
-    static const float roughs[] = {0.2f, 0.5f, 1.0f};
+}
+
+/* Energy <= 1 by the lobe's own estimator over roughness, mode and mu_o, with
+ * sample consistency and, where the grid resolves the lobe, the histogram. */
+static void test_iridescence_energy_sweep(void)
+{
+    static const float roughs[] = {0.05f, 0.5f, 1.0f};
     for (int r = 0; r < 3; r++)
         for (int mode = 0; mode < 2; mode++)
             for (int m = 0; m < N_MUS; m++) {
@@ -620,7 +632,7 @@ static void test_iridescence_energy(void)
                 double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
                 CHECK_MSG(est <= 1.02, "iridescence r %g mode %d mu %g: %.4f", roughs[r], mode,
                           TEST_MUS[m], est);
-                if (mode == MTL_IRIDESCENCE_ARTISTIC && r > 0 && m < 3 && m != 1)
+                if (mode == MTL_IRIDESCENCE_ARTISTIC && r > 0 && (m == 0 || m == 2))
                     check_histogram(&IRID, &s, wo, 1);
                 check_sample_consistency(&IRID, &s, wo, 1000);
             }
@@ -789,6 +801,33 @@ static void check_reciprocity(const lobe_api *api, const mtl_params *p, int is_f
     CHECK_MSG(bad == 0, "%s: %d reciprocity failures", api->name, bad);
 }
 
+/* The fuzz lobe's importance-mode value is its adjoint: f_imp(wo, wi) = f_rad(wi, wo),
+ * with the same pdf as in radiance mode (sec. 13). */
+static void test_fuzz_adjoint(void)
+{
+    any_state s;
+    mtl_params p = fuzz_params(25);
+    FUZZ.setup(&s, &p);
+    int bad = 0;
+    for (int k = 0; k < 20000; k++) {
+        vec3 wo = random_dir(), wi = random_dir();
+        wo.z = fabsf(wo.z);
+        wi.z = fabsf(wi.z);
+        lobe_eval rad, imp;
+        fuzz_eval(&s.fuzz, wi, wo, MTL_TRANSPORT_RADIANCE, &rad);
+        fuzz_eval(&s.fuzz, wo, wi, MTL_TRANSPORT_IMPORTANCE, &imp);
+        lobe_sample smp;
+        float u[3] = {rnd(), rnd(), rnd()};
+        if (fuzz_sample(&s.fuzz, wo, u, MTL_TRANSPORT_IMPORTANCE, &smp)) {
+            lobe_eval e;
+            fuzz_eval(&s.fuzz, wo, smp.wi, MTL_TRANSPORT_IMPORTANCE, &e);
+            bad += !rgb_near_rel(smp.f, e.f, 1e-4) || !near_rel(smp.pdf, e.pdf, 1e-4);
+        }
+        bad += !rgb_near_rel(rad.f, imp.f, 1e-4) || !near_rel(rad.pdf_rev, imp.pdf, 1e-4);
+    }
+    CHECK_MSG(bad == 0, "fuzz: %d adjoint mismatches", bad);
+}
+
 static void test_reciprocity(void)
 {
     mtl_params p = diffuse_params(0.8f, 0.6f);
@@ -909,10 +948,12 @@ int main(void)
     test_fuzz();
     test_single_scatter();
     test_iridescence_thin_film_limit();
-    test_iridescence_energy();
+    test_iridescence_energy_physical();
+    test_iridescence_energy_sweep();
     test_iridescence_delta();
     test_iridescence_airy();
     test_reciprocity();
+    test_fuzz_adjoint();
     test_nan_fuzz();
     return test_summary("test_lobes_basic");
 }

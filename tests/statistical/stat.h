@@ -54,6 +54,10 @@ double stat_seconds(void);
  * 0, or -1 with a message on stderr for a malformed argument. */
 int stat_shard_parse(int argc, char **argv, int *k, int *n);
 
+/* Whether a case named `name` runs: MTL_STAT_FILTER (a substring of case
+ * names, for re-running one failure) unset, empty, or found in name. */
+int stat_selected(const char *name);
+
 /* Failure bookkeeping: every test case prints one line and counts. */
 typedef struct stat_tally {
     long cases, failed, infos;
@@ -107,8 +111,8 @@ int stat_grid_cell(const stat_grid *g, mtl_vec3 w);
 #define STAT_MAX_CH 4
 typedef void (*stat_integrand)(void *ctx, mtl_vec3 w, double out[STAT_MAX_CH]);
 
-/* Adaptive cubature over the cells of a grid: a tensor 3-point Gauss-Legendre
- * rule in (theta, phi) with the sin(theta) Jacobian; each cell is refined
+/* Adaptive cubature over the cells of a grid: a tensor Simpson rule in
+ * (theta, phi) with the sin(theta) Jacobian; each cell is refined
  * globally adaptively (the region with the largest error is halved along the
  * axis the integrand varies along) until its total error estimate is below
  * tol_rel |I| + tol_abs on every channel. Cells near a `seed` direction (a
@@ -181,6 +185,7 @@ typedef struct stat_chi2_result {
                                 1 - integral (the pdf's missing mass) */
     int pass;
     char why[160];           /* first reason of a failure, or "" */
+    char worst[240];         /* the cells that disagree most: where, observed, expected */
 } stat_chi2_result;
 
 /* Pearson chi-square of histogram obs (cells of g) plus a "missing" category
@@ -243,7 +248,7 @@ int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport m
  * the block has no active glass. */
 double stat_case_glass_ior(const stat_case *c);
 /* Directions where the case's lobes peak for view direction w: mirror,
- * straight through, refraction into and out of glass, +-z. Returns count
+ * straight through, refraction into and out of glass. Returns count
  * (<= 8). */
 int stat_case_seeds(const stat_case *c, mtl_vec3 w, mtl_vec3 seeds[8]);
 

@@ -475,8 +475,6 @@ int stat_case_seeds(const stat_case *c, mtl_vec3 w, mtl_vec3 seeds[8])
     int n = 0;
     seeds[n++] = stat_mirror(w);
     seeds[n++] = (mtl_vec3){-w.x, -w.y, -w.z};
-    seeds[n++] = (mtl_vec3){0, 0, 1};
-    seeds[n++] = (mtl_vec3){0, 0, -1};
     double ior = stat_case_glass_ior(c);
     mtl_vec3 t;
     if (ior > 0 && stat_refract(w, ior, &t)) seeds[n++] = t;

@@ -36,7 +36,7 @@
 #define EXPECT_TOL_COUNT 0.01
 /* Binary levels of refinement: seeded cells, cells the data question, and
  * the maximum (2^-15 of a cell per axis). */
-#define EXPECT_SEED_DEPTH 6
+#define EXPECT_SEED_DEPTH 4
 #define EXPECT_DATA_DEPTH 10
 #define EXPECT_MAX_DEPTH 30
 /* A cell is integrated again deeper when its count is this many standard
@@ -285,6 +285,35 @@ static double mass_pvalue(long missing, long n, const stat_expected *e)
     return erfc(dev / sqrt(2.0 * var));
 }
 
+/* The three cells with the largest (O - E)^2 / max(E, 1), for diagnosis. */
+static void worst_cells(const stat_grid *g, const long *obs, const stat_expected *e, char *buf,
+                        size_t size)
+{
+    int best[3] = {-1, -1, -1};
+    double score[3] = {0, 0, 0};
+    for (int c = 0; c < g->nz * g->nphi; c++) {
+        double d = (double)obs[c] - e->count[c], z2 = d * d / fmax(e->count[c], 1.0);
+        for (int k = 0; k < 3; k++) {
+            if (z2 <= score[k]) continue;
+            for (int m = 2; m > k; m--) {
+                score[m] = score[m - 1];
+                best[m] = best[m - 1];
+            }
+            score[k] = z2;
+            best[k] = c;
+            break;
+        }
+    }
+    size_t used = 0;
+    buf[0] = '\0';
+    for (int k = 0; k < 3 && best[k] >= 0 && used < size; k++) {
+        int i = best[k] / g->nphi, j = best[k] % g->nphi;
+        double z = -1.0 + (i + 0.5) * 2.0 / g->nz, phi = (j + 0.5) * 360.0 / g->nphi;
+        used += (size_t)snprintf(buf + used, size - used, "%s[z=%.3f phi=%.1f O=%ld E=%.1f]",
+                                 k ? " " : "", z, phi, obs[best[k]], e->count[best[k]]);
+    }
+}
+
 void stat_chi2_run(const stat_grid *g, const long *obs, long missing, long n,
                    const stat_expected *e, double alpha, stat_chi2_result *r)
 {
@@ -314,4 +343,5 @@ void stat_chi2_run(const stat_grid *g, const long *obs, long missing, long n,
         r->pass = 0;
         snprintf(r->why, sizeof r->why, "out of memory");
     }
+    if (!r->pass) worst_cells(g, obs, e, r->worst, sizeof r->worst);
 }

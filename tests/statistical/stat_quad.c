@@ -3,7 +3,7 @@
  * cubature over its cells. This is the test suite's own estimator: it shares
  * no code with the lobes (REFERENCES.md sec. 1.1, Mitsuba's SphericalDomain
  * cells; pbrt-v4's bsdfs_test integrates each cell by adaptive Simpson, here
- * a tensor Gauss-Legendre rule is refined instead).
+ * a tensor Simpson rule is refined instead, globally adaptively).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -21,10 +21,15 @@
  * it (a lobe peak spreads into the neighbours of the cell it sits in). */
 #define SEED_RADII 1.5
 
-/* 3-point Gauss-Legendre on [-1, 1] (exact to degree 5). */
-static const double gl_x[3] = {-0.7745966692414833770, 0.0, 0.7745966692414833770};
-static const double gl_w[3] = {0.5555555555555555556, 0.8888888888888888889,
-                               0.5555555555555555556};
+/* Simpson's rule per axis: nodes at both ends and the middle, weights 1, 4, 1
+ * (over 6). The end nodes are what makes the refinement see a jump anywhere
+ * in a region (a Gauss rule has no node near the ends, so a discontinuity in
+ * the outer tenth of a region - a microfacet horizon, a TIR edge - stays
+ * invisible at every level). They sit NODE_INSET of the width inside, so that
+ * no node is ever exactly on a cell edge such as the horizon z = 0. */
+#define NODE_INSET 1e-5
+static const double node_x[3] = {NODE_INSET, 0.5, 1.0 - NODE_INSET};
+static const double node_w[3] = {1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0};
 
 /* About n / per_cell cells, nz even, nphi = 2 nz. */
 stat_grid stat_grid_for(long n, double per_cell)
@@ -69,20 +74,19 @@ static rect cell_rect(const stat_grid *g, int cell)
     return r;
 }
 
-/* Tensor rule on r: sum of w_a w_b sin(theta) f (theta, phi) times the half
- * widths (the area element of the sphere is sin(theta) dtheta dphi). */
-static void rect_gl(stat_quad *q, rect r, double *out)
+/* Tensor rule on r: sum of w_a w_b sin(theta) f (theta, phi) times the widths
+ * (the area element of the sphere is sin(theta) dtheta dphi). */
+static void rect_rule(stat_quad *q, rect r, double *out)
 {
-    double ht = 0.5 * (r.t1 - r.t0), mt = 0.5 * (r.t1 + r.t0);
-    double hp = 0.5 * (r.p1 - r.p0), mp = 0.5 * (r.p1 + r.p0);
+    double wt_ = r.t1 - r.t0, wp = r.p1 - r.p0;
     memset(out, 0, sizeof(double) * (size_t)q->nch);
     for (int a = 0; a < 3; a++) {
-        double t = mt + ht * gl_x[a], st = sin(t), ct = cos(t);
+        double t = r.t0 + wt_ * node_x[a], st = sin(t), ct = cos(t);
         for (int b = 0; b < 3; b++) {
-            double p = mp + hp * gl_x[b], v[STAT_MAX_CH] = {0};
+            double p = r.p0 + wp * node_x[b], v[STAT_MAX_CH] = {0};
             mtl_vec3 w = {(float)(st * cos(p)), (float)(st * sin(p)), (float)ct};
             q->f(q->ctx, w, v);
-            double wt = gl_w[a] * gl_w[b] * st * ht * hp;
+            double wt = node_w[a] * node_w[b] * st * wt_ * wp;
             for (int c = 0; c < q->nch; c++) out[c] += wt * v[c];
         }
     }
@@ -97,7 +101,7 @@ static void split2(stat_quad *q, rect r, int axis, rect kid[2], double val[2][ST
     kid[0] = kid[1] = r;
     if (axis == 0) kid[0].t1 = kid[1].t0 = 0.5 * (r.t0 + r.t1);
     else kid[0].p1 = kid[1].p0 = 0.5 * (r.p0 + r.p1);
-    for (int k = 0; k < 2; k++) rect_gl(q, kid[k], val[k]);
+    for (int k = 0; k < 2; k++) rect_rule(q, kid[k], val[k]);
     for (int c = 0; c < q->nch; c++) sum[c] = val[0][c] + val[1][c];
 }
 
@@ -294,7 +298,7 @@ void stat_quad_cell(stat_quad *q, const stat_grid *g, int cell, int min_depth, d
         q->budget_hit = 1;
         return;
     }
-    rect_gl(q, r, whole);
+    rect_rule(q, r, whole);
     if (q->seed_depth > min_depth && q->nseeds > 0 && cell_seeded(q, r))
         min_depth = q->seed_depth;
     heap h = {q->regions, 0, q->regions_cap, min_depth};

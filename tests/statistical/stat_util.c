@@ -100,6 +100,12 @@ int stat_shard_parse(int argc, char **argv, int *k, int *n)
     return 0;
 }
 
+int stat_selected(const char *name)
+{
+    const char *f = getenv("MTL_STAT_FILTER");
+    return !f || !*f || strstr(name, f) != NULL;
+}
+
 /* One verdict line. */
 int stat_report(stat_tally *t, int pass, const char *fmt, ...)
 {

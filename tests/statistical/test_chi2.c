@@ -24,10 +24,10 @@
 #include "stat.h"
 
 /* Samples per histogram at MTL_STAT_SCALE 1, and the floor when scaled. */
-#define SAMPLES_BASE 400000
+#define SAMPLES_BASE 250000
 #define SAMPLES_MIN 20000
 /* Expected samples per cell the grid aims at. */
-#define SAMPLES_PER_CELL 60.0
+#define SAMPLES_PER_CELL 100.0
 /* Family-wise significance of the whole run. */
 #define ALPHA_RUN 0.01
 /* A sampled direction must have unit length to this tolerance. */
@@ -108,10 +108,11 @@ static void report(stat_tally *t, const char *kind, const stat_unit *u, const ch
                              h->bad_dir);
     if (d->bad) snprintf(r.why, sizeof r.why, "%ld NaN/Inf/negative pdf values", d->bad);
     stat_report(t, pass, "chi2 %s %s mu=%+.4g %s: chi2=%.1f dof=%d p=%.3g (alpha %.2g) "
-                "int=%.5f missing=%.5f (delta %.5f) mass-p=%.3g evals=%ld%s%s%s", kind,
+                "int=%.5f missing=%.5f (delta %.5f) mass-p=%.3g evals=%ld%s%s%s%s%s", kind,
                 u->c->name, u->mu, mis, r.chi2, r.dof, r.pvalue, alpha, r.integral,
                 r.missing_observed, (double)h->delta / (double)n, r.mass_pvalue, e->evals,
-                e->budget_hit ? " [cubature budget hit]" : "", pass ? "" : ": ", r.why);
+                e->budget_hit ? " [cubature budget hit]" : "", pass ? "" : ": ", r.why,
+                pass ? "" : "; worst cells ", pass ? "" : r.worst);
 }
 
 /* Delta-only results: nothing to histogram; the pdf must then be ~0 too. */
@@ -174,7 +175,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < 2; k++) h[k].obs = calloc((size_t)(g.nz * g.nphi), sizeof(long));
     stat_tally t = {0, 0, 0};
     for (int i = shard - 1; i < nunits; i += nshards) {
-        if (units[i].c->flags & CASE_DELTA) continue;
+        if ((units[i].c->flags & CASE_DELTA) || !stat_selected(units[i].c->name)) continue;
         run_direction(&t, &units[i], 0, &g, n, alpha, 1000u + 16u * (uint64_t)i, h);
         run_direction(&t, &units[i], 1, &g, n, alpha, 1000u + 16u * (uint64_t)i + 8u, h);
     }

@@ -29,7 +29,9 @@
  *
  * Reciprocity: S_R is symmetric in (wi, wo) but the cos_theta_fibre(wi) factor
  * is not, so the lobe is NOT reciprocal: f(wo, wi) / |wi.xy| = f(wi, wo) / |wo.xy|.
- * pdf_rev equals pdf, since Mp N_R is symmetric.
+ * In importance transport the lobe returns the adjoint f*(wo, wi) = f(wi, wo)
+ * (REFERENCES.md sec. 13), so light and camera paths agree. pdf_rev equals pdf,
+ * since Mp N_R is symmetric.
  *
  * Mp is evaluated in log space in double precision: sinh(1 / v) overflows for
  * v < ~0.011 (cone angles below ~6 degrees) and I0 overflows for arguments
@@ -109,10 +111,13 @@ static double fibre_cos(vec3 w)
     return c2 > 0 ? sqrt(c2) : 0;
 }
 
-/* pdf = S_R = Mp N_R for wo, wi above the surface, and f = colour S_R cos_i.
+/* pdf = S_R = Mp N_R for wo, wi above the surface, and f = colour S_R cos_i
+ * (radiance) or its adjoint colour S_R cos_o (importance; sec. 13: a
+ * non-reciprocal BSDF is evaluated as f*(wo, wi) = f(wi, wo) on light paths).
  * cos(phi / 2) = sqrt((1 + cos phi) / 2) with cos phi from the unit azimuths,
  * which needs no atan2 and no wrap of phi into [-pi, pi]. */
-static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, rgb *f, float *pdf)
+static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, rgb *f,
+                      float *pdf)
 {
     *f = rgb_gray(0);
     *pdf = 0;
@@ -128,7 +133,7 @@ static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, rgb *f, float *pdf)
     if (!(p > 0 && p < 1e30))
         return;
     *pdf = (float)p;
-    *f = rgb_scale(s->color, (float)(p * cos_i));
+    *f = rgb_scale(s->color, (float)(p * (mode == MTL_TRANSPORT_IMPORTANCE ? cos_o : cos_i)));
 }
 
 /* Clamp fuzzGain * fuzzColor into [0, 1] and map fuzzConeAngle (degrees,
@@ -149,11 +154,12 @@ int fuzz_setup(fuzz_state *s, const mtl_params *p)
     return MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
 }
 
-/* Value colour Mp N_R cos_theta_fibre(wi), pdf Mp N_R, and pdf_rev = pdf
- * (Mp and N_R are symmetric); zeros unless both directions are above the surface. */
+/* Value colour Mp N_R cos_theta_fibre(wi) (importance transport: the adjoint,
+ * cos_theta_fibre(wo)), pdf Mp N_R, and pdf_rev = pdf (Mp and N_R are
+ * symmetric); zeros unless both directions are above the surface. */
 void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out)
 {
-    fuzz_core(s, wo, wi, &out->f, &out->pdf);
+    fuzz_core(s, wo, wi, mode, &out->f, &out->pdf);
     out->pdf_rev = out->pdf;
 }
 
@@ -192,7 +198,7 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
     double c = cos(phi), sn = sin(phi);
     vec3 wi = v3((float)(cos_i * (ox * c - oy * sn)), (float)(cos_i * (ox * sn + oy * c)),
                  (float)sin_i);
-    fuzz_core(s, wo, wi, &out->f, &out->pdf);
+    fuzz_core(s, wo, wi, mode, &out->f, &out->pdf);
     if (!(out->pdf > 0))
         return 0;
     out->wi = wi;
@@ -206,7 +212,7 @@ float fuzz_pdf(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode)
 {
     rgb f;
     float pdf;
-    fuzz_core(s, wo, wi, &f, &pdf);
+    fuzz_core(s, wo, wi, mode, &f, &pdf);
     return pdf;
 }
 

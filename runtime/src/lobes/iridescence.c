@@ -130,7 +130,7 @@ static airy_terms airy_setup(double R12, double phi12, double R23, double phi23)
  * (REFERENCES.md sec. 8 step 5):
  *   R = DC + sum_m 2 C_m S(m OPD, m phase),  C_m = C_0 r123^m.
  * Belcour & Barla stop at m = 3; the series is summed here until both
- * polarisations' 2 |C_m| < IRID_SERIES_TOL (at most IRID_SERIES_MAX terms), since
+ * polarisations' 2 |C_m| |S| < IRID_SERIES_TOL (at most IRID_SERIES_MAX terms), since
  * r123 reaches ~0.25 at grazing incidence on high-IOR films and m = 3 then
  * leaves errors of ~3e-3. */
 static void airy_sum(const airy_terms t[2], double opd, double xyz[3])
@@ -141,7 +141,10 @@ static void airy_sum(const airy_terms t[2], double opd, double xyz[3])
     for (int m = 1; m <= IRID_SERIES_MAX; m++) {
         c[0] *= t[0].r123;
         c[1] *= t[1].r123;
-        if (2 * fmax(fabs(c[0]), fabs(c[1])) < IRID_SERIES_TOL)
+        /* |S| <= exp(-var_min (2 pi m OPD)^2), var_min = 4.3278e9 (Y's and Z's are
+         * larger): thick films stop as soon as the envelope has died out. */
+        double ph = 2 * 3.14159265358979323846 * m * opd;
+        if (2 * fmax(fabs(c[0]), fabs(c[1])) * exp(-4.3278e9 * ph * ph) < IRID_SERIES_TOL)
             break;
         sensitivity S = xyz_sensitivity(m * opd);
         for (int pol = 0; pol < 2; pol++) {

@@ -16,7 +16,8 @@
  * so diffuse.c takes its exact Lambert path (A = 1, B = 0, no compensation). */
 static diffuse_state lambert_of(const subsurface_state *s)
 {
-    diffuse_state d = {s->albedo, 0, 1, 0, 1, {0, 0, 0}};
+    diffuse_state d = {.albedo = s->albedo, .sigma = 0, .A = 1, .B = 0, .E_avg = 1,
+                       .rho_ms = {0, 0, 0}};
     return d;
 }
 

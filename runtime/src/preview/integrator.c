@@ -18,6 +18,8 @@
 /* Most cut-out surfaces one ray passes through (two per ball; the bound only
  * stops a pathological loop). */
 #define MAX_PASSES 16
+/* Samples between two reads of the cancel flag (a few milliseconds of work). */
+#define CANCEL_CHECK_SAMPLES 1024
 /* No hit beyond this distance: the scene is a few units across. */
 #define RAY_TMAX 1e30f
 
@@ -281,6 +283,8 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
     memset(lobe_sums, 0, sizeof lobe_sums);
     rgb lobes[MTL_LOBE_REAL_COUNT];
     for (uint32_t s = 0; s < it->spp; s++) {
+        if (s % CANCEL_CHECK_SAMPLES == CANCEL_CHECK_SAMPLES - 1 && it->cancel && *it->cancel)
+            break;
         path_aov aov = {it->want_aovs ? lobes : NULL, 0, {{0, 0, 0}}, {0, 0, 0}};
         if (aov.lobes) memset(lobes, 0, sizeof lobes);
         float jx = pcg32_float(&rng), jy = pcg32_float(&rng);

@@ -14,6 +14,7 @@
 #ifndef MTL_PREVIEW_INTEGRATOR_H
 #define MTL_PREVIEW_INTEGRATOR_H
 
+#include <signal.h>
 #include <stdint.h>
 
 #include "envmap.h"
@@ -26,6 +27,8 @@ typedef struct integrator {
     uint32_t max_depth;
     uint64_t seed;
     int want_aovs; /* non-zero: fill pixel_result.lobe */
+    volatile sig_atomic_t *cancel; /* non-NULL: a pixel stops early once it is set (the
+                                      render is then thrown away) */
 } integrator;
 
 /* One pixel's estimate. */
@@ -37,7 +40,8 @@ typedef struct pixel_result {
 } pixel_result;
 
 /* Trace every sample of pixel (x, y) of the image. Pixels in no cell of the
- * layout are black. Reads only shared immutable data: any number of threads
+ * layout are black. Every CANCEL_CHECK_SAMPLES samples the cancel flag is
+ * read, so that even a pixel of a million samples stops within moments. Reads only shared immutable data: any number of threads
  * may call it at once. */
 void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out);
 
