@@ -1,6 +1,8 @@
 #!/bin/sh
 # The main job: install what is missing, build, compile the McQueen car paint
-# (examples/mcqueen.mtl) and print its flattened PxrSurface block as JSON.
+# (examples/mcqueen.mtl), print its flattened PxrSurface block as JSON, and
+# path-trace its material ball: examples/mcqueen.png (sRGB, 256x256, 64 spp)
+# and the scene-linear build/mcqueen.exr.
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
@@ -10,3 +12,5 @@ ninja -C build >/dev/null
 build/compiler/mtl compile examples/mcqueen.mtl -o build/mcqueen.mtlb
 echo "wrote build/mcqueen.mtlb" >&2
 build/compiler/mtl compile examples/mcqueen.mtl --json
+build/compiler/mtl preview examples/mcqueen.mtl -o examples/mcqueen.png --exr build/mcqueen.exr
+echo "wrote examples/mcqueen.png and build/mcqueen.exr" >&2

@@ -16,21 +16,36 @@ mtl_runtime_sources = files(
   'src/lobes/iridescence.c',
   'src/lobes/subsurface.c',
   'src/lobes/single_scatter.c',
-  'src/preview/image_io.cpp',
+  'src/preview/image_io_loader.c',
   'src/preview/envmap.c',
   'src/preview/scene.c',
   'src/preview/integrator.c',
   'src/preview/preview.c',
 )
-mtl_runtime_lib = library('mtl_runtime', mtl_runtime_sources,
+# OpenImageIO lives in a module loaded on first use (image_io_loader.c):
+# linking it costs every program about 0.3 s of start-up.
+mtl_module_dir = get_option('prefix') / get_option('libdir') / 'mtl'
+mtl_image_module = shared_module('mtl_image', 'src/preview/image_io.cpp', 'src/error.c',
   include_directories : inc_runtime,
   c_args : common_defines,
   cpp_args : common_defines,
-  dependencies : [zlib_dep, ocio_dep, oiio_dep, m_dep, thread_dep],
+  gnu_symbol_visibility : 'hidden',
+  dependencies : [oiio_dep],
+  install : true,
+  install_dir : get_option('libdir') / 'mtl')
+dl_dep = dependency('dl')
+mtl_runtime_lib = library('mtl_runtime', mtl_runtime_sources,
+  include_directories : inc_runtime,
+  c_args : common_defines + [
+    '-DMTL_MODULE_DIR="' + mtl_module_dir + '"',
+    '-DMTL_BUILD_MODULE_DIR="' + meson.current_build_dir() + '"',
+  ],
+  cpp_args : common_defines,
+  dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep],
   install : true)
 mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   include_directories : inc_runtime,
-  dependencies : [zlib_dep, ocio_dep, oiio_dep, m_dep, thread_dep])
+  dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
   'include/mtl/color.h', 'include/mtl/bsdf.h', subdir : 'mtl')
 install_headers('include/mtl/preview.h', subdir : 'mtl')

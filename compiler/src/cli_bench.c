@@ -345,7 +345,9 @@ static bench_case *new_case(bench_set *set, const char *kind, const char *name)
     bench_case *c = &set->cases[set->count];
     memset(c, 0, sizeof *c);
     c->kind = kind;
-    snprintf(c->name, sizeof c->name, "%s", name);
+    size_t n = strlen(name);
+    n = n < sizeof c->name - 1 ? n : sizeof c->name - 1;
+    memcpy(c->name, name, n); /* the memset above wrote the terminator */
     return c;
 }
 

@@ -169,7 +169,8 @@ static int parse_outputs(const cli_command *cmd, const cli_args *a, preview_requ
     r->png = a->output;
     r->exr = a->value[CLI_OPT_EXR];
     if (!r->png && !r->exr)
-        return cli_usage_error(cmd, "'mtl preview' needs an output: -o OUT.png and/or --exr OUT.exr");
+        return cli_usage_error(cmd, "'mtl preview' needs an output: -o OUT.png and/or "
+                                    "--exr OUT.exr");
     if (r->png && (has_suffix(r->png, ".exr") || has_suffix(r->png, ".hdr")))
         return cli_usage_error(cmd, "-o writes a display image (e.g. OUT.png); use --exr for '%s'",
                                r->png);
@@ -185,14 +186,16 @@ static int parse_request(const cli_command *cmd, const cli_args *a, preview_requ
     snprintf(r->view, sizeof r->view, "Standard");
     const char *const *v = a->value;
     int rc = parse_outputs(cmd, a, r);
-    if (rc == 0 && v[CLI_OPT_SIZE]) rc = parse_size(cmd, v[CLI_OPT_SIZE], &r->opt.width, &r->opt.height);
+    if (rc == 0 && v[CLI_OPT_SIZE])
+        rc = parse_size(cmd, v[CLI_OPT_SIZE], &r->opt.width, &r->opt.height);
     if (rc == 0) rc = parse_counts(cmd, v, &r->opt);
     if (rc == 0 && v[CLI_OPT_ENV]) rc = parse_env(v[CLI_OPT_ENV], &r->opt);
     if (rc == 0 && v[CLI_OPT_SCENE]) rc = parse_scene(cmd, v[CLI_OPT_SCENE], &r->opt);
     if (rc == 0 && v[CLI_OPT_VIEW]) rc = parse_view(cmd, v[CLI_OPT_VIEW], r);
     if (rc == 0 && v[CLI_OPT_AOV]) rc = parse_aovs(cmd, v[CLI_OPT_AOV], r);
     if (rc == 0 && r->opt.scene == MTL_PREVIEW_SCENE_GRID && a->surface)
-        rc = cli_usage_error(cmd, "--surface does not apply to --scene grid (it shows every surface)");
+        rc = cli_usage_error(cmd, "--surface does not apply to --scene grid (it shows every "
+                                  "surface)");
     return rc;
 }
 
@@ -277,7 +280,8 @@ static int add_folder(const cli_args *args, const char *dir, block_list *l)
             rc = cli_input_error("out of memory"), count--;
     }
     closedir(d);
-    if (rc == CLI_EXIT_OK && count == 0) rc = cli_input_error("%s: no .mtl files in the folder", dir);
+    if (rc == CLI_EXIT_OK && count == 0)
+        rc = cli_input_error("%s: no .mtl files in the folder", dir);
     if (count) qsort(names, count, sizeof *names, compare_names);
     for (size_t i = 0; i < count; i++) {
         char path[4096];
@@ -321,13 +325,18 @@ static int check_output(const char *path, const char *what)
 {
     char dir[4096];
     const char *slash = strrchr(path, '/');
-    if (!path[0] || strlen(path) >= sizeof dir) return cli_input_error("%s: bad file name '%s'", what, path);
-    if (!slash) snprintf(dir, sizeof dir, ".");
-    else snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
+    if (!path[0] || strlen(path) >= sizeof dir)
+        return cli_input_error("%s: bad file name '%s'", what, path);
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else
+        snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
     if (is_folder(path)) return cli_input_error("%s: '%s' is a folder", what, path);
-    if (!is_folder(dir)) return cli_input_error("%s: cannot write '%s': no folder '%s'", what, path, dir);
+    if (!is_folder(dir))
+        return cli_input_error("%s: cannot write '%s': no folder '%s'", what, path, dir);
     if (access(dir, W_OK | X_OK) != 0)
-        return cli_input_error("%s: cannot write '%s': the folder '%s' is not writable", what, path, dir);
+        return cli_input_error("%s: cannot write '%s': the folder '%s' is not writable", what,
+                               path, dir);
     return CLI_EXIT_OK;
 }
 
@@ -450,7 +459,8 @@ static int render_and_write(preview_request *r, const block_list *l, const mtl_c
         free(ptrs), free(labels);
         return cli_input_error("out of memory");
     }
-    for (uint32_t i = 0; i < l->count; i++) ptrs[i] = &l->blocks[i], labels[i] = l->blocks[i].surface;
+    for (uint32_t i = 0; i < l->count; i++)
+        ptrs[i] = &l->blocks[i], labels[i] = l->blocks[i].surface;
     int last_percent = -1, tty = isatty(2);
     r->opt.labels = labels;
     r->opt.cancel = &interrupted;

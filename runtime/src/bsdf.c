@@ -305,8 +305,10 @@ static float lobe_albedo(const bsdf_lobe *l)
 /* Selection probabilities P[0..count) for direction w (local, unit): the
  * importance estimates normalised, each floored at SELECT_FLOOR, then
  * renormalised (REFERENCES.md sec. 13). Every lobe in the list can be
- * non-zero, so every lobe is floored; when all estimates are zero the floor
- * makes the selection uniform. */
+ * non-zero, so every lobe is floored. Since max(w_k / sum, eps) =
+ * max(w_k, eps sum) / sum, flooring at eps sum and normalising once is the
+ * same and takes one division. When no estimate is positive (or they
+ * overflow) the selection is uniform, which is what the floor gives. */
 static void select_among_several(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_REAL_COUNT])
 {
     float sum = 0.0f;
@@ -317,11 +319,13 @@ static void select_among_several(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_RE
         P[k] = sanitize_nonneg(wk);
         sum += P[k];
     }
-    float inv_sum = sum > 0.0f && sum <= 3.0e38f ? 1.0f / sum : 0.0f;
-    float total = 0.0f;
+    if (!(sum > 0.0f && sum <= 3.0e38f)) {
+        for (int k = 0; k < d->count; k++) P[k] = 1.0f / (float)d->count;
+        return;
+    }
+    float least = SELECT_FLOOR * sum, total = 0.0f;
     for (int k = 0; k < d->count; k++) {
-        float p = P[k] * inv_sum;
-        P[k] = p > SELECT_FLOOR ? p : SELECT_FLOOR; /* not fmaxf: a libm call at -O2 */
+        P[k] = P[k] > least ? P[k] : least; /* not fmaxf: a libm call at -O2 */
         total += P[k];
     }
     float inv_total = 1.0f / total;

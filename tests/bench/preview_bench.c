@@ -7,11 +7,13 @@
  *   preview_bench [SPP [REPEATS]]     defaults 64 and 3; the best run counts
  *
  * A camera sample is one full path (camera ray, every bounce, light sample
- * and shadow ray per bounce). The 1-minute load average is printed with the
- * results: on a shared machine other work steals cores and halves scaling.
+ * and shadow ray per bounce). Each run also prints the CPU time it used over
+ * its wall time, the cores it actually had: on a shared machine other work
+ * steals cores, and a 2-thread run that got 1.0 cores cannot scale.
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include "mtl/compiler.h"
 #include "mtl/preview.h"
@@ -28,6 +30,13 @@ static int compile_mcqueen(mtl_block *b)
     return rc;
 }
 
+static double cpu_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 /* Best samples per second of `repeats` renders with `threads` threads. */
 static double best_rate(const mtl_block *b, uint32_t threads, uint32_t spp, int repeats)
 {
@@ -40,13 +49,16 @@ static double best_rate(const mtl_block *b, uint32_t threads, uint32_t spp, int 
         mtl_preview_image img;
         mtl_error err = {{0}};
         const mtl_block *blocks[1] = {b};
-        if (mtl_preview_render(blocks, 1, &o, &img, &err) != 0) {
+        double cpu0 = cpu_seconds();
+        int rc = mtl_preview_render(blocks, 1, &o, &img, &err);
+        double cpu = cpu_seconds() - cpu0;
+        if (rc != 0) {
             fprintf(stderr, "preview_bench: %s\n", err.message);
             return 0;
         }
         double rate = (double)img.camera_samples / img.seconds;
-        printf("  %u thread%s: %.3f s, %.3f M camera samples/s\n", threads,
-               threads == 1 ? " " : "s", img.seconds, rate / 1e6);
+        printf("  %u thread%s: %.3f s, %.3f M camera samples/s, %.2f cores used\n", threads,
+               threads == 1 ? " " : "s", img.seconds, rate / 1e6, cpu / img.seconds);
         if (rate > best) best = rate;
         mtl_preview_image_free(&img);
     }

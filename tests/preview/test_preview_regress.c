@@ -80,7 +80,8 @@ static int compile_case(const regress_case *c, mtl_block *b)
     mtl_compiler *comp = mtl_compiler_create(NULL);
     mtl_block_init(b);
     int rc = comp ? mtl_compiler_compile(comp, path, c->surface, b) : -1;
-    if (rc != 0 && comp) mtl_diags_print(mtl_compiler_diags(comp), mtl_compiler_sources(comp), stderr);
+    if (rc != 0 && comp)
+        mtl_diags_print(mtl_compiler_diags(comp), mtl_compiler_sources(comp), stderr);
     mtl_compiler_destroy(&comp);
     CHECK_MSG(rc == 0, "%s: cannot compile %s", c->name, path);
     return rc;

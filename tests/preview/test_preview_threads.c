@@ -2,15 +2,22 @@
  * test_preview_threads.c - the renderer's contract beyond its pictures:
  * 1 and 2 threads (and 3, which splits the tiles unevenly) give bit-identical
  * images, AOVs and variances for the same seed, a different seed gives a
- * different image; the contact sheet is deterministic too; the cancel flag
- * stops a render with nothing returned; progress reaches every tile; bad
- * options and a missing environment file are refused with a message.
+ * different image; the contact sheet is deterministic too; the lobe AOVs add
+ * up to the beauty image where the camera sees the ball; the EXR writer keeps
+ * every layer to the bit and the display writer refuses unknown views; the
+ * cancel flag stops a render with nothing returned; progress reaches every
+ * tile; bad options and a missing environment file are refused with a
+ * message.
  */
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "harness.h"
+#include "image_io.h"
 #include "mtl/preview.h"
 #include "preview_util.h"
 
@@ -50,7 +57,8 @@ static void base_options(mtl_preview_options *o)
     memset(o, 0, sizeof *o);
     o->width = 48, o->height = 40; /* not a multiple of the tile size */
     o->spp = preview_scaled_spp(8, 2);
-    o->aov_lobes = (1u << MTL_LOBE_DIFFUSE) | (1u << MTL_LOBE_SPECULAR) | (1u << MTL_LOBE_CLEARCOAT);
+    o->aov_lobes =
+        (1u << MTL_LOBE_DIFFUSE) | (1u << MTL_LOBE_SPECULAR) | (1u << MTL_LOBE_CLEARCOAT);
     o->want_variance = 1;
     o->seed = 42;
 }
@@ -110,6 +118,71 @@ static void test_grid(const mtl_block *b)
     mtl_preview_image_free(&c);
 }
 
+/* On pixels that see only the ball, the lobe AOVs add up to the beauty
+ * image: direct light is split by lobe values, the rest by lobe shares. */
+static void test_aovs_add_up(void)
+{
+    mtl_block b;
+    layered_block(&b);
+    set_param(&b, "presence", "1");
+    mtl_preview_options o;
+    base_options(&o);
+    o.aov_lobes = (1u << MTL_LOBE_REAL_COUNT) - 1u;
+    mtl_preview_image img;
+    if (render_one(&b, &o, &img) != 0) return;
+    CHECK_EQ_INT(img.aov_count, MTL_LOBE_REAL_COUNT);
+    double worst = 0;
+    for (uint32_t y = img.height / 2 - 4; y < img.height / 2 + 4; y++) {
+        for (uint32_t x = img.width / 2 - 4; x < img.width / 2 + 4; x++) {
+            for (int c = 0; c < 3; c++) {
+                size_t i = 3 * ((size_t)y * img.width + x) + (size_t)c;
+                double sum = 0;
+                for (uint32_t a = 0; a < img.aov_count; a++) sum += img.aovs[a].pixels[i];
+                double rel = fabs(sum - img.beauty[i]) / fmax(1e-6, img.beauty[i]);
+                if (rel > worst) worst = rel;
+            }
+        }
+    }
+    CHECK_MSG(worst < 1e-4, "lobe AOVs differ from the beauty image by %.3g (relative)", worst);
+    mtl_preview_image_free(&img);
+}
+
+/* The EXR holds the beauty image and every AOV as a layer, to the bit; the
+ * display writer refuses an unknown view and then leaves no file. */
+static void test_writers(const mtl_block *b)
+{
+    char dir[] = "/tmp/mtl-preview-XXXXXX", exr[64], png[64];
+    if (!mkdtemp(dir)) return;
+    snprintf(exr, sizeof exr, "%s/a.exr", dir);
+    snprintf(png, sizeof png, "%s/a.png", dir);
+    mtl_preview_options o;
+    base_options(&o);
+    mtl_preview_image img;
+    mtl_error err = {{0}};
+    if (render_one(b, &o, &img) != 0) return;
+    CHECK_MSG(mtl_preview_write_exr(&img, exr, &err) == 0, "%s", err.message);
+    image_rgb back = {0, 0, NULL}, layer = {0, 0, NULL};
+    size_t n = (size_t)img.width * img.height * 3;
+    CHECK(image_read_layer(exr, "beauty", &back, &err) == 0 && back.pixels &&
+          same_floats(back.pixels, img.beauty, n));
+    CHECK(image_read_layer(exr, "clearcoat", &layer, &err) == 0 && layer.pixels &&
+          same_floats(layer.pixels, img.aovs[2].pixels, n));
+    mtl_color_config *cfg = NULL;
+    CHECK(mtl_color_config_create(NULL, &cfg, &err) == 0);
+    CHECK(mtl_preview_write_display(&img, NULL, cfg, "sRGB", "Bogus", png, &err) == -1);
+    CHECK(access(png, F_OK) != 0);
+    CHECK_MSG(mtl_preview_write_display(&img, NULL, cfg, "sRGB", "Standard", png, &err) == 0,
+              "%s", err.message);
+    CHECK(access(png, F_OK) == 0);
+    mtl_color_config_destroy(&cfg);
+    image_free(&back);
+    image_free(&layer);
+    mtl_preview_image_free(&img);
+    unlink(exr);
+    unlink(png);
+    rmdir(dir);
+}
+
 typedef struct progress_log {
     uint32_t calls, last_done, total;
     int in_order;
@@ -118,7 +191,7 @@ typedef struct progress_log {
 static void on_progress(void *user, uint32_t done, uint32_t total)
 {
     progress_log *p = user;
-    if (done < p->last_done) p->in_order = 0;
+    if (done != p->last_done + 1) p->in_order = 0;
     p->calls++, p->last_done = done, p->total = total;
 }
 
@@ -184,6 +257,8 @@ int main(void)
     layered_block(&b);
     test_thread_counts(&b);
     test_grid(&b);
+    test_aovs_add_up();
+    test_writers(&b);
     test_progress_and_cancel(&b);
     test_bad_options(&b);
     return test_summary("test_preview_threads");

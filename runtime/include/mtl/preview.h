@@ -11,6 +11,13 @@
  * mtl_preview_write_display save it (the display writer goes through an
  * OpenColorIO display and view, mtl/color.h).
  *
+ * Shading: the frame is the geometric normal with the tangent along the
+ * sphere's azimuth. A ball whose block has a glass lobe is a solid (outward
+ * normal, so that refraction knows in from out); any other ball is a thin
+ * two-sided shell (normal turned toward the viewer), which only shows where a
+ * cut-out (presence < 1) lets the camera see its inside. The ground is the
+ * renderer's own grey checker Lambert, never the material under test.
+ *
  * Determinism: every pixel draws from its own random stream, seeded from
  * (seed, pixel index), and its samples are taken in order by one thread, so
  * the same options give a bit-identical image for any thread count.

@@ -226,8 +226,13 @@ static void iridescence_core(const iridescence_state *s, vec3 wo, vec3 wi, lobe_
     if (!(h.z > 0 && c > 0))
         return;
     float k = microfacet_D(&s->mf, h) * microfacet_G2(&s->mf, wo, wi) / (4 * wo.z * wi.z);
-    float pdf = microfacet_pdf_visible(&s->mf, wo, h) / (4 * c);
-    float pdf_rev = microfacet_pdf_visible(&s->mf, wi, h) / (4 * c);
+    /* D_w(h) / (4 w.h) = G1(w) D(h) / (4 w.z) (Heitz 2018, eq. 17): written
+     * without w.h, so the reverse pdf equals the forward pdf of the swapped
+     * pair even where the half vector of near-opposite directions is ill
+     * conditioned. */
+    float d = microfacet_D(&s->mf, h);
+    float pdf = microfacet_G1(&s->mf, wo) * d / (4 * wo.z);
+    float pdf_rev = microfacet_G1(&s->mf, wi) * d / (4 * wi.z);
     if (!(k >= 0 && k <= 3.0e38f && pdf >= 0 && pdf <= 3.0e38f && pdf_rev >= 0 &&
           pdf_rev <= 3.0e38f))
         return;

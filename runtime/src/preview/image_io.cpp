@@ -262,16 +262,12 @@ bool draw_with_some_font(OIIO::ImageBuf &buf, int x, int y, const char *text, in
 
 } // namespace
 
-extern "C" {
+namespace {
 
 // Read an image as float RGB; see image_io.h.
-int image_read(const char *path, image_rgb *out, mtl_error *err)
-{
-    return image_read_layer(path, nullptr, out, err);
-}
 
 // Read one layer of an image as float RGB; see image_io.h.
-int image_read_layer(const char *path, const char *layer, image_rgb *out, mtl_error *err)
+int module_read_layer(const char *path, const char *layer, image_rgb *out, mtl_error *err)
 {
     if (!out)
         return mtl_error_set(err, "image_read needs somewhere to put the image");
@@ -291,7 +287,7 @@ int image_read_layer(const char *path, const char *layer, image_rgb *out, mtl_er
 }
 
 // Write a multi-layer float EXR atomically; see image_io.h.
-int image_write_exr(const char *path, uint32_t width, uint32_t height,
+int module_write_exr(const char *path, uint32_t width, uint32_t height,
                     const image_layer *layers, uint32_t layer_count, mtl_error *err)
 {
     if (!path || !path[0])
@@ -315,7 +311,7 @@ int image_write_exr(const char *path, uint32_t width, uint32_t height,
 }
 
 // Write display-encoded RGB as 8 bits a channel, atomically; see image_io.h.
-int image_write_display(const char *path, uint32_t width, uint32_t height, const float *rgb,
+int module_write_display(const char *path, uint32_t width, uint32_t height, const float *rgb,
                         mtl_error *err)
 {
     if (!path || !path[0])
@@ -340,7 +336,7 @@ int image_write_display(const char *path, uint32_t width, uint32_t height, const
 }
 
 // Draw a label into a float RGB image in place; see image_io.h.
-int image_draw_text(float *pixels, uint32_t width, uint32_t height, int x, int y,
+int module_draw_text(float *pixels, uint32_t width, uint32_t height, int x, int y,
                     const char *text, int size, const float rgb[3])
 {
     if (!pixels || !text || !rgb || size <= 0 || width == 0 || height == 0 ||
@@ -358,7 +354,7 @@ int image_draw_text(float *pixels, uint32_t width, uint32_t height, int x, int y
 }
 
 // Free the pixels of an image read by image_read and zero the record.
-void image_free(image_rgb *img)
+void module_free(image_rgb *img)
 {
     if (!img)
         return;
@@ -366,4 +362,16 @@ void image_free(image_rgb *img)
     *img = image_rgb{0, 0, nullptr};
 }
 
-} // extern "C"
+} // namespace
+
+// The module's one exported symbol: the table the runtime's loader
+// (image_io_loader.c) finds with dlsym, so that only programs that read or
+// write images pay for loading OpenImageIO and its many dependencies.
+extern "C" __attribute__((visibility("default"))) const image_io_api *mtl_image_io_api(void)
+{
+    static const image_io_api api = {
+        MTL_IMAGE_IO_API_VERSION, module_read_layer, module_write_exr, module_write_display,
+        module_draw_text, module_free,
+    };
+    return &api;
+}

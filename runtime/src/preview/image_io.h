@@ -62,6 +62,27 @@ int image_draw_text(float *pixels, uint32_t width, uint32_t height, int x, int y
 /* Free the pixels of an image from image_read and zero *img (NULL: no-op). */
 void image_free(image_rgb *img);
 
+/* The functions above live in a separately loaded module, libmtl_image.so
+ * (image_io.cpp, linked with OpenImageIO), found by image_io_loader.c on first
+ * use: $MTL_IMAGE_MODULE, then the installed module folder, then the build
+ * tree's. Linking OpenImageIO costs every program about 0.3 s of start-up, so
+ * `mtl check` and `mtl compile` never load it. The module exports one symbol,
+ * MTL_IMAGE_IO_ENTRY, returning this table. */
+#define MTL_IMAGE_IO_API_VERSION 1u
+#define MTL_IMAGE_IO_ENTRY "mtl_image_io_api"
+
+typedef struct image_io_api {
+    uint32_t version; /* MTL_IMAGE_IO_API_VERSION */
+    int (*read_layer)(const char *path, const char *layer, image_rgb *out, mtl_error *err);
+    int (*write_exr)(const char *path, uint32_t width, uint32_t height,
+                     const image_layer *layers, uint32_t layer_count, mtl_error *err);
+    int (*write_display)(const char *path, uint32_t width, uint32_t height, const float *rgb,
+                         mtl_error *err);
+    int (*draw_text)(float *pixels, uint32_t width, uint32_t height, int x, int y,
+                     const char *text, int size, const float rgb[3]);
+    void (*free_image)(image_rgb *img);
+} image_io_api;
+
 #ifdef __cplusplus
 }
 #endif

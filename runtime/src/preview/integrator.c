@@ -64,7 +64,11 @@ typedef struct surface {
     mtl_bsdf bsdf; /* ball */
 } surface;
 
-static void surface_setup(surface *s, hit *h, const mtl_block *block)
+/* The ball is a solid when its block refracts (the glass lobe needs the
+ * outward normal to tell entering from leaving); otherwise it is a thin
+ * two-sided shell, whose shading normal faces the viewer, so that the inside
+ * seen through a cut-out is shaded rather than black. */
+static void surface_setup(surface *s, hit *h, const mtl_block *block, vec3 wo)
 {
     scene_shading_frame(h);
     s->at = h;
@@ -73,7 +77,10 @@ static void surface_setup(surface *s, hit *h, const mtl_block *block)
         s->albedo = scene_ground_albedo(h);
         return;
     }
-    mtl_shading_point sp = {h->normal, h->tangent, h->u, h->v, 0};
+    vec3 n = h->normal;
+    int solid = (block->active_lobes & (1u << MTL_LOBE_GLASS)) != 0;
+    if (!solid && vec3_dot(n, wo) < 0) n = vec3_scale(n, -1.0f);
+    mtl_shading_point sp = {n, h->tangent, h->u, h->v, 0};
     (void)mtl_bsdf_setup(&s->bsdf, block, &sp, NULL);
 }
 
@@ -223,8 +230,8 @@ static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *
         }
         if (depth >= it->max_depth) break;
         surface s;
-        surface_setup(&s, &h, block);
         vec3 wo = vec3_scale(r.dir, -1.0f);
+        surface_setup(&s, &h, block, wo);
         int primary = depth == 0 && aov->lobes && s.is_ball;
         sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
                                                       primary ? aov->lobes : NULL)));

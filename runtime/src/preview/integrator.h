@@ -41,8 +41,8 @@ typedef struct pixel_result {
 
 /* Trace every sample of pixel (x, y) of the image. Pixels in no cell of the
  * layout are black. Every CANCEL_CHECK_SAMPLES samples the cancel flag is
- * read, so that even a pixel of a million samples stops within moments. Reads only shared immutable data: any number of threads
- * may call it at once. */
+ * read, so that even a pixel of a million samples stops within moments.
+ * Reads only shared immutable data: any number of threads may call it at once. */
 void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out);
 
 #endif /* MTL_PREVIEW_INTEGRATOR_H */

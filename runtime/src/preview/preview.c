@@ -94,8 +94,10 @@ static int check_blocks(const mtl_block *const *blocks, uint32_t count, const re
 static int create_env(const resolved *r, envmap **env, mtl_error *err)
 {
     switch (r->o.env) {
-    case MTL_PREVIEW_ENV_FILE: return envmap_create_file(r->o.env_path, r->o.env_rotation, env, err);
-    case MTL_PREVIEW_ENV_FURNACE: return envmap_create_constant(r->o.furnace_radiance, env, err);
+    case MTL_PREVIEW_ENV_FILE:
+        return envmap_create_file(r->o.env_path, r->o.env_rotation, env, err);
+    case MTL_PREVIEW_ENV_FURNACE:
+        return envmap_create_constant(r->o.furnace_radiance, env, err);
     case MTL_PREVIEW_ENV_STUDIO: break;
     }
     return envmap_create_studio(env, err);
@@ -164,7 +166,7 @@ typedef struct render_job {
     uint32_t aov_lobes;
     uint32_t tiles_x, tile_count;
     atomic_uint next_tile;
-    atomic_uint tiles_done;
+    uint32_t tiles_done; /* under progress_lock */
     atomic_int cancelled;
     atomic_ullong invalid;
     pthread_mutex_t progress_lock;
@@ -197,11 +199,13 @@ static void render_tile(render_job *job, uint32_t tile)
     atomic_fetch_add(&job->invalid, invalid);
 }
 
+/* Count the tile under the lock, so that the callback sees done grow by one
+ * per call. */
 static void report_progress(render_job *job)
 {
-    unsigned done = atomic_fetch_add(&job->tiles_done, 1u) + 1u;
     if (!job->opt->progress) return;
     pthread_mutex_lock(&job->progress_lock);
+    uint32_t done = ++job->tiles_done;
     job->opt->progress(job->opt->progress_user, done, job->tile_count);
     pthread_mutex_unlock(&job->progress_lock);
 }
@@ -261,7 +265,6 @@ static int render_image(const integrator *it, const resolved *r, mtl_preview_ima
     job.tiles_x = (img->width + TILE_SIZE - 1) / TILE_SIZE;
     job.tile_count = job.tiles_x * ((img->height + TILE_SIZE - 1) / TILE_SIZE);
     atomic_init(&job.next_tile, 0u);
-    atomic_init(&job.tiles_done, 0u);
     atomic_init(&job.cancelled, 0);
     atomic_init(&job.invalid, 0ull);
     pthread_mutex_init(&job.progress_lock, NULL);

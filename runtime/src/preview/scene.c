@@ -48,11 +48,9 @@ void scene_layout(layout *l, uint32_t width, uint32_t height, uint32_t cells)
     l->height = height;
     l->cols = best_cols;
     l->rows = div_ceil(cells, best_cols);
-    l->cell_w = cells == 1 ? width : (width / l->cols < height / l->rows ? width / l->cols
-                                                                        : height / l->rows);
+    /* One ball fills the image; a sheet has square cells. */
+    l->cell_w = cells == 1 ? width : (best_side ? best_side : 1);
     l->cell_h = cells == 1 ? height : l->cell_w;
-    if (l->cell_w == 0) l->cell_w = 1;
-    if (l->cell_h == 0) l->cell_h = 1;
     uint32_t used_w = l->cols * l->cell_w, used_h = l->rows * l->cell_h;
     l->origin_x = used_w < width ? (width - used_w) / 2 : 0;
     l->origin_y = used_h < height ? (height - used_h) / 2 : 0;
