@@ -30,6 +30,11 @@
  * renormalisation: a lobe with P = 0 but f != 0 loses its energy on
  * BSDF-sampled paths (REFERENCES.md sec. 13, "Floor it"). */
 #define SELECT_FLOOR 1e-3f
+/* Estimates are capped here, so that ten of them sum without overflow. */
+#define SELECT_WEIGHT_MAX 1e30f
+/* Below this sum the estimates are noise (denormal gains): 1 / sum would
+ * overflow, so the selection is uniform instead. */
+#define SELECT_SUM_MIN 1e-30f
 
 /* |w|^2 within this of 1 counts as unit length (about 4 ulp of the length):
  * such directions, which is what callers pass, skip the sqrt and divide. */
@@ -316,10 +321,11 @@ static void select_among_several(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_RE
         const bsdf_lobe *l = &d->lobes[k];
         float wk = d->opt.selection == MTL_SELECT_FRESNEL ? lobe_weight_call(l, w)
                                                           : l->fixed_weight;
-        P[k] = sanitize_nonneg(wk);
+        wk = sanitize_nonneg(wk);
+        P[k] = wk < SELECT_WEIGHT_MAX ? wk : SELECT_WEIGHT_MAX;
         sum += P[k];
     }
-    if (!(sum > 0.0f && sum <= 3.0e38f)) {
+    if (!(sum > SELECT_SUM_MIN)) {
         for (int k = 0; k < d->count; k++) P[k] = 1.0f / (float)d->count;
         return;
     }

@@ -213,7 +213,7 @@ enum {
     CASE_ART_F = 1u << 3,     /* delta specular: albedo = artistic Fresnel at mu_o */
     CASE_GLASS_F = 1u << 4,   /* smooth glass: reflected part = dielectric Fresnel */
     CASE_MATERIAL = 1u << 5,  /* a stdlib material as a whole */
-    CASE_NONRECIP = 1u << 6   /* not reciprocal by design (README.md) */
+    CASE_NONRECIP = 1u << 6   /* holds fuzz, not reciprocal by design (README.md) */
 };
 
 typedef struct stat_case {
@@ -221,7 +221,6 @@ typedef struct stat_case {
     int lobe;        /* the one lobe (mtl_lobe), or -1 for a material */
     unsigned mus;    /* MU_* */
     unsigned flags;  /* CASE_* */
-    const char *nonrecip_reason;
     mtl_block block;
 } stat_case;
 

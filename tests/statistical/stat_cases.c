@@ -36,10 +36,6 @@ static const double mu_values[MU_COUNT] = {1.0, 0.5, 0.05, 1e-4};
     "iridescenceSecondaryColor=1;"
 #define PHYS(P, ior, k) P "FresnelMode=physical;" P "FaceColor=1;" P "Ior=" ior ";" \
                         P "ExtinctionCoeff=" k ";"
-#define FUZZ_REASON                                                                     \
-    "f = S_R(wi, wo) cos(theta_fibre(wi)): the fibre-measure cosine is taken of wi only " \
-    "(REFERENCES.md sec. 9)"
-
 typedef struct config {
     int lobe;
     const char *name;
@@ -320,17 +316,6 @@ static int list_materials(const char *dir, char *names[MATERIALS_MAX])
     return n;
 }
 
-/* Whether a material's BSDF is reciprocal by design (README.md table). */
-static const char *material_nonrecip(const mtl_block *b)
-{
-    if (b->active_lobes & (1u << MTL_LOBE_FUZZ)) return FUZZ_REASON;
-    if (b->params.clearcoatEnergyCompensation > 0 &&
-        (b->active_lobes & (1u << MTL_LOBE_CLEARCOAT)) &&
-        (b->active_lobes & ~(1u << MTL_LOBE_CLEARCOAT)))
-        return "clearcoat energy compensation scales the lobes below by 1 - E_coat(wo)";
-    return NULL;
-}
-
 /* Fill a material case from a compiled block. */
 static void material_case(stat_case *c, const char *label, const mtl_block *b)
 {
@@ -340,8 +325,9 @@ static void material_case(stat_case *c, const char *label, const mtl_block *b)
     c->mus = MU_1 | MU_05 | MU_005;
     c->flags = CASE_MATERIAL;
     if (b->active_lobes & (1u << MTL_LOBE_GLASS)) c->flags |= CASE_BELOW;
-    c->nonrecip_reason = material_nonrecip(b);
-    if (c->nonrecip_reason) c->flags |= CASE_NONRECIP;
+    /* The dispatcher's only layering, the clearcoat's Beer-Lambert absorption
+     * of the lobes below, is symmetric: only fuzz breaks reciprocity. */
+    if (b->active_lobes & (1u << MTL_LOBE_FUZZ)) c->flags |= CASE_NONRECIP;
     c->block = *b;
 }
 
@@ -398,6 +384,7 @@ static int add_materials(stat_case *cases, int n)
     return count < 0 ? -1 : n;
 }
 
+/* Every lobe config of the table, then the stdlib materials (stat.h). */
 int stat_cases_build(stat_case **out)
 {
     int nconf = (int)(sizeof configs / sizeof configs[0]);
@@ -409,7 +396,6 @@ int stat_cases_build(stat_case **out)
         c->lobe = configs[i].lobe;
         c->mus = configs[i].mus;
         c->flags = configs[i].flags;
-        c->nonrecip_reason = c->lobe == MTL_LOBE_FUZZ ? FUZZ_REASON : NULL;
         if (make_lobe_block(&c->block, c->lobe, configs[i].params, c->name) != 0) {
             free(cases);
             return -1;
@@ -424,6 +410,7 @@ int stat_cases_build(stat_case **out)
     return n;
 }
 
+/* Each case times its viewing cosines, from below too for CASE_BELOW. */
 int stat_units_build(const stat_case *cases, int ncases, stat_unit **out)
 {
     stat_unit *u = calloc((size_t)ncases * 2 * MU_COUNT, sizeof *u);
@@ -445,6 +432,7 @@ int stat_units_build(const stat_case *cases, int ncases, stat_unit **out)
 
 /* ---- BSDF helpers ---- */
 
+/* Normal +z, tangent +x: world and local frame coincide. */
 mtl_shading_point stat_shading_point(void)
 {
     mtl_shading_point sp;
@@ -454,6 +442,7 @@ mtl_shading_point stat_shading_point(void)
     return sp;
 }
 
+/* mtl_bsdf_setup with the default selection; returns its lobe count. */
 int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport mode)
 {
     mtl_shading_point sp = stat_shading_point();
@@ -464,12 +453,14 @@ int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport m
     return mtl_bsdf_setup(b, &c->block, &sp, &opt);
 }
 
+/* glassIor as stored (possibly outside its range), 0 without glass. */
 double stat_case_glass_ior(const stat_case *c)
 {
     if (!(c->block.active_lobes & (1u << MTL_LOBE_GLASS))) return 0;
     return c->block.params.glassIor;
 }
 
+/* Mirror, straight through and (with glass) the Snell direction of w. */
 int stat_case_seeds(const stat_case *c, mtl_vec3 w, mtl_vec3 seeds[8])
 {
     int n = 0;

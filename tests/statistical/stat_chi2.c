@@ -83,6 +83,8 @@ static double gamma_q_fraction(double a, double x)
     return exp(-x + a * log(x) - lgamma(a)) * h;
 }
 
+/* Series below x = a + 1, continued fraction above (both converge fast
+ * there); Q = 1 for x <= 0 and 0 for x = Inf. */
 double stat_gamma_q(double a, double x)
 {
     if (!(a > 0) || !(x > 0)) return 1.0;
@@ -91,6 +93,7 @@ double stat_gamma_q(double a, double x)
     return gamma_q_fraction(a, x);
 }
 
+/* P(X >= chi2) for X chi-square with dof degrees: Q(dof / 2, chi2 / 2). */
 double stat_chi2_pvalue(double chi2, int dof)
 {
     if (dof < 1) return 1.0;
@@ -172,6 +175,7 @@ static void recheck(stat_quad *q, const stat_grid *g, const long *const *obs, in
     free(d);
 }
 
+/* Cubature of every cell, then a deeper one where the histograms doubt it. */
 void stat_expected_compute(const stat_grid *g, stat_integrand density, void *ctx,
                            const mtl_vec3 *seeds, int nseeds, long n, const long *const *obs,
                            int nobs, stat_expected *out)
@@ -194,6 +198,7 @@ void stat_expected_compute(const stat_grid *g, stat_integrand density, void *ctx
     stat_quad_release(&q);
 }
 
+/* Free the counts; e may be reused. */
 void stat_expected_free(stat_expected *e)
 {
     free(e->count);
@@ -314,6 +319,7 @@ static void worst_cells(const stat_grid *g, const long *obs, const stat_expected
     }
 }
 
+/* Pearson statistic, mass test and sanity checks -> one verdict in *r. */
 void stat_chi2_run(const stat_grid *g, const long *obs, long missing, long n,
                    const stat_expected *e, double alpha, stat_chi2_result *r)
 {

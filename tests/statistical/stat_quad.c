@@ -266,6 +266,7 @@ static int ensure_heap(stat_quad *q)
     return q->regions ? 0 : -1;
 }
 
+/* Free the region heap; q can be used again (it is reallocated). */
 void stat_quad_release(stat_quad *q)
 {
     free(q->regions);
@@ -287,6 +288,7 @@ static int cell_seeded(const stat_quad *q, rect r)
     return 0;
 }
 
+/* One cell: the root region, seeding, then globally adaptive refinement. */
 void stat_quad_cell(stat_quad *q, const stat_grid *g, int cell, int min_depth, double *out,
                     double *err)
 {
@@ -309,6 +311,7 @@ void stat_quad_cell(stat_quad *q, const stat_grid *g, int cell, int min_depth, d
     *err = heap_total(q, &h, out) + done_err;
 }
 
+/* Sum of every cell of g. */
 void stat_quad_sphere(stat_quad *q, const stat_grid *g, double *out, double *err)
 {
     memset(out, 0, sizeof(double) * (size_t)q->nch);

@@ -100,6 +100,7 @@ int stat_shard_parse(int argc, char **argv, int *k, int *n)
     return 0;
 }
 
+/* Substring match against MTL_STAT_FILTER. */
 int stat_selected(const char *name)
 {
     const char *f = getenv("MTL_STAT_FILTER");
@@ -147,6 +148,7 @@ int stat_finish(const stat_tally *t, const char *test_name, double t_start)
 
 /* ---- directions ---- */
 
+/* (sin cos phi, sin sin phi, mu), in double before rounding. */
 mtl_vec3 stat_dir(double mu, double phi)
 {
     double s = sqrt(fmax(0.0, 1.0 - mu * mu));
@@ -154,6 +156,7 @@ mtl_vec3 stat_dir(double mu, double phi)
     return w;
 }
 
+/* Reflection about the z axis: (-x, -y, z). */
 mtl_vec3 stat_mirror(mtl_vec3 w)
 {
     mtl_vec3 m = {-w.x, -w.y, w.z};
@@ -192,6 +195,7 @@ double stat_angle(mtl_vec3 a, mtl_vec3 b)
     return atan2(sqrt(cx * cx + cy * cy + cz * cz), d);
 }
 
+/* Relative comparison with an absolute floor (NaN never compares close). */
 int stat_close(double a, double b, double rel, double abs_floor)
 {
     return fabs(a - b) <= rel * fmax(fabs(a), fabs(b)) + abs_floor;
@@ -212,6 +216,7 @@ double stat_fresnel_dielectric(double cos_i, double eta)
     return 0.5 * (r_par * r_par + r_perp * r_perp);
 }
 
+/* The medium of w: 1 above the surface (z >= 0), ior below. */
 double stat_side_ior(mtl_vec3 w, double ior)
 {
     return w.z >= 0 ? 1.0 : ior;

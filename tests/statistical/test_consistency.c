@@ -15,7 +15,12 @@
  *   - delta samples: the mirror or the Snell-refracted direction, flagged
  *     SPECULAR, with a discrete probability; a delta-only BSDF evaluates to 0;
  *   - rotating the shading frame rotates the BSDF.
- * Tolerance 1e-4 relative with an absolute floor of 1e-6.
+ * Tolerance 1e-4 relative with an absolute floor of 1e-6, widened where the
+ * BSDF itself is ill-conditioned in float: a sharp lobe (alpha = 0.0025), or
+ * any lobe at grazing angles, changes by more than 1e-4 when wi moves by a few
+ * ulps, so the tolerance is at least NOISE_FACTOR times the change eval shows
+ * when a component of wi moves by 1 or 2 ulps (the comparisons that needed
+ * it are counted).
  */
 #include <math.h>
 #include <stdio.h>
@@ -29,11 +34,17 @@
 #define SAMPLES_MIN 400
 #define REL_TOL 1e-4
 #define ABS_TOL 1e-6
-/* The frame test compares through a float rotation of both directions. */
+/* The frame test compares through a float rotation of both directions and
+ * the BSDF's own change of frame: several ulps on wo and wi, where the noise
+ * probe moves wi alone by 1 or 2. */
 #define FRAME_REL_TOL 2e-3
 #define FRAME_ABS_TOL 1e-5
+#define FRAME_NOISE_FACTOR 10.0
 /* Delta directions and unit length, in radians / length. */
 #define DIR_TOL 1e-3
+/* The multiple of eval's float noise at a pair (see condition) that a
+ * mismatch may reach before it counts. */
+#define NOISE_FACTOR 4.0
 /* Directions this close to the horizon have no reliable hemisphere. */
 #define HORIZON_EPS 1e-6
 
@@ -50,6 +61,12 @@ static const char *const check_names[K_COUNT] = {
 };
 
 typedef struct checks {
+    long widened; /* comparisons that passed only with the conditioning allowance */
+    double rel;   /* the relative tolerance of the current sample; < 0: not yet
+                     computed (only a comparison that fails REL_TOL needs it) */
+    const mtl_bsdf *b;                /* what `rel` is computed from */
+    mtl_vec3 wo, wi;
+    const mtl_bsdf_eval_result *e;
     long fails[K_COUNT];
     double worst[K_COUNT];
     char example[K_COUNT][200];
@@ -67,19 +84,27 @@ static void fail(checks *k, int which, double err, const char *fmt, mtl_vec3 wo,
 
 #define PAIR_FMT "wo=(%.4f,%.4f,%.4f) wi=(%.4f,%.4f,%.4f): %.7g vs %.7g"
 
-/* a ~ b, else count check `which`. */
-static void expect_close(checks *k, int which, double a, double b, double rel, double abs_floor,
-                         mtl_vec3 wo, mtl_vec3 wi)
+/* a ~ b within REL_TOL, or within the sample's conditioning allowance
+ * k->rel; else count check `which`. */
+static double condition(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi,
+                        const mtl_bsdf_eval_result *e);
+
+static void expect_close(checks *k, int which, double a, double b, mtl_vec3 wo, mtl_vec3 wi)
 {
-    if (stat_close(a, b, rel, abs_floor)) return;
+    if (stat_close(a, b, REL_TOL, ABS_TOL)) return;
+    if (k->rel < 0) k->rel = fmax(REL_TOL, NOISE_FACTOR * condition(k->b, k->wo, k->wi, k->e));
+    if (stat_close(a, b, k->rel, ABS_TOL)) {
+        k->widened++;
+        return;
+    }
     fail(k, which, fabs(a - b) / fmax(fabs(a), fabs(b)), PAIR_FMT, wo, wi, a, b);
 }
 
 static void expect_rgb(checks *k, int which, mtl_rgb a, mtl_rgb b, mtl_vec3 wo, mtl_vec3 wi)
 {
-    expect_close(k, which, a.r, b.r, REL_TOL, ABS_TOL, wo, wi);
-    expect_close(k, which, a.g, b.g, REL_TOL, ABS_TOL, wo, wi);
-    expect_close(k, which, a.b, b.b, REL_TOL, ABS_TOL, wo, wi);
+    expect_close(k, which, a.r, b.r, wo, wi);
+    expect_close(k, which, a.g, b.g, wo, wi);
+    expect_close(k, which, a.b, b.b, wo, wi);
 }
 
 /* The BSDFs one case needs. */
@@ -124,13 +149,19 @@ static void check_delta(checks *k, const stat_case *c, const bsdfs *b, mtl_vec3 
 {
     mtl_vec3 want = stat_mirror(wo);
     double ior = stat_case_glass_ior(c);
-    int ok_dir = 1;
+    int ok_dir = 1, matched = fabs(ior - 1) < 1e-3;
     if (s->flags & MTL_BSDF_TRANSMISSION) {
         if (s->lobe != MTL_LOBE_GLASS || ior <= 0) ok_dir = 0;
-        else if (fabs(ior - 1) < 1e-3) want = (mtl_vec3){-wo.x, -wo.y, -wo.z};
+        else if (matched) want = (mtl_vec3){-wo.x, -wo.y, -wo.z};
         else if (!stat_refract(wo, ior, &want)) ok_dir = 0; /* transmission under TIR */
     }
     double ang = stat_angle(s->wi, want);
+    /* Index-matched glass (|ior - 1| < 1e-3, lobe.h) passes straight through,
+     * even in the sliver of grazing angles where ior > 1 would reflect
+     * totally; a Snell-refracted direction is right too. */
+    mtl_vec3 snell;
+    if ((s->flags & MTL_BSDF_TRANSMISSION) && matched && stat_refract(wo, ior, &snell))
+        ang = fmin(ang, stat_angle(s->wi, snell));
     if (!ok_dir || !(ang <= DIR_TOL)) fail(k, K_DELTA_DIR, ang, PAIR_FMT, wo, s->wi, ang, 0);
     if (!(s->pdf > 0 && s->pdf <= 1 + 1e-6))
         fail(k, K_DELTA_PDF, 1, PAIR_FMT, wo, s->wi, s->pdf, 0);
@@ -144,20 +175,58 @@ static void check_delta(checks *k, const stat_case *c, const bsdfs *b, mtl_vec3 
 
 /* ---- non-delta samples ---- */
 
+/* w with component c moved by d float ulps. */
+static mtl_vec3 ulp_step(mtl_vec3 w, int c, int d)
+{
+    float *v = c == 0 ? &w.x : (c == 1 ? &w.y : &w.z);
+    for (int i = 0; i < (d < 0 ? -d : d); i++) *v = nextafterf(*v, d > 0 ? 2.0f : -2.0f);
+    return w;
+}
+
+/* Largest relative change of eval's value and pdfs when one component of wi
+ * moves by 1 or 2 float ulps: the float noise of the BSDF at this pair (at
+ * grazing angles, or for a sharp lobe, eval itself jitters by 1e-4 to 1e-2
+ * between neighbouring float directions, from cancellation in wo + wi). */
+static double condition(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, const mtl_bsdf_eval_result *e)
+{
+    static const int steps[4] = {-2, -1, 1, 2};
+    double worst = 0, a[5] = {e->value.r, e->value.g, e->value.b, e->pdf, e->pdf_reverse};
+    for (int i = 0; i < 12; i++) {
+        mtl_bsdf_eval_result n;
+        mtl_bsdf_eval(b, wo, ulp_step(wi, i / 4, steps[i % 4]), &n);
+        double c[5] = {n.value.r, n.value.g, n.value.b, n.pdf, n.pdf_reverse};
+        for (int j = 0; j < 5; j++)
+            if (fabs(a[j]) > ABS_TOL) worst = fmax(worst, fabs(a[j] - c[j]) / fabs(a[j]));
+    }
+    return worst;
+}
+
+/* The pair the next comparisons are about (their noise is probed lazily). */
+static void set_noise_probe(checks *k, const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi,
+                            const mtl_bsdf_eval_result *e)
+{
+    k->rel = -1;
+    k->b = b;
+    k->wo = wo;
+    k->wi = wi;
+    k->e = e;
+}
+
 /* Sampled record against eval, pdf and the swapped pair. */
 static void check_sampled(checks *k, const bsdfs *b, mtl_vec3 wo, const mtl_bsdf_sample_result *s)
 {
     mtl_bsdf_eval_result e, sw;
     mtl_bsdf_eval(&b->mis, wo, s->wi, &e);
     mtl_bsdf_eval(&b->mis, s->wi, wo, &sw);
+    set_noise_probe(k, &b->mis, wo, s->wi, &e);
     expect_rgb(k, K_VALUE, s->value, e.value, wo, s->wi);
-    expect_close(k, K_PDF, s->pdf, e.pdf, REL_TOL, ABS_TOL, wo, s->wi);
-    expect_close(k, K_PDF_FN, s->pdf, mtl_bsdf_pdf(&b->mis, wo, s->wi), REL_TOL, ABS_TOL, wo, s->wi);
-    expect_close(k, K_REV, s->pdf_reverse, e.pdf_reverse, REL_TOL, ABS_TOL, wo, s->wi);
-    expect_close(k, K_REV_SWAP, e.pdf_reverse, sw.pdf, REL_TOL, ABS_TOL, wo, s->wi);
-    expect_close(k, K_REV_SWAP_FN, e.pdf_reverse, mtl_bsdf_pdf(&b->mis, s->wi, wo), REL_TOL,
-                 ABS_TOL, wo, s->wi);
-    expect_close(k, K_MODE, mtl_bsdf_pdf(&b->imp, wo, s->wi), e.pdf, REL_TOL, ABS_TOL, wo, s->wi);
+    expect_close(k, K_PDF, s->pdf, e.pdf, wo, s->wi);
+    expect_close(k, K_PDF_FN, s->pdf, mtl_bsdf_pdf(&b->mis, wo, s->wi), wo, s->wi);
+    expect_close(k, K_REV, s->pdf_reverse, e.pdf_reverse, wo, s->wi);
+    k->rel = REL_TOL; /* the identities below compare one direction pair exactly */
+    expect_close(k, K_REV_SWAP, e.pdf_reverse, sw.pdf, wo, s->wi);
+    expect_close(k, K_REV_SWAP_FN, e.pdf_reverse, mtl_bsdf_pdf(&b->mis, s->wi, wo), wo, s->wi);
+    expect_close(k, K_MODE, mtl_bsdf_pdf(&b->imp, wo, s->wi), e.pdf, wo, s->wi);
     if (!(s->pdf > 0)) fail(k, K_POSITIVE, 1, PAIR_FMT, wo, s->wi, s->pdf, 0);
 }
 
@@ -170,10 +239,15 @@ static void check_nomis(checks *k, const bsdfs *b, mtl_vec3 wo, const float u[3]
     if (s.lobe < 0 || s.lobe >= MTL_LOBE_REAL_COUNT) return; /* counted by check_flags */
     mtl_bsdf_eval_result e;
     mtl_bsdf_eval(&b->nomis, wo, s.wi, &e);
+    set_noise_probe(k, &b->nomis, wo, s.wi, &e);
     expect_rgb(k, K_NOMIS_VALUE, s.value, e.lobe_value[s.lobe], wo, s.wi);
-    if (b->nlobes == 1) expect_close(k, K_NOMIS_PDF, s.pdf, e.pdf, REL_TOL, ABS_TOL, wo, s.wi);
-    else if (!(s.pdf > 0 && s.pdf <= e.pdf * (1 + REL_TOL) + ABS_TOL))
-        fail(k, K_NOMIS_PDF, s.pdf / fmax(e.pdf, 1e-30), PAIR_FMT, wo, s.wi, s.pdf, e.pdf);
+    if (b->nlobes == 1) expect_close(k, K_NOMIS_PDF, s.pdf, e.pdf, wo, s.wi);
+    else if (!(s.pdf > 0 && s.pdf <= e.pdf * (1 + REL_TOL) + ABS_TOL)) {
+        double rel = fmax(REL_TOL, NOISE_FACTOR * condition(&b->nomis, wo, s.wi, &e));
+        if (s.pdf > 0 && s.pdf <= e.pdf * (1 + rel) + ABS_TOL) k->widened++;
+        else fail(k, K_NOMIS_PDF, (s.pdf - e.pdf) / fmax(e.pdf, 1e-30), PAIR_FMT, wo, s.wi,
+                  s.pdf, e.pdf);
+    }
 }
 
 /* Selection probabilities: >= 0, 0 for inactive lobes, summing to 1. */
@@ -218,7 +292,8 @@ static void random_frame(stat_rng *r, double m[3][3])
     }
 }
 
-/* eval in the rotated frame equals eval in the canonical one. */
+/* eval in the rotated frame equals eval in the canonical one, within
+ * FRAME_REL_TOL or FRAME_NOISE_FACTOR times eval's own float noise at the pair. */
 static void check_frame(checks *k, const bsdfs *b, mtl_vec3 wo, mtl_vec3 wi)
 {
     mtl_bsdf_eval_result e, er;
@@ -226,10 +301,17 @@ static void check_frame(checks *k, const bsdfs *b, mtl_vec3 wo, mtl_vec3 wi)
     mtl_bsdf_eval(&b->rot, rotate(b->rot_m, wo), rotate(b->rot_m, wi), &er);
     double a[4] = {e.value.r, e.value.g, e.value.b, e.pdf};
     double c[4] = {er.value.r, er.value.g, er.value.b, er.pdf};
-    for (int i = 0; i < 4; i++)
-        if (!stat_close(a[i], c[i], FRAME_REL_TOL, FRAME_ABS_TOL))
-            fail(k, K_FRAME, fabs(a[i] - c[i]) / fmax(fabs(a[i]), fabs(c[i])), PAIR_FMT, wo, wi,
-                 a[i], c[i]);
+    double rel = -1;
+    for (int i = 0; i < 4; i++) {
+        if (stat_close(a[i], c[i], FRAME_REL_TOL, FRAME_ABS_TOL)) continue;
+        if (rel < 0) rel = FRAME_NOISE_FACTOR * condition(&b->mis, wo, wi, &e);
+        if (stat_close(a[i], c[i], rel, FRAME_ABS_TOL)) {
+            k->widened++;
+            continue;
+        }
+        fail(k, K_FRAME, fabs(a[i] - c[i]) / fmax(fabs(a[i]), fabs(c[i])), PAIR_FMT, wo, wi,
+             a[i], c[i]);
+    }
 }
 
 /* ---- one case ---- */
@@ -302,8 +384,9 @@ static void run_case(stat_tally *t, const stat_case *c, const stat_unit *units, 
     for (long i = 0; i < n; i++) one_sample(k, c, b, view(c, dirs, ndirs, i, &r), &r, &delta);
     if ((c->flags & CASE_DELTA) && delta == 0) k->fails[K_DELTA_DIR]++;
     for (int i = 0; i < K_COUNT; i++) total_fails += k->fails[i];
-    stat_report(t, total_fails == 0, "consistency %s: %ld samples (%ld delta), %ld mismatches",
-                c->name, n, delta, total_fails);
+    stat_report(t, total_fails == 0, "consistency %s: %ld samples (%ld delta), %ld mismatches, "
+                "%ld comparisons within the float-conditioning allowance only", c->name, n, delta,
+                total_fails, k->widened);
     for (int i = 0; i < K_COUNT; i++)
         if (k->fails[i])
             printf("     %-32s %ld failures, worst rel %.3g, first: %s\n", check_names[i],

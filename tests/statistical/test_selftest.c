@@ -185,7 +185,7 @@ static long fill(const stat_grid *g, long *obs, long n, sampler_kind kind, const
 static void chi2_case(stat_tally *t, const char *what, sampler_kind kind, vmf *v, double lose,
                       stat_integrand density, void *ctx, int expect_pass)
 {
-    const long n = stat_count(400000, 20000);
+    const long n = 400000; /* not scaled: the self-test must keep its power */
     stat_grid g = stat_grid_for(n, 100);
     long *obs = calloc((size_t)(g.nz * g.nphi), sizeof *obs);
     long missing = fill(&g, obs, n, kind, v, lose, 12345);

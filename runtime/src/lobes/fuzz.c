@@ -176,6 +176,9 @@ static double sample_sin_theta(double v, double sin_o, double cos_o, float u0, f
     return fmin(1.0, fmax(-1.0, sin_i));
 }
 
+/* Smallest pdf of a returned sample (far above FLT_MIN, so denormals never leave). */
+#define FUZZ_SAMPLE_PDF_MIN 1e-30f
+
 /* Sample S_R over the whole sphere: theta_i from Mp (u[0], u[1]), phi from N_R
  * by phi = 2 asin(2 u[2] - 1) (the inverse of the CDF (1 + sin(phi/2)) / 2),
  * phi_i = phi_o + phi. Directions below the surface are rejected (returns 0). */
@@ -199,8 +202,12 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
     vec3 wi = v3((float)(cos_i * (ox * c - oy * sn)), (float)(cos_i * (ox * sn + oy * c)),
                  (float)sin_i);
     fuzz_core(s, wo, wi, mode, &out->f, &out->pdf);
-    if (!(out->pdf > 0))
+    /* A pdf this small is a direction the sampler cannot really produce (u at
+     * the very edge of [0, 1)); with flush-to-zero it would read as 0. */
+    if (!(out->pdf > FUZZ_SAMPLE_PDF_MIN)) {
+        *out = zero;
         return 0;
+    }
     out->wi = wi;
     out->pdf_rev = out->pdf;
     out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;

@@ -222,7 +222,9 @@ static void iridescence_core(const iridescence_state *s, vec3 wo, vec3 wi, lobe_
     if (s->is_delta || !(wo.z > IRID_MIN_COS && wi.z > IRID_MIN_COS))
         return;
     vec3 h = v3_normalize(v3_add(wo, wi));
-    float c = v3_dot(wo, h);
+    /* wo.h = wi.h for the exact half vector; their mean keeps the Fresnel
+     * symmetric in wo and wi after rounding too (reciprocity). */
+    float c = 0.5f * (v3_dot(wo, h) + v3_dot(wi, h));
     if (!(h.z > 0 && c > 0))
         return;
     float k = microfacet_D(&s->mf, h) * microfacet_G2(&s->mf, wo, wi) / (4 * wo.z * wi.z);
