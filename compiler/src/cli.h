@@ -26,7 +26,7 @@ enum {
 #define CLI_OPTION_LIST(X)                                                                  \
     X(HELP, "help", 'h', NULL, "show this help and exit")                                   \
     X(SURFACE, "surface", 0, "NAME", "compile surface NAME, not the file's first")          \
-    X(OUTPUT, "output", 'o', "OUT.mtlb", "write the block to OUT.mtlb (atomically)")        \
+    X(OUTPUT, "output", 'o', "OUT", "write the result to OUT atomically (compile: a .mtlb block; preview: the display image)")\
     X(JSON, "json", 0, NULL, "print the block as JSON (the default without -o)")            \
     X(INCLUDE, "include", 'I', "DIR", "also search DIR for imports (repeatable)")           \
     X(STDLIB, "stdlib", 0, "DIR", "take the standard materials from DIR")                   \

@@ -78,10 +78,11 @@ typedef struct bench_set {
     int count;
 } bench_set;
 
-/* A lobe alone: its name and the --set assignments that turn it on. */
+/* A lobe alone (or, last, all ten at once): its name and the --set
+ * assignments that turn it on. */
 typedef struct lobe_preset {
     const char *name;
-    const char *sets[8]; /* NULL-terminated */
+    const char *sets[16]; /* NULL-terminated */
 } lobe_preset;
 
 static const lobe_preset lobe_presets[] = {
@@ -120,6 +121,13 @@ static const lobe_preset lobe_presets[] = {
      {"diffuseGain=0", "reflectionGain=1", "refractionGain=1", "glassRoughness=0.3", NULL}},
     {"glass (smooth, delta)",
      {"diffuseGain=0", "reflectionGain=1", "refractionGain=1", "glassRoughness=0", NULL}},
+    /* The worst case a block can be: every lobe active, rough where it can be. */
+    {"all ten lobes (worst case)",
+     {"diffuseRoughness=0.5", "diffuseBackGain=0.5", "specularFaceColor=0.04",
+      "specularEdgeColor=1", "roughSpecularFaceColor=0.04", "roughSpecularEdgeColor=1",
+      "clearcoatFaceColor=0.04", "clearcoatEdgeColor=1", "iridescenceFaceGain=0.5",
+      "fuzzGain=0.5", "subsurfaceGain=0.5", "singlescatterGain=0.5", "reflectionGain=0.5",
+      "refractionGain=0.5", NULL}},
 };
 
 #define LOBE_PRESET_COUNT (sizeof lobe_presets / sizeof lobe_presets[0])

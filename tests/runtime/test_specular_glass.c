@@ -11,6 +11,7 @@
  *   - 10^6 random parameter/direction combinations, with NaN/Inf parameters,
  *     z = 0 and wo = +-wi: nothing non-finite or negative leaves a lobe.
  */
+#include <complex.h>
 #include <float.h>
 #include <stdint.h>
 
@@ -139,17 +140,18 @@ static double textbook_dielectric(double cos_i, double eta)
     return 0.5 * (rs * rs + rp * rp);
 }
 
-/* Conductor Fresnel in real arithmetic (Lagarde 2013, "Memo on Fresnel
- * equations"), in double: an independent form of the complex equations. */
+/* Conductor Fresnel in complex arithmetic (the Fresnel equations with a
+ * complex IOR, as pbrt-v4's FrComplex writes them), in double: independent of
+ * the runtime's real-arithmetic (Lagarde) form. */
+static double norm2c(double complex z) { return creal(z) * creal(z) + cimag(z) * cimag(z); }
+
 static double textbook_conductor(double c, double n, double k)
 {
-    double s2 = 1 - c * c, t = n * n - k * k - s2;
-    double a2b2 = sqrt(t * t + 4 * n * n * k * k);
-    double a = sqrt(fmax(0, 0.5 * (a2b2 + t)));
-    double rs = (a2b2 - 2 * a * c + c * c) / (a2b2 + 2 * a * c + c * c);
-    double rp = rs * (c * c * a2b2 - 2 * a * c * s2 + s2 * s2) /
-                (c * c * a2b2 + 2 * a * c * s2 + s2 * s2);
-    return 0.5 * (rs + rp);
+    double complex eta = n + k * I;
+    double complex cos_t = csqrt(1 - (1 - c * c) / (eta * eta));
+    double complex r_par = (eta * c - cos_t) / (eta * c + cos_t);
+    double complex r_perp = (c - eta * cos_t) / (c + eta * cos_t);
+    return 0.5 * (norm2c(r_par) + norm2c(r_perp));
 }
 
 static const float test_etas[] = {1.0001f, 1.33f, 1.5f, 2.4f, 1 / 1.5f, 0.2f, 4.0f};
@@ -196,7 +198,7 @@ static void test_fresnel_conductor(void)
             rgb F = fresnel_conductor((float)c, rgb_gray(nk[j][0]), rgb_gray(nk[j][1]));
             bad += !(fabs(F.r - textbook_conductor(c, nk[j][0], nk[j][1])) < 1e-5);
         }
-    CHECK_MSG(bad == 0, "%d conductor values differ from Lagarde's real form", bad);
+    CHECK_MSG(bad == 0, "%d conductor values differ from the complex Fresnel equations", bad);
     double n = 0.18, k = 3.42, f0 = ((n - 1) * (n - 1) + k * k) / ((n + 1) * (n + 1) + k * k);
     CHECK_NEAR(fresnel_conductor(1, rgb_gray(0.18f), rgb_gray(3.42f)).r, f0, 1e-6);
     CHECK_NEAR(fresnel_conductor(0, rgb_gray(0.18f), rgb_gray(3.42f)).b, 1, 1e-6);

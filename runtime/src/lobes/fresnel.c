@@ -6,7 +6,6 @@
  * All functions are pure and return finite values in [0, 1] (reflectances)
  * or unit vectors, whatever their input.
  */
-#include <complex.h>
 
 #include "lobe.h"
 
@@ -52,29 +51,26 @@ float fresnel_dielectric(float cos_i, float eta)
     return clampf_nan((float)(0.5 * (r1 * r1 + r2 * r2)), 0, 1, 1);
 }
 
-/* |z|^2 without the square root of cabs. */
-static double norm2(double complex z)
-{
-    return creal(z) * creal(z) + cimag(z) * cimag(z);
-}
-
 /* Reflectance of one channel for complex IOR n + ik at cosine c in [0, 1]:
- * the dielectric algebra in complex arithmetic (pbrt-v4 FrComplex), with the
- * principal square root, so that n < 1 (gold, silver) and k = 0 TIR work;
- * double precision, as for the dielectric. */
+ * the exact unpolarised conductor Fresnel written in real arithmetic
+ * (Lagarde 2013, "Memo on Fresnel equations"), equal to the complex algebra of
+ * pbrt-v4's FrComplex but without complex division: a^2 + b^2 = |eta^2 -
+ * sin^2|, a = Re sqrt(eta^2 - sin^2). With k = 0 and n < 1 past the critical
+ * angle, a = 0 and both terms are 1 (total internal reflection). Double
+ * precision, as for the dielectric. */
 static float conductor_channel(float cos_i, float n, float k)
 {
-    double c = cos_i;
-    double complex eta = n + k * I; /* n, k finite: no CMPLX needed */
-    double complex sin2_t = (1 - c * c) / (eta * eta);
-    double complex cos_t = csqrt(1 - sin2_t);
-    double complex den_par = eta * c + cos_t;
-    double complex den_perp = c + eta * cos_t;
-    if (norm2(den_par) < CONDUCTOR_MIN_DENOM || norm2(den_perp) < CONDUCTOR_MIN_DENOM)
+    double c = cos_i, c2 = c * c, s2 = 1 - c2;
+    double t0 = (double)n * n - (double)k * k - s2;
+    double a2b2 = sqrt(t0 * t0 + 4.0 * n * n * k * k);
+    double a = sqrt(fmax(0.5 * (a2b2 + t0), 0.0));
+    double t1 = a2b2 + c2, t2 = 2 * a * c;
+    if (!(t1 + t2 > CONDUCTOR_MIN_DENOM))
         return 1;
-    double complex r_par = (eta * c - cos_t) / den_par;
-    double complex r_perp = (c - eta * cos_t) / den_perp;
-    return clampf_nan((float)(0.5 * (norm2(r_par) + norm2(r_perp))), 0, 1, 1);
+    double rs = (t1 - t2) / (t1 + t2);
+    double t3 = c2 * a2b2 + s2 * s2, t4 = t2 * s2;
+    double rp = t3 + t4 > CONDUCTOR_MIN_DENOM ? rs * (t3 - t4) / (t3 + t4) : rs;
+    return clampf_nan((float)(0.5 * (rs + rp)), 0, 1, 1);
 }
 
 /*
@@ -106,7 +102,8 @@ rgb fresnel_artistic(float cos_i, rgb face, rgb edge, float shape)
 {
     float c = clampf_nan(cos_i, 0, 1, 0);
     float p = clampf_nan(shape, 0, 1e4f, 5);
-    float w = powf(1 - c, p);
+    float x = 1 - c, x2 = x * x;
+    float w = p == 5.0f ? x2 * x2 * x : powf(x, p); /* the default shape without powf */
     return rgb_make(clampf_nan(face.r + (edge.r - face.r) * w, 0, 1, 0),
                     clampf_nan(face.g + (edge.g - face.g) * w, 0, 1, 0),
                     clampf_nan(face.b + (edge.b - face.b) * w, 0, 1, 0));
