@@ -13,6 +13,7 @@
 #include <stdio.h>
 
 #include "mtl/block.h"
+#include "mtl/compiler.h"
 
 /* Exit statuses of `mtl`. */
 enum {
@@ -46,7 +47,7 @@ enum {
     X(SCENE, "scene", 0, "ball|grid", "one ball, or a contact sheet (default ball)")       \
     X(THREADS, "threads", 0, "N", "render threads (default: the online CPUs)")             \
     X(VIEW, "view", 0, "DISPLAY/VIEW", "OCIO display and view (default sRGB/Standard)")    \
-    X(AOV, "aov", 0, "LOBE,...", "per-lobe AOV images (lobe names, or all)")               \
+    X(AOV, "aov", 0, "AOV,...", "AOV images: lobe names, mask, mask.NAME, or all")          \
     X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")
 
 typedef enum cli_option_id {
@@ -144,6 +145,13 @@ int cli_run_preview(const cli_command *cmd, const cli_args *args); /* cli_previe
  * in order. Returns CLI_EXIT_OK, or CLI_EXIT_INPUT after printing the error.
  * (cli_commands.c) */
 int cli_load_block(const cli_args *args, const char *path, mtl_block *out);
+
+/* As cli_load_block; besides, when `keep` is not NULL, *keep receives the
+ * compiler of a FILE that compiled (NULL for a .mtlb block and on failure),
+ * for its layers (mtl_compiler_layer_info); the caller destroys it with
+ * mtl_compiler_destroy. (cli_commands.c) */
+int cli_load_block_keep(const cli_args *args, const char *path, mtl_block *out,
+                        mtl_compiler **keep);
 
 /* Parse `text`, the value of option --`option`, as a whole number in [lo, hi]
  * (decimal, or a float such as 1e6 that is a whole number). Returns

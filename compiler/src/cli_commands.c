@@ -151,7 +151,15 @@ static int has_suffix(const char *s, const char *suffix)
  * --set in order; see cli.h. */
 int cli_load_block(const cli_args *args, const char *path, mtl_block *out)
 {
+    return cli_load_block_keep(args, path, out, NULL);
+}
+
+/* As cli_load_block, handing the compiler over in *keep when asked; see cli.h. */
+int cli_load_block_keep(const cli_args *args, const char *path, mtl_block *out,
+                        mtl_compiler **keep)
+{
     mtl_block_init(out);
+    if (keep) *keep = NULL;
     if (has_suffix(path, ".mtlb")) {
         mtl_error err = {{0}};
         if (mtl_block_read_file(path, out, &err) != 0)
@@ -162,8 +170,10 @@ int cli_load_block(const cli_args *args, const char *path, mtl_block *out)
     if (!c) return cli_input_error("out of memory");
     int rc = mtl_compiler_compile(c, path, args->surface, out);
     int status = report(c, rc, path, args->warnings_as_errors);
-    mtl_compiler_destroy(&c);
-    return status == CLI_EXIT_OK ? apply_sets(args, out) : status;
+    if (status == CLI_EXIT_OK) status = apply_sets(args, out);
+    if (status == CLI_EXIT_OK && keep) *keep = c;
+    else mtl_compiler_destroy(&c);
+    return status;
 }
 
 /* `mtl info FILE.mtlb`: read, validate and print a block file. */

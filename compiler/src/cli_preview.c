@@ -2,7 +2,7 @@
  * compiler/src/cli_preview.c - `mtl preview`: load (compile or read) the
  * blocks, path-trace a material ball or a contact sheet of them with
  * mtl/preview.h, and write a display image through an OCIO view and/or a
- * scene-linear EXR with the lobe AOVs.
+ * scene-linear EXR with the lobe and layer-mask AOVs.
  *
  * Nothing is written unless the whole render finished: every bad option,
  * file, view or output folder is refused before rendering; Ctrl-C stops the
@@ -29,6 +29,14 @@
 /* Width of the progress bar, in characters. */
 #define PROGRESS_WIDTH 40
 
+/* The layer masks to render: one per layer of the ball's surface, bottom to
+ * top, named after the layer's material (NAME, NAME.2, ... when one repeats). */
+typedef struct mask_list {
+    mtl_preview_mask *items;                 /* the masks kept, in layer order */
+    char (*names)[MTL_PREVIEW_AOV_NAME_MAX]; /* one per layer; items[].name points here */
+    uint32_t count;                          /* entries in items */
+} mask_list;
+
 /* What the command line asks for. */
 typedef struct preview_request {
     mtl_preview_options opt;
@@ -36,7 +44,11 @@ typedef struct preview_request {
     const char *exr;       /* --exr: scene-linear EXR, or NULL */
     char display[64];      /* from --view DISPLAY/VIEW */
     char view[64];
-    int aov_all;           /* --aov all: every lobe any block has active */
+    int aov_all;           /* --aov all: every lobe any block has active, every layer mask */
+    int aov_masks;         /* --aov mask: every layer mask */
+    int aov_named_masks;   /* --aov lists a mask.NAME */
+    const char *aov_text;  /* the --aov list, whose mask.NAME words are matched after loading */
+    mask_list masks;       /* what opt.masks points into */
 } preview_request;
 
 /* The blocks to render and their labels. */
@@ -108,33 +120,62 @@ static int unknown_lobe(const cli_command *cmd, const char *word)
         if (cli_is_close(word, mtl_lobe_name((mtl_lobe)l)))
             return cli_usage_error(cmd, "--aov: unknown lobe '%s'; did you mean '%s'?", word,
                                    mtl_lobe_name((mtl_lobe)l));
+    if (cli_is_close(word, "mask"))
+        return cli_usage_error(cmd, "--aov: unknown lobe '%s'; did you mean 'mask'?", word);
     return cli_usage_error(cmd, "--aov: unknown lobe '%s' (lobes: diffuse, backDiffuse, "
                                 "specular, roughSpecular, clearcoat, iridescence, fuzz, "
-                                "subsurface, singleScatter, glass; or all)",
+                                "subsurface, singleScatter, glass; or mask, mask.NAME, all)",
                            word);
 }
 
-/* "LOBE,LOBE,..." of lobe names, or "all". */
+/* Whether p[0..n) is the word `w`. */
+static int is_word(const char *p, size_t n, const char *w)
+{
+    return strlen(w) == n && strncmp(p, w, n) == 0;
+}
+
+/* Whether p[0..n) is "mask.NAME" with a NAME. */
+static int is_mask_word(const char *p, size_t n)
+{
+    size_t k = strlen(MTL_PREVIEW_MASK_PREFIX);
+    return n > k && strncmp(p, MTL_PREVIEW_MASK_PREFIX, k) == 0;
+}
+
+/* One word p[0..n) of the --aov list: a lobe name, "all", "mask" or
+ * "mask.NAME" (matched against the layers once the file is compiled). */
+static int parse_aov_word(const cli_command *cmd, const char *p, size_t n, preview_request *r)
+{
+    char word[32];
+    snprintf(word, sizeof word, "%.*s", (int)(n < sizeof word ? n : sizeof word - 1), p);
+    int lobe = mtl_lobe_find(word, (uint32_t)strlen(word));
+    if (is_word(p, n, "all"))
+        r->aov_all = 1;
+    else if (is_word(p, n, "mask"))
+        r->aov_masks = 1;
+    else if (is_mask_word(p, n))
+        r->aov_named_masks = 1;
+    else if (lobe < 0 || lobe >= MTL_LOBE_REAL_COUNT || n >= sizeof word)
+        return unknown_lobe(cmd, word);
+    else
+        r->opt.aov_lobes |= 1u << lobe;
+    return CLI_EXIT_OK;
+}
+
+/* "AOV,AOV,..." of lobe names, mask, mask.NAME and all. */
 static int parse_aovs(const cli_command *cmd, const char *text, preview_request *r)
 {
-    const char *p = text;
-    while (*p) {
+    int rc = CLI_EXIT_OK;
+    for (const char *p = text; rc == CLI_EXIT_OK && *p;) {
         size_t n = strcspn(p, ",");
-        char word[32];
-        snprintf(word, sizeof word, "%.*s", (int)(n < sizeof word ? n : sizeof word - 1), p);
-        int lobe = mtl_lobe_find(word, (uint32_t)strlen(word));
-        if (strcmp(word, "all") == 0)
-            r->aov_all = 1;
-        else if (lobe < 0 || lobe >= MTL_LOBE_REAL_COUNT || n >= sizeof word)
-            return unknown_lobe(cmd, word);
-        else
-            r->opt.aov_lobes |= 1u << lobe;
+        rc = parse_aov_word(cmd, p, n, r);
         p += n + (p[n] == ',');
     }
-    if (!r->aov_all && !r->opt.aov_lobes)
-        return cli_usage_error(cmd, "--aov expects LOBE,... (lobe names or 'all'), got '%s'",
-                               text);
-    return CLI_EXIT_OK;
+    r->aov_text = text;
+    if (rc == CLI_EXIT_OK && !r->aov_all && !r->aov_masks && !r->aov_named_masks &&
+        !r->opt.aov_lobes)
+        return cli_usage_error(cmd, "--aov expects AOV,... (lobe names, mask, mask.NAME or "
+                                    "'all'), got '%s'", text);
+    return rc;
 }
 
 static int parse_counts(const cli_command *cmd, const char *const *v, mtl_preview_options *o)
@@ -196,6 +237,9 @@ static int parse_request(const cli_command *cmd, const cli_args *a, preview_requ
     if (rc == 0 && r->opt.scene == MTL_PREVIEW_SCENE_GRID && a->surface)
         rc = cli_usage_error(cmd, "--surface does not apply to --scene grid (it shows every "
                                   "surface)");
+    if (rc == 0 && r->opt.scene == MTL_PREVIEW_SCENE_GRID && (r->aov_masks || r->aov_named_masks))
+        rc = cli_usage_error(cmd, "--aov mask needs --scene ball: the balls of a contact sheet "
+                                  "each have their own layers");
     return rc;
 }
 
@@ -310,10 +354,137 @@ static const char *stdlib_folder(const cli_args *args)
     return MTL_SOURCE_DIR "/stdlib_materials";
 }
 
-static int load_blocks(const cli_args *args, const preview_request *r, block_list *l)
+/* ------------------------------------------------------- layer masks -- */
+
+static void free_masks(mask_list *m)
+{
+    free(m->items);
+    free(m->names);
+    memset(m, 0, sizeof *m);
+}
+
+/* The AOV name of layer `index`: its material, then ".K" for the K-th layer
+ * (K >= 2, from the bottom) of the same material. */
+static int layer_mask_name(const mtl_compiler *c, uint32_t index, const mtl_layer_info *info,
+                           char *out)
+{
+    uint32_t uses = 1;
+    for (uint32_t j = 0; j < index; j++) {
+        mtl_layer_info below;
+        if (mtl_compiler_layer_info(c, j, &below) == 0 &&
+            strcmp(below.material, info->material) == 0)
+            uses++;
+    }
+    size_t room = MTL_PREVIEW_AOV_NAME_MAX - strlen(MTL_PREVIEW_MASK_PREFIX); /* with the NUL */
+    int w = uses == 1 ? snprintf(out, room, "%s", info->material)
+                      : snprintf(out, room, "%s.%u", info->material, uses);
+    if (w < 0 || (size_t)w >= room)
+        return cli_input_error("%s:%u:%u: layer '%s': too long a name for a mask AOV (at most "
+                               "%zu bytes)", info->file, info->line, info->column,
+                               info->material, room - 1);
+    return CLI_EXIT_OK;
+}
+
+/* Every layer's mask of the surface `c` compiled, bottom to top. */
+static int name_layer_masks(const mtl_compiler *c, mask_list *m)
+{
+    uint32_t n = mtl_compiler_layer_count(c);
+    if (n > MTL_PREVIEW_MAX_MASKS)
+        return cli_input_error("--aov mask: the surface has %u layers; at most %d masks can be "
+                               "rendered", n, MTL_PREVIEW_MAX_MASKS);
+    m->items = calloc(n ? n : 1, sizeof *m->items);
+    m->names = calloc(n ? n : 1, sizeof *m->names);
+    if (!m->items || !m->names) return cli_input_error("out of memory");
+    for (uint32_t i = 0; i < n; i++) {
+        mtl_layer_info info;
+        mtl_compiler_layer_info(c, i, &info);
+        int rc = layer_mask_name(c, i, &info, m->names[i]);
+        if (rc != CLI_EXIT_OK) return rc;
+        m->items[i].name = m->names[i];
+        m->items[i].value = info.mask;
+        m->count = i + 1;
+    }
+    return CLI_EXIT_OK;
+}
+
+/* Index of the mask called name[0..n), or -1. */
+static int find_mask(const mask_list *m, const char *name, size_t n)
+{
+    for (uint32_t i = 0; i < m->count; i++)
+        if (is_word(name, n, m->items[i].name)) return (int)i;
+    return -1;
+}
+
+static int unknown_mask(const mask_list *m, const char *word, size_t n)
+{
+    char known[512] = "";
+    size_t used = 0;
+    for (uint32_t i = 0; i < m->count && used < sizeof known; i++) {
+        int w = snprintf(known + used, sizeof known - used, "%s%s%s", i ? ", " : "",
+                         MTL_PREVIEW_MASK_PREFIX, m->items[i].name);
+        used += w > 0 ? (size_t)w : 0;
+    }
+    return cli_input_error("--aov: the surface has no layer mask '%.*s' (its masks: %s)", (int)n,
+                           word, known);
+}
+
+/* Keep only the masks the --aov list names as mask.NAME, in layer order. */
+static int keep_named_masks(const char *list, mask_list *m)
+{
+    unsigned char keep[MTL_PREVIEW_MAX_MASKS] = {0};
+    size_t k = strlen(MTL_PREVIEW_MASK_PREFIX);
+    for (const char *p = list; *p;) {
+        size_t n = strcspn(p, ",");
+        int i = is_mask_word(p, n) ? find_mask(m, p + k, n - k) : -2;
+        if (i == -1) return unknown_mask(m, p, n);
+        if (i >= 0) keep[i] = 1;
+        p += n + (p[n] == ',');
+    }
+    uint32_t kept = 0;
+    for (uint32_t i = 0; i < m->count; i++)
+        if (keep[i]) m->items[kept++] = m->items[i];
+    m->count = kept;
+    return CLI_EXIT_OK;
+}
+
+static int wants_masks(const preview_request *r)
+{
+    return r->aov_all || r->aov_masks || r->aov_named_masks;
+}
+
+/* The masks --aov asks for, from the layers of compiler c (NULL: a .mtlb
+ * block, which has none: an error unless they came with 'all'). */
+static int pick_masks(preview_request *r, const mtl_compiler *c, const char *path)
+{
+    if (!c && (r->aov_masks || r->aov_named_masks))
+        return cli_input_error("--aov mask: '%s' is a compiled block, which keeps no layers; "
+                               "preview its .mtl source for the layer masks", path);
+    if (!c) return CLI_EXIT_OK;
+    int rc = name_layer_masks(c, &r->masks);
+    if (rc == CLI_EXIT_OK && !r->aov_all && !r->aov_masks)
+        rc = keep_named_masks(r->aov_text, &r->masks);
+    r->opt.masks = r->masks.items;
+    r->opt.mask_count = rc == CLI_EXIT_OK ? r->masks.count : 0;
+    return rc;
+}
+
+/* The ball scene's block, and the layer masks --aov asks for. */
+static int load_ball(const cli_args *args, const char *path, preview_request *r, block_list *l)
+{
+    mtl_block *b = next_block(l);
+    if (!b) return cli_input_error("out of memory");
+    mtl_compiler *c = NULL;
+    int rc = cli_load_block_keep(args, path, b, wants_masks(r) ? &c : NULL);
+    if (rc == CLI_EXIT_OK) l->count++;
+    if (rc == CLI_EXIT_OK && wants_masks(r)) rc = pick_masks(r, c, path);
+    mtl_compiler_destroy(&c);
+    return rc;
+}
+
+static int load_blocks(const cli_args *args, preview_request *r, block_list *l)
 {
     const char *path = args->files[0];
-    if (r->opt.scene == MTL_PREVIEW_SCENE_BALL) return add_block(args, path, args->surface, l);
+    if (r->opt.scene == MTL_PREVIEW_SCENE_BALL) return load_ball(args, path, r, l);
     if (strcmp(path, "stdlib") == 0 && access(path, F_OK) != 0) path = stdlib_folder(args);
     return is_folder(path) ? add_folder(args, path, l) : add_file_surfaces(args, path, l);
 }
@@ -340,7 +511,8 @@ static int check_output(const char *path, const char *what)
     return CLI_EXIT_OK;
 }
 
-/* OUT.png -> OUT.LOBE.png (the AOV files written without --exr). */
+/* OUT.png -> OUT.AOV.png (the AOV files written without --exr: OUT.diffuse.png,
+ * OUT.mask.NAME.png). */
 static void aov_path(const char *png, const char *lobe, char *out, size_t cap)
 {
     const char *dot = strrchr(png, '.'), *slash = strrchr(png, '/');
@@ -350,7 +522,7 @@ static void aov_path(const char *png, const char *lobe, char *out, size_t cap)
 
 /* The files this run wrote, removed again when a later one fails. */
 typedef struct written {
-    char paths[2 + MTL_LOBE_REAL_COUNT][4096];
+    char (*paths)[4096]; /* room for the two images and every AOV */
     int count;
 } written;
 
@@ -364,11 +536,22 @@ static int record(written *w, const char *path, int rc, const mtl_error *err)
     return CLI_EXIT_OK;
 }
 
+/* One AOV file: a lobe's light through the view; a mask as raw data in
+ * [0, 1], with no view (a mask is not a colour). */
+static int write_aov_file(const mtl_preview_image *img, const mtl_preview_aov *aov,
+                          const preview_request *r, const mtl_color_config *cfg,
+                          const char *path, mtl_error *err)
+{
+    if (aov->kind == MTL_PREVIEW_AOV_MASK)
+        return mtl_preview_write_data(img, aov->pixels, path, err);
+    return mtl_preview_write_display(img, aov->pixels, cfg, r->display, r->view, path, err);
+}
+
 static int write_outputs(const mtl_preview_image *img, const preview_request *r,
                          const mtl_color_config *cfg)
 {
-    written w;
-    w.count = 0;
+    written w = {calloc(2 + (size_t)img->aov_count, sizeof *w.paths), 0};
+    if (!w.paths) return cli_input_error("out of memory");
     mtl_error err = {{0}};
     int rc = CLI_EXIT_OK;
     if (r->png) {
@@ -377,12 +560,12 @@ static int write_outputs(const mtl_preview_image *img, const preview_request *r,
         for (uint32_t i = 0; rc == CLI_EXIT_OK && !r->exr && i < img->aov_count; i++) {
             char path[4096];
             aov_path(r->png, img->aovs[i].name, path, sizeof path);
-            rc = record(&w, path, mtl_preview_write_display(img, img->aovs[i].pixels, cfg,
-                                                            r->display, r->view, path, &err), &err);
+            rc = record(&w, path, write_aov_file(img, &img->aovs[i], r, cfg, path, &err), &err);
         }
     }
     if (rc == CLI_EXIT_OK && r->exr)
         rc = record(&w, r->exr, mtl_preview_write_exr(img, r->exr, &err), &err);
+    free(w.paths);
     return rc;
 }
 
@@ -503,6 +686,7 @@ int cli_run_preview(const cli_command *cmd, const cli_args *args)
         rc = render_and_write(&r, &l, cfg);
     }
     free(l.blocks);
+    free_masks(&r.masks);
     mtl_color_config_destroy(&cfg);
     return rc;
 }

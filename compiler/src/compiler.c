@@ -75,6 +75,8 @@ void mtl_compiler_reset(mtl_compiler *c)
     c->diags.max_errors = c->opt.max_errors;
     c->main_file = -1;
     c->quiet_warnings = 0;
+    c->layers = NULL;
+    c->layer_count = 0;
 }
 
 /* Free the compiler and NULL the handle. */
@@ -461,14 +463,22 @@ static int finish(mtl_compiler *c)
     return c->diags.errors ? -1 : 0;
 }
 
+/* Lower s into *out; the layers stay recorded only when the compile succeeds. */
+static int compile_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
+{
+    if (lower_surface(c, s, out) == 0 && finish(c) == 0) return 0;
+    c->layers = NULL;
+    c->layer_count = 0;
+    return -1;
+}
+
 /* Compile one surface of the file at `path`. */
 int mtl_compiler_compile(mtl_compiler *c, const char *path, const char *surface, mtl_block *out)
 {
     if (load_main(c, path) != 0 && main_ast(c) == NULL) return -1;
     const mtl_surface_decl *s = pick_surface(c, surface);
     if (!s || c->diags.errors) return -1;
-    if (lower_surface(c, s, out) != 0) return -1;
-    return finish(c);
+    return compile_surface(c, s, out);
 }
 
 /* Check the file at `path`: every surface, or its single material. */
@@ -485,6 +495,8 @@ int mtl_compiler_check(mtl_compiler *c, const char *path)
     }
     for (uint32_t i = 0; i < f->surface_count; i++) lower_surface(c, &f->surfaces[i], scratch);
     free(scratch);
+    c->layers = NULL;
+    c->layer_count = 0;
     return finish(c);
 }
 
@@ -513,8 +525,7 @@ int mtl_compiler_compile_text(mtl_compiler *c, const char *name, const char *tex
         if (c->files[i].ast) resolve_file_materials(c, c->files[i].ast);
     const mtl_surface_decl *s = c->diags.errors ? NULL : pick_surface(c, surface);
     if (!s || c->diags.errors) return -1;
-    if (lower_surface(c, s, out) != 0) return -1;
-    return finish(c);
+    return compile_surface(c, s, out);
 }
 
 /* The main file's surface called name, or NULL. */
@@ -539,4 +550,14 @@ const char *mtl_compiler_surface_name(const mtl_compiler *c, uint32_t index)
 {
     const mtl_file *f = main_ast(c);
     return f && index < f->surface_count ? f->surfaces[index].name.text : NULL;
+}
+
+/* Layers of the last compiled surface, bottom to top. */
+uint32_t mtl_compiler_layer_count(const mtl_compiler *c) { return c ? c->layer_count : 0; }
+
+int mtl_compiler_layer_info(const mtl_compiler *c, uint32_t index, mtl_layer_info *out)
+{
+    if (!c || index >= c->layer_count || !out) return -1;
+    *out = c->layers[index];
+    return 0;
 }

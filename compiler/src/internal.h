@@ -89,6 +89,8 @@ struct mtl_compiler {
     uint32_t material_slots, material_count;
     int main_file;            /* index in files, -1 before a load */
     uint32_t quiet_warnings;  /* > 0: warnings are not reported (definition checks) */
+    mtl_layer_info *layers;   /* of the last compiled surface, bottom to top (arena) */
+    uint32_t layer_count;     /* 0: none (before a compile, after a failed one) */
 };
 
 /* compiler.c */
@@ -114,6 +116,8 @@ int coerce_param(mtl_compiler *c, value v, const mtl_param_decl *p, const param_
 int env_build(mtl_compiler *c, material_sym *m, const mtl_layer *layer, param_env *env);
 
 /* lower.c */
+/* Flatten surface s into *out and record its layers in c->layers (arena).
+ * Returns 0, or -1 after diagnostics (c->layers then holds what was folded). */
 int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out);
 
 #endif /* MTL_COMPILER_INTERNAL_H */

@@ -205,7 +205,19 @@ static material_sym *layer_material(mtl_compiler *c, const mtl_layer *layer)
     return NULL;
 }
 
-static int lower_layer(mtl_compiler *c, stack *st, const mtl_layer *layer, mtl_block *out)
+/* What mtl_compiler_layer_info reports of a layer whose mask folded to `mask`. */
+static void record_layer(mtl_compiler *c, const mtl_layer *layer, double mask,
+                         mtl_layer_info *info)
+{
+    mtl_span at = layer->material.span;
+    info->material = layer->material.text;
+    info->mask = (float)mask;
+    info->file = c->sources.items[at.source].path;
+    mtl_sources_position(&c->sources, at.source, at.offset, &info->line, &info->column);
+}
+
+static int lower_layer(mtl_compiler *c, stack *st, const mtl_layer *layer, mtl_block *out,
+                       mtl_layer_info *info)
 {
     material_sym *m = layer_material(c, layer);
     if (!m || resolve_material(c, m) != 0) return -1;
@@ -213,6 +225,7 @@ static int lower_layer(mtl_compiler *c, stack *st, const mtl_layer *layer, mtl_b
     layer_ctx lc = {m, &env, layer, 1.0};
     int status = env_build(c, m, layer, &env);
     if (layer->mask && eval_unit_float(c, layer->mask, NULL, "mask", &lc.mask) != 0) status = -1;
+    record_layer(c, layer, lc.mask, info);
     if (status != 0) return -1;
     for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++)
         if (m->lobe_block[lobe] >= 0 && lower_lobe(c, st, &lc, (mtl_lobe)lobe, out) != 0)
@@ -273,16 +286,22 @@ static void snap_to_ranges(mtl_params *p)
     }
 }
 
-/* Flatten surface s into *out. Returns 0, or -1 after diagnostics. */
+/* Flatten surface s into *out and record its layers. Returns 0, or -1 after
+ * diagnostics. */
 int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
 {
+    c->layers = NULL;
+    c->layer_count = 0;
     if (surface_header(c, s, out) != 0) return -1;
     stack *st = mtl_arena_alloc(&c->arena, sizeof *st);
-    if (!st) return -1;
+    mtl_layer_info *layers = mtl_arena_alloc(&c->arena, s->layer_count * sizeof *layers);
+    if (!st || !layers) return -1;
     stack_init(st);
     int status = 0;
     for (uint32_t i = 0; i < s->layer_count; i++)
-        if (lower_layer(c, st, &s->layers[i], out) != 0) status = -1;
+        if (lower_layer(c, st, &s->layers[i], out, &layers[i]) != 0) status = -1;
+    c->layers = layers;
+    c->layer_count = s->layer_count;
     snap_to_ranges(&st->params);
     out->params = st->params;
     out->active_lobes = mtl_block_compute_active(&out->params);

@@ -8,9 +8,11 @@ foreach t : ['test_image_io', 'test_envmap']
   test(t, exe, suite : 'preview', timeout : 120)
 endforeach
 
-# The preview renderer: furnace, determinism and API behaviour, render
-# regression against tests/preview/ref/ (regenerate with make_refs.sh).
-foreach t : ['test_preview_furnace', 'test_preview_threads', 'test_preview_regress']
+# The preview renderer: furnace, determinism and API behaviour, the layer-mask
+# AOVs, render regression against tests/preview/ref/ (regenerate with
+# make_refs.sh).
+foreach t : ['test_preview_furnace', 'test_preview_threads', 'test_preview_masks',
+             'test_preview_regress']
   exe = executable(t, t + '.c',
     include_directories : [inc_tests, inc_preview],
     c_args : common_defines,

@@ -1,7 +1,7 @@
 #!/bin/sh
 # tests/preview/test_preview_cli.sh - `mtl preview` on the command line: the
-# outputs it writes, identical EXRs for 1 and 2 threads, AOV layers and files,
-# the contact sheet, and bad input (missing environment file, unknown view,
+# outputs it writes, identical EXRs for 1 and 2 threads, AOV layers and files
+# (lobes and layer masks), the contact sheet, and bad input (missing environment file, unknown view,
 # unwritable output, zero size or spp, unknown lobe, an interrupted render):
 # each a clear error with the right exit status and nothing written.
 #
@@ -52,7 +52,8 @@ exists() {
 # absent DESCRIPTION: nothing but the fixtures is in $work.
 absent() {
     cases=$((cases + 1))
-    left=$(cd "$work" && ls -A | grep -v -e '^white.mtl$' -e '^out$' -e '^err$' -e '^sheet$')
+    left=$(cd "$work" && ls -A | grep -v -e '^white.mtl$' -e '^two.mtl$' -e '^two.mtlb$' \
+        -e '^out$' -e '^err$' -e '^sheet$')
     [ -z "$left" ] || fail "$1: left files behind: $left"
 }
 
@@ -62,6 +63,11 @@ mcq=$ROOT/examples/mcqueen.mtl
 small="--size 24x20 --spp 2"
 cat >"$work/white.mtl" <<'MTL'
 material White { diffuse { diffuseGain = 1; diffuseColor = rgb(1); } }
+MTL
+cat >"$work/two.mtl" <<'MTL'
+material A { diffuse { diffuseColor = rgb(0.5); } }
+material B { specular { specularFaceColor = rgb(1); } }
+surface S = B mask 0.25 over A over B mask 0.5;
 MTL
 
 # Success: PNG and EXR, the closing line, no progress bar when not a terminal.
@@ -92,6 +98,42 @@ run 0 "options" "$mcq" $small --surface McQueenPaint --set diffuseGain=0.5 \
     --view sRGB/ACES --env furnace --max-depth 3 -o d.png
 exists d.png "options"
 clean
+
+# Layer masks: EXR layers mask.NAME (NAME.2 for a material's second layer),
+# OUT.mask.NAME.png files, and none for a .mtlb block, which keeps no layers.
+# has_layer FILE LAYER DESCRIPTION: the EXR header names channel LAYER.R.
+has_layer() {
+    cases=$((cases + 1))
+    grep -qaF -- "$2.R" "$work/$1" || fail "$3: $1 has no layer $2"
+}
+run 0 "aov mask in the EXR" two.mtl $small --aov mask --exr m.exr
+exists m.exr "aov mask in the EXR"
+has_layer m.exr mask.B "aov mask in the EXR"
+has_layer m.exr mask.A "aov mask in the EXR"
+has_layer m.exr mask.B.2 "aov mask in the EXR"
+cases=$((cases + 1))
+grep -qaF "diffuse.R" "$work/m.exr" && fail "aov mask: the EXR has a lobe layer"
+run 0 "aov all has the masks" two.mtl $small --aov all --exr a.exr
+has_layer a.exr diffuse "aov all has the masks"
+has_layer a.exr mask.B.2 "aov all has the masks"
+run 0 "one mask file" two.mtl $small --aov specular,mask.B.2 -o n.png
+exists n.mask.B.2.png "one mask file"
+exists n.specular.png "one mask file"
+cases=$((cases + 1))
+[ -e "$work/n.mask.A.png" ] && fail "one mask file: n.mask.A.png was written"
+run 1 "unknown mask" two.mtl $small --aov mask.C -o x.png
+says "no layer mask 'mask.C'" "unknown mask"
+says "mask.B.2" "unknown mask"
+run 2 "mask on a contact sheet" two.mtl $small --scene grid --aov mask -o x.png
+cases=$((cases + 1))
+(cd "$work" && exec "$MTL" compile two.mtl -o two.mtlb) >"$work/out" 2>"$work/err" ||
+    fail "compile two.mtl: exit status $?"
+run 1 "aov mask of a .mtlb" two.mtlb $small --aov mask --exr x.exr
+says "keeps no layers" "aov mask of a .mtlb"
+run 0 "aov all of a .mtlb" two.mtlb $small --aov all --exr y.exr
+has_layer y.exr diffuse "aov all of a .mtlb"
+clean
+absent "layer masks"
 
 # The contact sheet: a folder, and the stdlib keyword.
 mkdir -p "$work/sheet"

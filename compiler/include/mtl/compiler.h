@@ -32,6 +32,19 @@ typedef struct mtl_compile_options {
 
 typedef struct mtl_compiler mtl_compiler;
 
+/* One layer of the last compiled surface (mtl_compiler_layer_info). The
+ * strings belong to the compiler and stay valid until its next reset. */
+typedef struct mtl_layer_info {
+    const char *material;  /* the layer's material name, NUL-terminated; for a file with no
+                              surface, its single material */
+    float mask;            /* the layer's constant mask, folded and clamped to [0, 1]; 1 when
+                              the layer has no `mask` */
+    uint32_t line, column; /* 1-based line and byte column of the layer's material name in
+                              `file` */
+    const char *file;      /* the source the layer is written in: its path as given or
+                              resolved, or the name given to mtl_compiler_compile_text */
+} mtl_layer_info;
+
 /* A new compiler, or NULL when out of memory. `opt` may be NULL; its strings
  * are copied. */
 mtl_compiler *mtl_compiler_create(const mtl_compile_options *opt);
@@ -67,6 +80,16 @@ const mtl_sources *mtl_compiler_sources(const mtl_compiler *c);
  * source order; valid until the next reset. */
 uint32_t mtl_compiler_surface_count(const mtl_compiler *c);
 const char *mtl_compiler_surface_name(const mtl_compiler *c, uint32_t index);
+
+/* The layers of the surface the last mtl_compiler_compile or
+ * mtl_compiler_compile_text compiled, bottom to top. Both are valid after a
+ * compile that returned 0 until the next reset (or compile); after a failed
+ * compile, a check or a reset there are none: the count is 0. */
+uint32_t mtl_compiler_layer_count(const mtl_compiler *c);
+
+/* Fill *out with layer `index` (0: the bottom layer) of the last compiled
+ * surface. Returns 0, or -1 (and *out untouched) when index >= the count. */
+int mtl_compiler_layer_info(const mtl_compiler *c, uint32_t index, mtl_layer_info *out);
 
 #ifdef __cplusplus
 }

@@ -6,10 +6,11 @@
  * unidirectional path tracer: BSDF sampling and luminance-importance-sampled
  * environment light combined by multiple importance sampling (power
  * heuristic), Russian roulette and a depth limit. The result is a
- * scene-linear (lin_rec709) float image, optionally with per-lobe AOVs and
- * the per-pixel variance of the estimate; mtl_preview_write_exr and
- * mtl_preview_write_display save it (the display writer goes through an
- * OpenColorIO display and view, mtl/color.h).
+ * scene-linear (lin_rec709) float image, optionally with per-lobe and
+ * per-mask AOVs and the per-pixel variance of the estimate;
+ * mtl_preview_write_exr, mtl_preview_write_display and mtl_preview_write_data
+ * save it (the display writer goes through an OpenColorIO display and view,
+ * mtl/color.h; the data writer through none).
  *
  * Shading: the frame is the geometric normal with the tangent along the
  * sphere's azimuth. A ball whose block has a glass lobe is a solid (outward
@@ -55,6 +56,12 @@ extern "C" {
 #define MTL_PREVIEW_MAX_THREADS 256
 /* Most blocks (balls) in one render. */
 #define MTL_PREVIEW_MAX_BLOCKS 1024
+/* Most named masks in one render. */
+#define MTL_PREVIEW_MAX_MASKS 256
+/* Longest AOV name, including the NUL. */
+#define MTL_PREVIEW_AOV_NAME_MAX 96
+/* The prefix of a mask AOV's name: "mask.NAME". */
+#define MTL_PREVIEW_MASK_PREFIX "mask."
 
 /* The light. */
 typedef enum mtl_preview_env {
@@ -75,6 +82,14 @@ typedef enum mtl_preview_ground {
     MTL_PREVIEW_GROUND_ON = 1,
     MTL_PREVIEW_GROUND_OFF = 2
 } mtl_preview_ground;
+
+/* A named constant mask, such as one layer's mask (mtl_compiler_layer_info),
+ * rendered as the AOV "mask.NAME" (see mtl_preview_aov). */
+typedef struct mtl_preview_mask {
+    const char *name; /* NUL-terminated, not empty, distinct among the render's masks, at most
+                         MTL_PREVIEW_AOV_NAME_MAX - 1 - strlen(MTL_PREVIEW_MASK_PREFIX) bytes */
+    float value;      /* the mask, [0, 1] */
+} mtl_preview_mask;
 
 /* Progress: `done` of `total` tiles finished. Called from the render threads,
  * one call at a time (serialised by the renderer), after each tile; it should
@@ -103,6 +118,9 @@ typedef struct mtl_preview_options {
 
     uint32_t aov_lobes; /* bit (1u << mtl_lobe) per lobe AOV wanted (see
                            mtl_preview_image.aovs); 0: none. The GLOBAL bit is ignored. */
+    const mtl_preview_mask *masks; /* mask_count masks, one mask AOV each (after the lobe
+                                      AOVs, in this order); NULL: none */
+    uint32_t mask_count;           /* entries in masks, [0, MTL_PREVIEW_MAX_MASKS]; 0: none */
     int want_variance;  /* non-zero: fill mtl_preview_image.variance */
 
     volatile sig_atomic_t *cancel; /* non-NULL: checked before each tile; when it becomes
@@ -112,8 +130,11 @@ typedef struct mtl_preview_options {
     void *progress_user;              /* first argument of progress */
 } mtl_preview_options;
 
-/* Longest AOV name, including the NUL. */
-#define MTL_PREVIEW_AOV_NAME_MAX 32
+/* What an AOV holds. */
+typedef enum mtl_preview_aov_kind {
+    MTL_PREVIEW_AOV_LOBE = 0, /* scene-linear light through one lobe */
+    MTL_PREVIEW_AOV_MASK = 1  /* a mask: data in [0, 1], not colour */
+} mtl_preview_aov_kind;
 
 /* One AOV: a named RGB image the size of the beauty image.
  *
@@ -125,10 +146,18 @@ typedef struct mtl_preview_options {
  * f_L / f at that direction (a delta sample belongs to its lobe alone). Each
  * AOV is thus an unbiased estimate of the light the lobe reflects, and the
  * lobe AOVs sum, up to noise, to the beauty image minus the background and
- * the ground seen directly. */
+ * the ground seen directly.
+ *
+ * Mask AOVs ("mask.NAME", one per mtl_preview_options.masks entry): the
+ * mask's value times the pixel's ball coverage, the fraction of its camera
+ * samples whose first scattering event is on a ball (a ray that a cut-out let
+ * through counts where it scatters next): 0 on the ground and the background,
+ * the value where the pixel is all ball. Grey (R = G = B), in [0, 1]. A mask
+ * applies to every ball of a contact sheet. */
 typedef struct mtl_preview_aov {
-    char name[MTL_PREVIEW_AOV_NAME_MAX];
-    float *pixels; /* width * height * 3 floats, scene-linear */
+    char name[MTL_PREVIEW_AOV_NAME_MAX]; /* NUL-terminated: a lobe name, or "mask.NAME" */
+    mtl_preview_aov_kind kind;           /* a lobe's light, or a mask */
+    float *pixels; /* width * height * 3 floats: scene-linear (LOBE), data (MASK) */
 } mtl_preview_aov;
 
 /* A label of the contact sheet. */
@@ -146,10 +175,11 @@ typedef struct mtl_preview_image {
                         to bottom; the mean of spp paths per pixel */
     float *variance; /* NULL unless want_variance: per pixel and channel the estimated
                         variance of that mean (sample variance / spp) */
-    uint32_t aov_count;                            /* entries used in aovs */
-    mtl_preview_aov aovs[MTL_LOBE_REAL_COUNT];     /* lobe AOVs in mtl_lobe order */
-    uint32_t label_count;                          /* entries in labels */
-    mtl_preview_label *labels;                     /* GRID labels, or NULL */
+    uint32_t aov_count;         /* entries in aovs */
+    mtl_preview_aov *aovs;      /* the lobe AOVs in mtl_lobe order, then the mask AOVs in
+                                   mtl_preview_options.masks order; NULL when none */
+    uint32_t label_count;       /* entries in labels */
+    mtl_preview_label *labels;  /* GRID labels, or NULL */
     uint64_t camera_samples;  /* paths traced: width * height * spp */
     uint64_t invalid_samples; /* paths whose radiance was NaN, infinite or negative and
                                  that were counted as black (0 in a correct renderer) */
@@ -170,8 +200,9 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
 void mtl_preview_image_free(mtl_preview_image *img);
 
 /* Write the beauty image as the RGB channels of a float EXR at `path`, and
- * each AOV as layer NAME (NAME.R, NAME.G, NAME.B), scene-linear, atomically
- * (on failure nothing is left at path). Returns 0 or -1. */
+ * each AOV as layer NAME (NAME.R, NAME.G, NAME.B; a mask's "mask.NAME.R",
+ * ...), as rendered, atomically (on failure nothing is left at path).
+ * Returns 0 or -1. */
 int mtl_preview_write_exr(const mtl_preview_image *img, const char *path, mtl_error *err);
 
 /* Convert `pixels` (NULL: the beauty image; else width * height * 3
@@ -182,6 +213,13 @@ int mtl_preview_write_exr(const mtl_preview_image *img, const char *path, mtl_er
 int mtl_preview_write_display(const mtl_preview_image *img, const float *pixels,
                               const mtl_color_config *cfg, const char *display,
                               const char *view, const char *path, mtl_error *err);
+
+/* Write `pixels` (width * height * 3 floats of data, e.g. a mask AOV) as an
+ * 8-bit image (PNG, or the format path's extension names) with no colour
+ * conversion and no labels: each value clamped to [0, 1], times 255, rounded
+ * (NaN is 0). Atomic. Returns 0 or -1 (no pixels, an unwritable path). */
+int mtl_preview_write_data(const mtl_preview_image *img, const float *pixels, const char *path,
+                           mtl_error *err);
 
 #ifdef __cplusplus
 }

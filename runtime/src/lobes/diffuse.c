@@ -170,6 +170,8 @@ float diffuse_weight(const diffuse_state *s, vec3 wo)
 {
     if (!(wo.z > 0))
         return 0;
+    if (s->sigma == 0) /* Lambert: the albedo itself, without EON's acos */
+        return sanitize_nonneg(rgb_luminance(s->albedo));
     float k = s->sigma * s->A * fon_deficit(wo.z);
     rgb e = rgb_add(rgb_scale(s->albedo, 1 - k), rgb_scale(s->rho_ms, k));
     return sanitize_nonneg(rgb_luminance(e));

@@ -194,10 +194,11 @@ static void primary_shares(const surface *s, vec3 wo, const mtl_bsdf_sample_resu
     for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) share[l] = rgb_ratio(ev.lobe_value[l], ev.value);
 }
 
-/* Per-path record of what the lobe AOVs need. */
+/* Per-path record of what the AOVs need. */
 typedef struct path_aov {
-    rgb *lobes;                     /* NULL: no AOVs; else MTL_LOBE_REAL_COUNT sums */
-    int split;                      /* the first event was on a ball */
+    rgb *lobes;                     /* NULL: no lobe AOVs; else MTL_LOBE_REAL_COUNT sums */
+    int on_ball;                    /* the first scattering event is on a ball (coverage) */
+    int split;                      /* the lobe shares of that event are known */
     rgb share[MTL_LOBE_REAL_COUNT]; /* its lobe shares */
     rgb before;                     /* radiance gathered up to and including its light sample */
 } path_aov;
@@ -232,6 +233,7 @@ static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *
         surface s;
         vec3 wo = vec3_scale(r.dir, -1.0f);
         surface_setup(&s, &h, block, wo);
+        if (depth == 0) aov->on_ball = s.is_ball;
         int primary = depth == 0 && aov->lobes && s.is_ball;
         sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
                                                       primary ? aov->lobes : NULL)));
@@ -253,6 +255,14 @@ static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *
     return sum;
 }
 
+/* Running sums of one pixel's samples. */
+typedef struct pixel_sums {
+    double sum[3], sq[3];                   /* radiance and its square, valid paths */
+    double lobes[MTL_LOBE_REAL_COUNT][3];   /* lobe AOVs, valid paths */
+    uint32_t on_ball;                       /* paths whose first event is on a ball */
+    uint32_t invalid;                       /* paths of NaN, infinite or negative radiance */
+} pixel_sums;
+
 /* Add the split of one path's radiance to the AOV sums. */
 static void add_path_aovs(const path_aov *aov, rgb total, double sums[][3])
 {
@@ -262,6 +272,21 @@ static void add_path_aovs(const path_aov *aov, rgb total, double sums[][3])
         if (aov->split) v = rgb_add(v, rgb_mul(aov->share[l], after));
         sums[l][0] += v.r, sums[l][1] += v.g, sums[l][2] += v.b;
     }
+}
+
+/* Count one path of radiance l. Coverage is geometry: an invalid path counts
+ * there too, and as black everywhere else. */
+static void add_sample(pixel_sums *ps, const path_aov *aov, rgb l)
+{
+    ps->on_ball += (uint32_t)aov->on_ball;
+    if (!rgb_valid(l)) {
+        ps->invalid++;
+        return;
+    }
+    ps->sum[0] += l.r, ps->sum[1] += l.g, ps->sum[2] += l.b;
+    ps->sq[0] += (double)l.r * l.r, ps->sq[1] += (double)l.g * l.g;
+    ps->sq[2] += (double)l.b * l.b;
+    if (aov->lobes) add_path_aovs(aov, l, ps->lobes);
 }
 
 /* Mean and variance of the mean from the sums of n values and squares. */
@@ -277,6 +302,17 @@ static void finish_moments(const double sum[3], const double sq[3], uint32_t n, 
     out->variance = rgb_make((float)v[0], (float)v[1], (float)v[2]);
 }
 
+/* The pixel's estimates from the sums of n paths. */
+static void finish_pixel(const pixel_sums *ps, uint32_t n, int want_aovs, pixel_result *out)
+{
+    finish_moments(ps->sum, ps->sq, n, out);
+    out->invalid = ps->invalid;
+    out->coverage = (float)((double)ps->on_ball / n);
+    for (int l = 0; want_aovs && l < MTL_LOBE_REAL_COUNT; l++)
+        out->lobe[l] = rgb_make((float)(ps->lobes[l][0] / n), (float)(ps->lobes[l][1] / n),
+                                (float)(ps->lobes[l][2] / n));
+}
+
 void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out)
 {
     memset(out, 0, sizeof *out);
@@ -286,27 +322,17 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
     const mtl_block *block = it->world->blocks[cell];
     pcg32 rng;
     pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
-    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, lobe_sums[MTL_LOBE_REAL_COUNT][3];
-    memset(lobe_sums, 0, sizeof lobe_sums);
+    pixel_sums ps;
+    memset(&ps, 0, sizeof ps);
     rgb lobes[MTL_LOBE_REAL_COUNT];
     for (uint32_t s = 0; s < it->spp; s++) {
         if (s % CANCEL_CHECK_SAMPLES == CANCEL_CHECK_SAMPLES - 1 && it->cancel && *it->cancel)
             break;
-        path_aov aov = {it->want_aovs ? lobes : NULL, 0, {{0, 0, 0}}, {0, 0, 0}};
+        path_aov aov = {it->want_aovs ? lobes : NULL, 0, 0, {{0, 0, 0}}, {0, 0, 0}};
         if (aov.lobes) memset(lobes, 0, sizeof lobes);
         float jx = pcg32_float(&rng), jy = pcg32_float(&rng);
         rgb l = radiance(it, block, scene_camera_ray(it->world, cx, cy, jx, jy), &rng, &aov);
-        if (!rgb_valid(l)) {
-            out->invalid++;
-            continue;
-        }
-        sum[0] += l.r, sum[1] += l.g, sum[2] += l.b;
-        sq[0] += (double)l.r * l.r, sq[1] += (double)l.g * l.g, sq[2] += (double)l.b * l.b;
-        if (aov.lobes) add_path_aovs(&aov, l, lobe_sums);
+        add_sample(&ps, &aov, l);
     }
-    finish_moments(sum, sq, it->spp, out);
-    for (int l = 0; it->want_aovs && l < MTL_LOBE_REAL_COUNT; l++)
-        out->lobe[l] = rgb_make((float)(lobe_sums[l][0] / it->spp),
-                                (float)(lobe_sums[l][1] / it->spp),
-                                (float)(lobe_sums[l][2] / it->spp));
+    finish_pixel(&ps, it->spp, it->want_aovs, out);
 }

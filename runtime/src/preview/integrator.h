@@ -36,6 +36,8 @@ typedef struct pixel_result {
     mtl_rgb mean;     /* mean radiance of the spp paths */
     mtl_rgb variance; /* variance of that mean: sample variance / spp (0 when spp is 1) */
     mtl_rgb lobe[MTL_LOBE_REAL_COUNT]; /* per-lobe AOVs (mtl/preview.h); only with want_aovs */
+    float coverage;   /* fraction of the spp camera paths whose first scattering event is on
+                         a ball, [0, 1] (the mask AOVs, mtl/preview.h) */
     uint32_t invalid; /* paths whose radiance was not finite and >= 0 (counted as 0) */
 } pixel_result;
 

@@ -44,6 +44,37 @@ static int check_range(uint32_t v, uint32_t hi, const char *what, mtl_error *err
     return 0;
 }
 
+static int check_mask(const mtl_preview_mask *m, uint32_t index, mtl_error *err)
+{
+    size_t room = MTL_PREVIEW_AOV_NAME_MAX - 1 - strlen(MTL_PREVIEW_MASK_PREFIX);
+    if (!m->name || !m->name[0])
+        return mtl_error_set(err, "preview: mask %u has no name", index);
+    if (strlen(m->name) > room)
+        return mtl_error_set(err, "preview: mask name '%.24s...' is longer than %zu bytes",
+                             m->name, room);
+    if (!(m->value >= 0 && m->value <= 1))
+        return mtl_error_set(err, "preview: mask '%s' is %g, outside [0, 1]", m->name,
+                             (double)m->value);
+    return 0;
+}
+
+/* Every mask named, in [0, 1], and no name twice. */
+static int check_masks(const mtl_preview_options *o, mtl_error *err)
+{
+    if (o->mask_count > MTL_PREVIEW_MAX_MASKS)
+        return mtl_error_set(err, "preview: %u masks is above the limit %u", o->mask_count,
+                             MTL_PREVIEW_MAX_MASKS);
+    if (o->mask_count && !o->masks)
+        return mtl_error_set(err, "preview: %u masks but no mask list", o->mask_count);
+    for (uint32_t i = 0; i < o->mask_count; i++) {
+        if (check_mask(&o->masks[i], i, err) != 0) return -1;
+        for (uint32_t j = 0; j < i; j++)
+            if (strcmp(o->masks[i].name, o->masks[j].name) == 0)
+                return mtl_error_set(err, "preview: two masks are named '%s'", o->masks[i].name);
+    }
+    return 0;
+}
+
 /* Defaults for zeros, then the limits of every field. */
 static int resolve_options(const mtl_preview_options *in, resolved *r, mtl_error *err)
 {
@@ -74,7 +105,8 @@ static int resolve_options(const mtl_preview_options *in, resolved *r, mtl_error
     r->ground = o->ground == MTL_PREVIEW_GROUND_ON ||
                 (o->ground == MTL_PREVIEW_GROUND_AUTO && o->env != MTL_PREVIEW_ENV_FURNACE);
     o->aov_lobes &= (1u << MTL_LOBE_REAL_COUNT) - 1u;
-    return 0;
+    if (!o->mask_count) o->masks = NULL;
+    return check_masks(o, err);
 }
 
 static int check_blocks(const mtl_block *const *blocks, uint32_t count, const resolved *r,
@@ -109,8 +141,43 @@ void mtl_preview_image_free(mtl_preview_image *img)
     free(img->beauty);
     free(img->variance);
     for (uint32_t i = 0; i < img->aov_count; i++) free(img->aovs[i].pixels);
+    free(img->aovs);
     free(img->labels);
     memset(img, 0, sizeof *img);
+}
+
+static uint32_t lobe_aov_count(uint32_t lobes)
+{
+    uint32_t n = 0;
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) n += (lobes >> l) & 1u;
+    return n;
+}
+
+/* Append an AOV of n floats; 0, or -1 when out of memory. */
+static int add_aov(mtl_preview_image *img, mtl_preview_aov_kind kind, const char *prefix,
+                   const char *name, size_t n)
+{
+    mtl_preview_aov *a = &img->aovs[img->aov_count++];
+    snprintf(a->name, sizeof a->name, "%s%s", prefix, name);
+    a->kind = kind;
+    return (a->pixels = calloc(n, sizeof(float))) != NULL ? 0 : -1;
+}
+
+/* The AOVs asked for: lobes in mtl_lobe order, then masks in option order. */
+static int alloc_aovs(const resolved *r, mtl_preview_image *img, size_t n)
+{
+    uint32_t count = lobe_aov_count(r->o.aov_lobes) + r->o.mask_count;
+    if (!count) return 0;
+    if (!(img->aovs = calloc(count, sizeof *img->aovs))) return -1;
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
+        if ((r->o.aov_lobes & (1u << l)) &&
+            add_aov(img, MTL_PREVIEW_AOV_LOBE, "", mtl_lobe_name((mtl_lobe)l), n) != 0)
+            return -1;
+    for (uint32_t m = 0; m < r->o.mask_count; m++)
+        if (add_aov(img, MTL_PREVIEW_AOV_MASK, MTL_PREVIEW_MASK_PREFIX, r->o.masks[m].name,
+                    n) != 0)
+            return -1;
+    return 0;
 }
 
 /* Buffers of the result, and the names of the AOVs asked for. */
@@ -123,12 +190,7 @@ static int alloc_image(const resolved *r, mtl_preview_image *img, mtl_error *err
     img->beauty = calloc(n, sizeof(float));
     int ok = img->beauty != NULL;
     if (r->o.want_variance) ok = ok && (img->variance = calloc(n, sizeof(float))) != NULL;
-    for (int l = 0; ok && l < MTL_LOBE_REAL_COUNT; l++) {
-        if (!(r->o.aov_lobes & (1u << l))) continue;
-        mtl_preview_aov *a = &img->aovs[img->aov_count++];
-        snprintf(a->name, sizeof a->name, "%s", mtl_lobe_name((mtl_lobe)l));
-        ok = (a->pixels = calloc(n, sizeof(float))) != NULL;
-    }
+    ok = ok && alloc_aovs(r, img, n) == 0;
     if (!ok) {
         mtl_preview_image_free(img);
         return mtl_error_set(err, "preview: out of memory for a %ux%u image", r->o.width,
@@ -177,6 +239,23 @@ static void store_rgb(float *dst, size_t i, mtl_rgb c)
     dst[3 * i] = c.r, dst[3 * i + 1] = c.g, dst[3 * i + 2] = c.b;
 }
 
+/* Pixel i of every image from its estimate: beauty, variance, the lobe AOVs,
+ * then each mask times the coverage. */
+static void store_pixel(render_job *job, size_t i, const pixel_result *px)
+{
+    mtl_preview_image *img = job->img;
+    store_rgb(img->beauty, i, px->mean);
+    if (img->variance) store_rgb(img->variance, i, px->variance);
+    uint32_t a = 0;
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
+        if (job->aov_lobes & (1u << l)) store_rgb(img->aovs[a++].pixels, i, px->lobe[l]);
+    for (uint32_t m = 0; m < job->opt->mask_count; m++) {
+        float v = job->opt->masks[m].value * px->coverage;
+        mtl_rgb grey = {v, v, v};
+        store_rgb(img->aovs[a++].pixels, i, grey);
+    }
+}
+
 static void render_tile(render_job *job, uint32_t tile)
 {
     mtl_preview_image *img = job->img;
@@ -188,11 +267,7 @@ static void render_tile(render_job *job, uint32_t tile)
         for (uint32_t x = x0; x < x1; x++) {
             pixel_result px;
             integrator_pixel(job->it, x, y, &px);
-            size_t i = (size_t)y * img->width + x;
-            store_rgb(img->beauty, i, px.mean);
-            if (img->variance) store_rgb(img->variance, i, px.variance);
-            for (uint32_t a = 0, l = 0; l < MTL_LOBE_REAL_COUNT; l++)
-                if (job->aov_lobes & (1u << l)) store_rgb(img->aovs[a++].pixels, i, px.lobe[l]);
+            store_pixel(job, (size_t)y * img->width + x, &px);
             invalid += px.invalid;
         }
     }
@@ -312,14 +387,17 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
 int mtl_preview_write_exr(const mtl_preview_image *img, const char *path, mtl_error *err)
 {
     if (!img || !img->beauty) return mtl_error_set(err, "preview: no image to write");
-    image_layer layers[1 + MTL_LOBE_REAL_COUNT];
+    image_layer *layers = malloc((1 + (size_t)img->aov_count) * sizeof *layers);
+    if (!layers) return mtl_error_set(err, "preview: out of memory");
     layers[0].name = "beauty";
     layers[0].pixels = img->beauty;
     for (uint32_t i = 0; i < img->aov_count; i++) {
         layers[1 + i].name = img->aovs[i].name;
         layers[1 + i].pixels = img->aovs[i].pixels;
     }
-    return image_write_exr(path, img->width, img->height, layers, 1 + img->aov_count, err);
+    int rc = image_write_exr(path, img->width, img->height, layers, 1 + img->aov_count, err);
+    free(layers);
+    return rc;
 }
 
 /* Labels in display values: a dark shadow one pixel down-right, then white. */
@@ -352,4 +430,11 @@ int mtl_preview_write_display(const mtl_preview_image *img, const float *pixels,
     }
     free(rgb);
     return rc;
+}
+
+int mtl_preview_write_data(const mtl_preview_image *img, const float *pixels, const char *path,
+                           mtl_error *err)
+{
+    if (!img || !pixels) return mtl_error_set(err, "preview: no image to write");
+    return image_write_display(path, img->width, img->height, pixels, err);
 }
