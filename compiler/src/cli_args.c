@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "mtl/suggest.h"
 
 /* One row of CLI_OPTION_LIST in data form. */
 typedef struct cli_option {
@@ -29,9 +30,6 @@ static const cli_option option_table[CLI_OPT_COUNT] = {
 
 /* Width of the option column in help text. */
 #define HELP_OPTION_COLUMN 26
-
-/* Longest string cli_edit_distance compares. */
-#define EDIT_DISTANCE_MAX_LEN 63
 
 /* The parser's position in argv. */
 typedef struct parser {
@@ -75,31 +73,13 @@ int cli_input_error(const char *fmt, ...)
     return CLI_EXIT_INPUT;
 }
 
-static size_t min3(size_t a, size_t b, size_t c)
-{
-    size_t m = a < b ? a : b;
-    return m < c ? m : c;
-}
 
-/* Optimal-string-alignment distance (Damerau-Levenshtein without repeated
- * edits of one substring), by the usual dynamic programme over prefixes. */
+/* Edit distance of two option or command names (mtl_edit_distance), SIZE_MAX
+ * for names too long to compare. */
 size_t cli_edit_distance(const char *a, const char *b)
 {
-    size_t n = strlen(a), m = strlen(b);
-    if (n > EDIT_DISTANCE_MAX_LEN || m > EDIT_DISTANCE_MAX_LEN) return SIZE_MAX;
-    size_t d[EDIT_DISTANCE_MAX_LEN + 1][EDIT_DISTANCE_MAX_LEN + 1];
-    for (size_t i = 0; i <= n; i++) d[i][0] = i;
-    for (size_t j = 0; j <= m; j++) d[0][j] = j;
-    for (size_t i = 1; i <= n; i++) {
-        for (size_t j = 1; j <= m; j++) {
-            size_t cost = a[i - 1] != b[j - 1];
-            d[i][j] = min3(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost);
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
-                d[i - 2][j - 2] + 1 < d[i][j])
-                d[i][j] = d[i - 2][j - 2] + 1;
-        }
-    }
-    return d[n][m];
+    uint32_t d = mtl_edit_distance(a, (uint32_t)strlen(a), b, (uint32_t)strlen(b));
+    return d == UINT32_MAX ? SIZE_MAX : d;
 }
 
 /* Close: at most two edits, and no more than half the candidate's length
@@ -228,7 +208,7 @@ static int parse_long(parser *p, const char *arg)
     const char *name = arg + 2;
     const char *eq = strchr(name, '=');
     size_t len = eq ? (size_t)(eq - name) : strlen(name);
-    char spelled[EDIT_DISTANCE_MAX_LEN + 3];
+    char spelled[MTL_SUGGEST_NAME_MAX + 3];
     snprintf(spelled, sizeof spelled, "--%.*s", (int)len, name);
     const cli_option *o = find_long(name, len);
     if (!o) return unknown_option(p->cmd, spelled, spelled + 2);

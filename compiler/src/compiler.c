@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 
 #include "internal.h"
+#include "mtl/suggest.h"
 
 /* Deepest import chain followed before it is called a runaway. */
 #define IMPORT_MAX_DEPTH 64
@@ -100,50 +101,11 @@ const mtl_sources *mtl_compiler_sources(const mtl_compiler *c) { return &c->sour
 
 /* ------------------------------------------------------- suggestions -- */
 
-/* Optimal string alignment distance (Levenshtein plus adjacent
- * transpositions), ignoring ASCII case; UINT32_MAX for names of 64 bytes or more. */
-static uint32_t edit_distance(const char *a, uint32_t la, const char *b, uint32_t lb)
-{
-    uint32_t rows[3][65];
-    if (la >= 64 || lb >= 64) return UINT32_MAX;
-    uint32_t *prev2 = rows[0], *prev = rows[1], *cur = rows[2];
-    for (uint32_t j = 0; j <= lb; j++) prev[j] = j;
-    for (uint32_t i = 1; i <= la; i++) {
-        cur[0] = i;
-        for (uint32_t j = 1; j <= lb; j++) {
-            uint32_t cost = (a[i - 1] | 32) == (b[j - 1] | 32) ? 0 : 1;
-            uint32_t best = prev[j - 1] + cost;
-            if (prev[j] + 1 < best) best = prev[j] + 1;
-            if (cur[j - 1] + 1 < best) best = cur[j - 1] + 1;
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
-                prev2[j - 2] + 1 < best)
-                best = prev2[j - 2] + 1;
-            cur[j] = best;
-        }
-        uint32_t *t = prev2;
-        prev2 = prev;
-        prev = cur;
-        cur = t;
-    }
-    return prev[lb];
-}
-
-/* The candidate closest to word (edit distance at most a third of its length,
- * and at least 1 but at most 3), or NULL when none is close. */
+/* The candidate closest to word, or NULL when none is close (mtl_suggest). */
 const char *compiler_suggest(const char *word, uint32_t len, const char *const *candidates,
                              uint32_t count)
 {
-    uint32_t limit = len / 3 < 1 ? 1 : (len / 3 > 3 ? 3 : len / 3);
-    const char *best = NULL;
-    uint32_t best_d = limit + 1;
-    for (uint32_t i = 0; i < count; i++) {
-        uint32_t d = edit_distance(word, len, candidates[i], (uint32_t)strlen(candidates[i]));
-        if (d < best_d) {
-            best_d = d;
-            best = candidates[i];
-        }
-    }
-    return best;
+    return mtl_suggest(word, len, candidates, count);
 }
 
 /* ----------------------------------------------------- material table -- */
@@ -191,9 +153,9 @@ const char *compiler_suggest_material(mtl_compiler *c, const char *name, uint32_
         material_sym *m = c->materials[i];
         if (!m) continue;
         const char *cand = m->decl->name.text;
-        const char *pick = compiler_suggest(name, len, &cand, 1);
-        if (pick && (!best || edit_distance(name, len, pick, (uint32_t)strlen(pick)) <
-                                  edit_distance(name, len, best, (uint32_t)strlen(best))))
+        const char *pick = mtl_suggest(name, len, &cand, 1);
+        if (pick && (!best || mtl_edit_distance(name, len, pick, (uint32_t)strlen(pick)) <
+                                  mtl_edit_distance(name, len, best, (uint32_t)strlen(best))))
             best = pick;
     }
     return best;

@@ -3,15 +3,14 @@
  * validation, the string pool, and single-parameter overrides.
  */
 #include "mtl/block.h"
+#include "mtl/suggest.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* Longest parameter value text set_param accepts, and longest name it
- * compares for a "did you mean" suggestion. */
+/* Longest parameter value text set_param accepts. */
 #define VALUE_TEXT_MAX 256
-#define SUGGEST_NAME_MAX 64
 
 static const char channel_names[3] = {'r', 'g', 'b'};
 
@@ -268,55 +267,12 @@ const char *mtl_block_string(const mtl_block *b, uint32_t off)
 
 /* ---- overrides ---- */
 
-/* Optimal-string-alignment distance (edits: insert, delete, substitute, swap
- * two neighbours) between a and b, both at most SUGGEST_NAME_MAX bytes. */
-static int edit_distance(const char *a, size_t la, const char *b, size_t lb)
-{
-    int rows[3][SUGGEST_NAME_MAX + 1];
-    int *prev2 = rows[0], *prev = rows[1], *cur = rows[2];
-    for (size_t j = 0; j <= lb; j++)
-        prev[j] = (int)j;
-    for (size_t i = 1; i <= la; i++) {
-        cur[0] = (int)i;
-        for (size_t j = 1; j <= lb; j++) {
-            int cost = a[i - 1] != b[j - 1];
-            int best = prev[j - 1] + cost;
-            if (prev[j] + 1 < best)
-                best = prev[j] + 1;
-            if (cur[j - 1] + 1 < best)
-                best = cur[j - 1] + 1;
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
-                prev2[j - 2] + 1 < best)
-                best = prev2[j - 2] + 1;
-            cur[j] = best;
-        }
-        int *spare = prev2;
-        prev2 = prev;
-        prev = cur;
-        cur = spare;
-    }
-    return prev[lb];
-}
-
-/* The parameter name closest to `name`, or NULL when none is close: at most
- * a third of the name's length in edits, and at least one edit allowed. */
+/* The parameter name closest to `name`, or NULL when none is close. */
 static const char *closest_param(const char *name)
 {
-    size_t len = strlen(name);
-    if (len > SUGGEST_NAME_MAX)
-        return NULL;
-    int limit = len / 3 > 1 ? (int)(len / 3) : 1;
-    const char *best = NULL;
-    int best_distance = limit + 1;
-    for (int i = 0; i < MTL_PARAM_COUNT; i++) {
-        const char *cand = mtl_param_get((mtl_param_id)i)->name;
-        int d = edit_distance(name, len, cand, strlen(cand));
-        if (d < best_distance) {
-            best_distance = d;
-            best = cand;
-        }
-    }
-    return best;
+    const char *names[MTL_PARAM_COUNT];
+    for (int i = 0; i < MTL_PARAM_COUNT; i++) names[i] = mtl_param_get((mtl_param_id)i)->name;
+    return mtl_suggest(name, (uint32_t)strlen(name), names, MTL_PARAM_COUNT);
 }
 
 static int unknown_param(const char *name, mtl_error *err)
