@@ -939,8 +939,23 @@ static void test_nan_fuzz(void)
                   bad[l]);
 }
 
+/* acos_unit (lobe.h), the polynomial acos EON uses, against libm's acos in
+ * double: the published bound is 2e-8 rad; in float it is float rounding. */
+static void test_acos_unit(void)
+{
+    double worst = 0;
+    for (int i = 0; i <= 100000; i++) {
+        float x = (float)i / 100000.0f;
+        double e = fabs((double)acos_unit(x) - acos((double)x));
+        worst = e > worst ? e : worst;
+    }
+    printf("acos_unit: worst error %.3g rad over [0, 1]\n", worst);
+    CHECK(worst < 5e-7);
+}
+
 int main(void)
 {
+    test_acos_unit();
     test_diffuse_furnace();
     test_diffuse_lambert_limit();
     test_back_diffuse();

@@ -53,7 +53,7 @@ static float fon_G(float mu)
 {
     mu = clampf(mu, 0, 1);
     float S = safe_sqrtf((1 - mu) * (1 + mu));
-    float theta = acosf(mu);
+    float theta = acos_unit(mu);
     float tail = S * mu * (1 + S + S * S) / (1 + S);
     return S * (theta - S * mu) + (2.0f / 3.0f) * (tail - S);
 }

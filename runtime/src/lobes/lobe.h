@@ -81,6 +81,23 @@ static inline float clampf_nan(float x, float lo, float hi, float fallback)
     return x >= lo ? (x <= hi ? x : hi) : (x < lo ? lo : fallback);
 }
 
+/* acos(x) for x in [0, 1] as sqrt(1 - x) times a degree-7 polynomial
+ * (Abramowitz & Stegun 1964, eq. 4.4.46; |error| <= 2e-8 rad): several times
+ * cheaper than libm's acosf, which EON pays at every eval and weight.
+ * Its error against acos is measured in tests/runtime/test_lobes_basic.c. */
+static inline float acos_unit(float x)
+{
+    float p = -0.0012624911f;
+    p = p * x + 0.0066700901f;
+    p = p * x - 0.0170881256f;
+    p = p * x + 0.0308918810f;
+    p = p * x - 0.0501743046f;
+    p = p * x + 0.0889789874f;
+    p = p * x - 0.2145988016f;
+    p = p * x + 1.5707963050f;
+    return safe_sqrtf(1 - x) * p;
+}
+
 #define MTL_PI 3.14159265358979323846f
 #define MTL_INV_PI 0.31830988618379067154f
 
