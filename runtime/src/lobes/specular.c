@@ -126,16 +126,6 @@ static rgb specular_fresnel(const specular_state *s, float c)
     return rgb_mul(F, s->face);
 }
 
-/* Reflection pdf of the mirror direction of w through the facet m (w.m > 0):
- * D_w(m) / (4 w.m) = G1(w) D(m) / (4 w.z) (Heitz 2018's VNDF pdf with the
- * reflection Jacobian of Walter et al. 2007 eq. 14). The w.m factors cancel
- * analytically; leaving them out keeps pdf(wo, wi) and pdf(wi, wo) computed
- * from one expression, whatever the rounding of |wo| and |wi|. */
-static float reflection_pdf(const specular_state *s, vec3 w, vec3 m)
-{
-    return microfacet_G1(&s->mf, w) * microfacet_D(&s->mf, m) / (4 * w.z);
-}
-
 static int eval_is_finite(const lobe_eval *e)
 {
     return isfinite(e->f.r) && isfinite(e->f.g) && isfinite(e->f.b) && isfinite(e->pdf) &&
@@ -158,10 +148,17 @@ void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
     float cos_om = v3_dot(wo, m);
     if (!(m.z > 0) || !(cos_om > 0))
         return;
-    float dg = microfacet_D(&s->mf, m) * microfacet_G2(&s->mf, wo, wi);
-    out->f = rgb_scale(specular_fresnel(s, cos_om), dg / (4 * wo.z * wi.z));
-    out->pdf = reflection_pdf(s, wo, m);
-    out->pdf_rev = reflection_pdf(s, wi, m);
+    /* D, Lambda(wo) and Lambda(wi) once each: G2 = 1 / (1 + Lo + Li). The
+     * reflection pdf of w is D_w(m) / (4 w.m) = G1(w) D(m) / (4 w.z), G1 =
+     * 1 / (1 + L) (Heitz 2018's VNDF pdf with the reflection Jacobian of Walter
+     * et al. 2007 eq. 14); the w.m factors cancel analytically, and leaving
+     * them out keeps pdf(wo, wi) and pdf(wi, wo) one expression, whatever the
+     * rounding of |wo| and |wi|. */
+    float d = microfacet_D(&s->mf, m);
+    float lo = microfacet_lambda(&s->mf, wo), li = microfacet_lambda(&s->mf, wi);
+    out->f = rgb_scale(specular_fresnel(s, cos_om), d / ((1 + lo + li) * 4 * wo.z * wi.z));
+    out->pdf = d / ((1 + lo) * 4 * wo.z);
+    out->pdf_rev = d / ((1 + li) * 4 * wi.z);
     if (!eval_is_finite(out))
         *out = zero;
 }
