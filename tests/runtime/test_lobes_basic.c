@@ -21,11 +21,10 @@
 #include <string.h>
 
 #include "harness.h"
-#include "lobe.h"
+#include "lobe_test.h"
 
 /* ------------------------------------------------------------ helpers -- */
 
-#define PI_D 3.14159265358979323846
 
 /* One state for any of the lobes under test. */
 typedef union any_state {
@@ -80,26 +79,9 @@ static const lobe_api SS = API(single_scatter, MTL_LOBE_SINGLE_SCATTER);
 static const lobe_api FUZZ = API(fuzz, MTL_LOBE_FUZZ);
 static const lobe_api IRID = API(iridescence, MTL_LOBE_IRIDESCENCE);
 
-/* xorshift64* in [0, 1). */
-static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
-static float rnd(void)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    uint64_t x = rng_state * 0x2545F4914F6CDD1Dull;
-    return (float)(x >> 40) * (1.0f / 16777216.0f);
-}
-
-static vec3 dir_from_mu(double mu, double phi)
-{
-    double s = sqrt(fmax(0.0, 1 - mu * mu));
-    return v3((float)(s * cos(phi)), (float)(s * sin(phi)), (float)mu);
-}
-
 static vec3 random_dir(void)
 {
-    return dir_from_mu(2.0 * rnd() - 1, 2 * PI_D * rnd());
+    return dir_at(2.0 * rndf() - 1, 2 * PI_D * rndf());
 }
 
 static int finite_nonneg(float x)
@@ -189,7 +171,7 @@ static double sampled_albedo(const lobe_api *api, const any_state *s, vec3 wo, i
     double sum = 0;
     int ok = 0;
     for (int k = 0; k < n; k++) {
-        float u[3] = {rnd(), rnd(), rnd()};
+        float u[3] = {rndf(), rndf(), rndf()};
         lobe_sample smp;
         if (!api->sample(s, wo, u, &smp) || !(smp.pdf > 0))
             continue;
@@ -208,7 +190,7 @@ static void check_sample_consistency(const lobe_api *api, const any_state *s, ve
 {
     int bad = 0, delta_bad = 0;
     for (int k = 0; k < n; k++) {
-        float u[3] = {rnd(), rnd(), rnd()};
+        float u[3] = {rndf(), rndf(), rndf()};
         lobe_sample smp;
         if (!api->sample(s, wo, u, &smp))
             continue;
@@ -244,7 +226,7 @@ static void histogram_expected(const lobe_api *api, const any_state *s, vec3 wo,
     double dmu = 1.0 / (H_MU * H_SUB_MU), dphi = 2 * PI_D / (H_PHI * H_SUB_PHI);
     for (int i = 0; i < H_MU * H_SUB_MU; i++)
         for (int j = 0; j < H_PHI * H_SUB_PHI; j++) {
-            vec3 w = dir_from_mu(side * (i + 0.5) * dmu, phi_o + (j + 0.5) * dphi);
+            vec3 w = dir_at(side * (i + 0.5) * dmu, phi_o + (j + 0.5) * dphi);
             e[i / H_SUB_MU][j / H_SUB_PHI] += api->pdf(s, wo, w) * dmu * dphi * H_N;
         }
 }
@@ -253,7 +235,7 @@ static void histogram_observed(const lobe_api *api, const any_state *s, vec3 wo,
                                double phi_o, double o[H_MU][H_PHI])
 {
     for (int k = 0; k < H_N; k++) {
-        float u[3] = {rnd(), rnd(), rnd()};
+        float u[3] = {rndf(), rndf(), rndf()};
         lobe_sample smp;
         if (!api->sample(s, wo, u, &smp) || (smp.flags & MTL_BSDF_SPECULAR))
             continue;
@@ -365,7 +347,7 @@ static void test_diffuse_furnace(void)
             any_state s;
             mtl_params p = diffuse_params(1, sigmas[a]);
             CHECK(DIFFUSE.setup(&s, &p) != 0);
-            vec3 wo = dir_from_mu(TEST_MUS[m], 0.3);
+            vec3 wo = dir_at(TEST_MUS[m], 0.3);
             quad_result q = quadrature(&DIFFUSE, &s, wo, 1, 256);
             CHECK_MSG(fabs(q.albedo[1] - 1) < 2e-3, "EON furnace sigma %g mu %g: %.6f",
                       sigmas[a], TEST_MUS[m], q.albedo[1]);
@@ -379,7 +361,7 @@ static void test_diffuse_furnace(void)
         any_state s;
         mtl_params p = diffuse_params(0.5f, 0.8f);
         DIFFUSE.setup(&s, &p);
-        vec3 wo = dir_from_mu(TEST_MUS[m], 1.0);
+        vec3 wo = dir_at(TEST_MUS[m], 1.0);
         quad_result q = quadrature(&DIFFUSE, &s, wo, 1, 256);
         double ref = eon_albedo_reference(0.5, 0.8, TEST_MUS[m]);
         CHECK_MSG(fabs(q.albedo[0] - ref) < 2e-3 * ref, "EON albedo %.6f vs analytic %.6f",
@@ -430,7 +412,7 @@ static void test_back_diffuse(void)
     CHECK(BACK.setup(&s, &p) == (MTL_BSDF_TRANSMISSION | MTL_BSDF_DIFFUSE));
     for (int m = 0; m < N_MUS; m++)
         for (int side = -1; side <= 1; side += 2) {
-            vec3 wo = dir_from_mu(side * TEST_MUS[m], 2.0);
+            vec3 wo = dir_at(side * TEST_MUS[m], 2.0);
             quad_result through = quadrature(&BACK, &s, wo, -side, 128);
             quad_result same = quadrature(&BACK, &s, wo, side, 64);
             CHECK_NEAR(through.albedo[0], 0.72, 1e-4);
@@ -458,7 +440,7 @@ static void test_fuzz(void)
             any_state s;
             mtl_params p = fuzz_params(cones[c]);
             CHECK(FUZZ.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
-            vec3 wo = dir_from_mu(TEST_MUS[m], 0.7);
+            vec3 wo = dir_at(TEST_MUS[m], 0.7);
             double mass, col[3];
             /* N_R is smooth in phi; Mp can be 1 degree wide near the horizon. */
             double e = sphere_albedo(&FUZZ, &s, wo, 4096, 64, &mass, col);
@@ -530,7 +512,7 @@ static void test_single_scatter(void)
                 any_state s;
                 mtl_params p = ss_params(gs[a], etas[b]);
                 CHECK(SS.setup(&s, &p) != 0);
-                vec3 wo = dir_from_mu(TEST_MUS[m], -0.4);
+                vec3 wo = dir_at(TEST_MUS[m], -0.4);
                 quad_result q = quadrature(&SS, &s, wo, 1, 256);
                 CHECK_MSG(q.albedo[1] <= 1 + 1e-3, "single scatter g %g eta %g mu %g: %.5f",
                           gs[a], etas[b], TEST_MUS[m], q.albedo[1]);
@@ -564,7 +546,7 @@ static void test_iridescence_thin_film_limit(void)
 {
     int bad = 0, far = 0;
     for (int k = 0; k < 20000; k++) {
-        float d = (k & 1) ? 0.5f : 0, sub = 1.2f + 1.3f * rnd();
+        float d = (k & 1) ? 0.5f : 0, sub = 1.2f + 1.3f * rndf();
         any_state s, t;
         mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.5f, d, 1.8f, sub);
         IRID.setup(&s, &p);
@@ -599,7 +581,7 @@ static void test_iridescence_energy_physical(void)
         any_state s;
         mtl_params p = irid_params(MTL_IRIDESCENCE_PHYSICAL, 0.6f, ds[a], films[b], subs[b]);
         CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY));
-        vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
+        vec3 wo = dir_at(TEST_MUS[m], 0.1);
         quad_result q = quadrature(&IRID, &s, wo, 1, 192);
         for (int c = 0; c < 3; c++) {
             CHECK_MSG(q.albedo[c] <= 1 + 2e-3, "iridescence d %g mu %g: %.5f", ds[a],
@@ -628,7 +610,7 @@ static void test_iridescence_energy_sweep(void)
                 any_state s;
                 mtl_params p = irid_params(mode, roughs[r], 450, 1.33f, 1.5f);
                 IRID.setup(&s, &p);
-                vec3 wo = dir_from_mu(TEST_MUS[m], 0.1);
+                vec3 wo = dir_at(TEST_MUS[m], 0.1);
                 double accept, est = sampled_albedo(&IRID, &s, wo, 20000, &accept);
                 CHECK_MSG(est <= 1.02, "iridescence r %g mode %d mu %g: %.4f", roughs[r], mode,
                           TEST_MUS[m], est);
@@ -690,7 +672,7 @@ static rgb delta_fresnel(const mtl_params *p, float mu)
     any_state s;
     IRID.setup(&s, p);
     lobe_sample smp;
-    IRID.sample(&s, dir_from_mu(mu, 0.4), (float[3]){0.5f, 0.5f, 0.5f}, &smp);
+    IRID.sample(&s, dir_at(mu, 0.4), (float[3]){0.5f, 0.5f, 0.5f}, &smp);
     return rgb_scale(smp.f, smp.wi.z / smp.pdf);
 }
 
@@ -731,7 +713,7 @@ static void test_iridescence_delta(void)
     any_state s;
     mtl_params p = irid_params(MTL_IRIDESCENCE_ARTISTIC, 0, 500, 1.33f, 1.5f);
     CHECK(IRID.setup(&s, &p) == (MTL_BSDF_REFLECTION | MTL_BSDF_SPECULAR));
-    vec3 wo = dir_from_mu(0.5, 1.0);
+    vec3 wo = dir_at(0.5, 1.0);
     float u[3] = {0.3f, 0.6f, 0.1f};
     lobe_sample smp;
     CHECK(IRID.sample(&s, wo, u, &smp) == 1);
@@ -762,7 +744,7 @@ static void test_cosine_lobes(void)
         for (int m = 0; m < N_MUS; m++) {
             any_state s;
             CHECK(apis[k]->setup(&s, &ps[k]) != 0);
-            vec3 wo = dir_from_mu(TEST_MUS[m], 2.5);
+            vec3 wo = dir_at(TEST_MUS[m], 2.5);
             check_sample_consistency(apis[k], &s, wo, 4000);
             if (m == 1)
                 check_histogram(apis[k], &s, wo, 1);
@@ -817,7 +799,7 @@ static void test_fuzz_adjoint(void)
         fuzz_eval(&s.fuzz, wi, wo, MTL_TRANSPORT_RADIANCE, &rad);
         fuzz_eval(&s.fuzz, wo, wi, MTL_TRANSPORT_IMPORTANCE, &imp);
         lobe_sample smp;
-        float u[3] = {rnd(), rnd(), rnd()};
+        float u[3] = {rndf(), rndf(), rndf()};
         if (fuzz_sample(&s.fuzz, wo, u, MTL_TRANSPORT_IMPORTANCE, &smp)) {
             lobe_eval e;
             fuzz_eval(&s.fuzz, wo, smp.wi, MTL_TRANSPORT_IMPORTANCE, &e);
@@ -858,7 +840,7 @@ static float special_float(void)
     static const float v[] = {NAN, INFINITY, -INFINITY, -1, 0, -0.0f, 1e-4f, 1, 1.0001f,
                               1.33f, 2.4f, 1 / 1.5f, 5, 89, 3000, 1e30f, -1e30f, 1e-38f,
                               0.99f, -0.99f, 1e-3f, 0.0316f};
-    return v[(int)(rnd() * (sizeof v / sizeof v[0]))];
+    return v[(int)(rndf() * (sizeof v / sizeof v[0]))];
 }
 
 /* Every parameter of `lobe` set to a random value in its documented range, or to
@@ -872,11 +854,11 @@ static void randomize_params(mtl_params *p, mtl_lobe lobe)
         for (uint32_t k = 0; k < info->slots; k++) {
             unsigned char *slot = (unsigned char *)p + 4 * (info->slot + k);
             if (info->type == MTL_TYPE_ENUM) {
-                int32_t e = (int32_t)(rnd() * 7) - 2;
+                int32_t e = (int32_t)(rndf() * 7) - 2;
                 memcpy(slot, &e, 4);
                 continue;
             }
-            float x = rnd() < 0.5f ? info->lo + (info->hi - info->lo) * rnd() : special_float();
+            float x = rndf() < 0.5f ? info->lo + (info->hi - info->lo) * rndf() : special_float();
             memcpy(slot, &x, 4);
         }
     }
@@ -886,14 +868,14 @@ static void randomize_params(mtl_params *p, mtl_lobe lobe)
  * mirrored to `other`, or grazing. */
 static vec3 fuzz_dir(vec3 other)
 {
-    switch ((int)(rnd() * 8)) {
+    switch ((int)(rndf() * 8)) {
     case 0: return v3(0, 0, 1);
     case 1: return v3(0, 0, -1);
-    case 2: return dir_from_mu(0, 2 * PI_D * rnd());
+    case 2: return dir_at(0, 2 * PI_D * rndf());
     case 3: return other;
     case 4: return v3_neg(other);
     case 5: return v3(-other.x, -other.y, other.z);
-    case 6: return dir_from_mu((rnd() < 0.5f ? 1 : -1) * 1e-7 * pow(1e3, rnd()), 2 * PI_D * rnd());
+    case 6: return dir_at((rndf() < 0.5f ? 1 : -1) * 1e-7 * pow(1e3, rndf()), 2 * PI_D * rndf());
     default: return random_dir();
     }
 }
@@ -916,9 +898,9 @@ static int fuzz_once(const lobe_api *api)
     api->setup(&s, &p);
     vec3 wo = fuzz_dir(random_dir());
     vec3 wi = fuzz_dir(wo);
-    float u[3] = {rnd(), rnd(), rnd()};
-    if (rnd() < 0.1f)
-        u[(int)(rnd() * 3)] = rnd() < 0.5f ? 0 : 0.99999994f;
+    float u[3] = {rndf(), rndf(), rndf()};
+    if (rndf() < 0.1f)
+        u[(int)(rndf() * 3)] = rndf() < 0.5f ? 0 : 0.99999994f;
     lobe_eval e;
     lobe_sample smp;
     api->eval(&s, wo, wi, &e);

@@ -16,34 +16,9 @@
 #include <stdint.h>
 
 #include "harness.h"
-#include "lobe.h"
-
-#define PI_D 3.14159265358979323846
+#include "lobe_test.h"
 
 /* ------------------------------------------------------------ helpers -- */
-
-static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
-
-/* xorshift64* in [0, 1) */
-static double rnd(void)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    return (double)((rng_state * 2685821657736338717ull) >> 11) * (1.0 / 9007199254740992.0);
-}
-
-static float rndf(void)
-{
-    float u = (float)rnd();
-    return u < 1.0f ? u : 0.99999994f;
-}
-
-static vec3 dir_at(double mu, double phi)
-{
-    double s = sqrt(fmax(0.0, 1 - mu * mu));
-    return v3((float)(s * cos(phi)), (float)(s * sin(phi)), (float)mu);
-}
 
 static vec3 random_dir(void) { return dir_at(2 * rnd() - 1, 2 * PI_D * rnd()); }
 static vec3 random_upper(void) { return dir_at(1 - rnd(), 2 * PI_D * rnd()); }
