@@ -11,71 +11,8 @@
 # 1 when any case failed.
 set -u
 
-if [ $# -ne 2 ]; then
-    echo "usage: $0 MTL_EXECUTABLE SOURCE_ROOT" >&2
-    exit 2
-fi
-case $1 in /*) MTL=$1 ;; *) MTL=$(pwd)/$1 ;; esac
-case $2 in /*) ROOT=$2 ;; *) ROOT=$(pwd)/$2 ;; esac
-unset MTL_STDLIB_DIR
-
-base=$(mktemp -d "${TMPDIR:-/tmp}/mtl-cli-bsdf.XXXXXX") || exit 1
-trap 'rm -rf "$base"' EXIT
-trap 'exit 1' HUP INT TERM
-work=$base/work
-logs=$base/logs
-mkdir "$work" "$logs"
-
-cases=0
-failures=0
-
-fail() {
-    failures=$((failures + 1))
-    printf 'FAIL: %s\n' "$*"
-}
-
-show() { # show LABEL FILE: the first lines of FILE, indented
-    sed -n "1,20s/^/    $1: /p" "$2"
-}
-
-# run STATUS DESCRIPTION ARG...: run `mtl ARG...` in $work, stdout to
-# $logs/out, stderr to $logs/err, and check the exit status.
-run() {
-    expected=$1
-    desc=$2
-    shift 2
-    cases=$((cases + 1))
-    (cd "$work" && exec "$MTL" "$@") >"$logs/out" 2>"$logs/err"
-    status=$?
-    if [ "$status" -ne "$expected" ]; then
-        fail "$desc: exit status $status, expected $expected"
-        printf '    command: mtl %s\n' "$*"
-        show stdout "$logs/out"
-        show stderr "$logs/err"
-        return 1
-    fi
-    return 0
-}
-
-has() { # has FILE TEXT DESCRIPTION: FILE contains the fixed string TEXT
-    cases=$((cases + 1))
-    if ! grep -F -e "$2" "$1" >/dev/null 2>&1; then
-        fail "$3: '$2' not found in ${1##*/}"
-        show "${1##*/}" "$1"
-    fi
-}
-
-same() { # same FILE1 FILE2 DESCRIPTION
-    cases=$((cases + 1))
-    cmp -s "$1" "$2" || fail "$3: ${1##*/} and ${2##*/} differ"
-}
-
-differ() { # differ FILE1 FILE2 DESCRIPTION
-    cases=$((cases + 1))
-    if cmp -s "$1" "$2"; then fail "$3: ${1##*/} and ${2##*/} are the same"; fi
-}
-
-keep() { cp "$logs/out" "$logs/$1"; } # keep NAME: save the last stdout
+cli_name=cli-bsdf
+. "$(dirname "$0")/cli_lib.sh"
 
 # field KEY N: field N of the line of $logs/out whose first field is KEY.
 field() {
