@@ -139,28 +139,45 @@ void diffuse_eval(const diffuse_state *s, vec3 wo, vec3 wi, mtl_transport mode, 
     out->pdf_rev = wo.z * MTL_INV_PI;
 }
 
-/* Cosine-weighted sample of wi (u[0], u[1]); fails for wo on or below the
- * surface and for the measure-zero rim of the disk. */
-int diffuse_sample(const diffuse_state *s, vec3 wo, const float u[3], mtl_transport mode,
-                   lobe_sample *out)
+/* The direction, pdf (mu_i / pi), reverse pdf (mu_o / pi) and flags of a
+ * cosine-sampled reflection, the sampling of every cosine-sampled lobe; f is
+ * left 0 for the lobe to fill. Returns 0 with a zeroed record for wo on or
+ * below the surface and for the measure-zero rim of the disk. */
+int sample_cosine_reflection(vec3 wo, float u0, float u1, lobe_sample *out)
 {
     lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 1};
     *out = zero;
-    vec3 wi = sample_cosine_hemisphere(u[0], u[1]);
+    vec3 wi = sample_cosine_hemisphere(u0, u1);
     if (!(wo.z > 0 && wi.z > 0))
         return 0;
     out->wi = wi;
-    out->f = diffuse_value(s, wo, wi);
     out->pdf = wi.z * MTL_INV_PI;
     out->pdf_rev = wo.z * MTL_INV_PI;
     out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_DIFFUSE;
     return 1;
 }
 
+/* The pdf of sample_cosine_reflection: mu_i / pi when both directions are
+ * above the surface, else 0. */
+float cosine_reflection_pdf(vec3 wo, vec3 wi)
+{
+    return (wo.z > 0 && wi.z > 0) ? wi.z * MTL_INV_PI : 0;
+}
+
+/* Cosine-weighted sample of wi (u[0], u[1]); see sample_cosine_reflection. */
+int diffuse_sample(const diffuse_state *s, vec3 wo, const float u[3], mtl_transport mode,
+                   lobe_sample *out)
+{
+    if (!sample_cosine_reflection(wo, u[0], u[1], out))
+        return 0;
+    out->f = diffuse_value(s, wo, out->wi);
+    return 1;
+}
+
 /* mu_i / pi when both directions are above the surface, else 0. */
 float diffuse_pdf(const diffuse_state *s, vec3 wo, vec3 wi, mtl_transport mode)
 {
-    return (wo.z > 0 && wi.z > 0) ? wi.z * MTL_INV_PI : 0;
+    return cosine_reflection_pdf(wo, wi);
 }
 
 /* Luminance of EON's directional albedo at mu_o,

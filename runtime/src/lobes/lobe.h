@@ -171,6 +171,9 @@ vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
 /* diffuse.c: cosine-weighted direction on the upper hemisphere (pdf z / pi)
  * from u in [0, 1)^2; z may be 0 on the rim. Shared by the diffuse-like lobes. */
 vec3 sample_cosine_hemisphere(float u0, float u1);
+/* A cosine-sampled reflection (wi, pdf, reverse pdf, flags; f left 0), and its pdf. */
+int sample_cosine_reflection(vec3 wo, float u0, float u1, lobe_sample *out);
+float cosine_reflection_pdf(vec3 wo, vec3 wi);
 
 typedef struct diffuse_state {
     rgb albedo;        /* gain * colour, clamped to [0, 1] */

@@ -111,23 +111,16 @@ void single_scatter_eval(const single_scatter_state *s, vec3 wo, vec3 wi, mtl_tr
 int single_scatter_sample(const single_scatter_state *s, vec3 wo, const float u[3],
                           mtl_transport mode, lobe_sample *out)
 {
-    lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 1};
-    *out = zero;
-    vec3 wi = sample_cosine_hemisphere(u[0], u[1]);
-    if (!(wo.z > 0 && wi.z > 0))
+    if (!sample_cosine_reflection(wo, u[0], u[1], out))
         return 0;
-    out->wi = wi;
-    out->f = single_scatter_value(s, wo, wi);
-    out->pdf = wi.z * MTL_INV_PI;
-    out->pdf_rev = wo.z * MTL_INV_PI;
-    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_DIFFUSE;
+    out->f = single_scatter_value(s, wo, out->wi);
     return 1;
 }
 
 /* mu_i / pi when both directions are above the surface, else 0. */
 float single_scatter_pdf(const single_scatter_state *s, vec3 wo, vec3 wi, mtl_transport mode)
 {
-    return (wo.z > 0 && wi.z > 0) ? wi.z * MTL_INV_PI : 0;
+    return cosine_reflection_pdf(wo, wi);
 }
 
 /* Approximate directional albedo: albedo Ft(mu_o) times the escape-cone
