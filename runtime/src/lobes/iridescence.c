@@ -227,14 +227,16 @@ static void iridescence_core(const iridescence_state *s, vec3 wo, vec3 wi, lobe_
     float c = 0.5f * (v3_dot(wo, h) + v3_dot(wi, h));
     if (!(h.z > 0 && c > 0))
         return;
-    float k = microfacet_D(&s->mf, h) * microfacet_G2(&s->mf, wo, wi) / (4 * wo.z * wi.z);
-    /* D_w(h) / (4 w.h) = G1(w) D(h) / (4 w.z) (Heitz 2018, eq. 17): written
-     * without w.h, so the reverse pdf equals the forward pdf of the swapped
-     * pair even where the half vector of near-opposite directions is ill
-     * conditioned. */
+    /* D and each Lambda once: G2 = 1 / (1 + Lo + Li), G1 = 1 / (1 + L). The
+     * pdf D_w(h) / (4 w.h) = G1(w) D(h) / (4 w.z) (Heitz 2018, eq. 17) is
+     * written without w.h, so the reverse pdf equals the forward pdf of the
+     * swapped pair even where the half vector of near-opposite directions is
+     * ill conditioned. */
     float d = microfacet_D(&s->mf, h);
-    float pdf = microfacet_G1(&s->mf, wo) * d / (4 * wo.z);
-    float pdf_rev = microfacet_G1(&s->mf, wi) * d / (4 * wi.z);
+    float lo = microfacet_lambda(&s->mf, wo), li = microfacet_lambda(&s->mf, wi);
+    float k = d / ((1 + lo + li) * 4 * wo.z * wi.z);
+    float pdf = d / ((1 + lo) * 4 * wo.z);
+    float pdf_rev = d / ((1 + li) * 4 * wi.z);
     if (!(k >= 0 && k <= 3.0e38f && pdf >= 0 && pdf <= 3.0e38f && pdf_rev >= 0 &&
           pdf_rev <= 3.0e38f))
         return;
