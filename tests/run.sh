@@ -10,7 +10,6 @@ cd "$ROOT"
 sh .ci/deps.sh
 BUILDS="build"
 [ "${1:-}" = "--quick" ] || BUILDS="build build-sanitize"
-set --
 passed=0
 failed=0
 skipped=0
