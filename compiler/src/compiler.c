@@ -319,6 +319,22 @@ static int read_source(mtl_compiler *c, const char *path, const mtl_import *from
     return -1;
 }
 
+/* Parse source `source` (known as real_path), then, depth first, everything
+ * it imports; register its materials. Returns the file's index, or -1 when it
+ * or an import failed (the file stays loaded). */
+static int load_source(mtl_compiler *c, const char *real_path, uint32_t source, int depth)
+{
+    int index = push_file(c, real_path, source);
+    if (index < 0) return -1;
+    mtl_file *ast = mtl_parse(&c->arena, &c->sources, source, &c->diags);
+    if (!ast) return -1;
+    c->files[index].ast = ast;
+    int status = load_imports(c, index, depth);
+    if (register_file_materials(c, ast) != 0) status = -1;
+    c->files[index].in_progress = 0;
+    return status == 0 ? index : -1;
+}
+
 /* Load `path` and, depth first, everything it imports; register its
  * materials. Returns the file's index, or -1 when it could not be loaded. */
 static int load_file(mtl_compiler *c, const char *path, const mtl_import *from, int depth)
@@ -340,15 +356,7 @@ static int load_file(mtl_compiler *c, const char *path, const mtl_import *from, 
     }
     int source = read_source(c, path, from);
     if (source < 0) return -1;
-    int index = push_file(c, real, (uint32_t)source);
-    if (index < 0) return -1;
-    mtl_file *ast = mtl_parse(&c->arena, &c->sources, (uint32_t)source, &c->diags);
-    if (!ast) return -1;
-    c->files[index].ast = ast;
-    int status = load_imports(c, index, depth);
-    if (register_file_materials(c, ast) != 0) status = -1;
-    c->files[index].in_progress = 0;
-    return status == 0 ? index : -1;
+    return load_source(c, real, (uint32_t)source, depth);
 }
 
 /* ------------------------------------------------------ entry points -- */
@@ -358,16 +366,23 @@ static void report_oom(mtl_compiler *c)
     mtl_diag_report_nospan(&c->diags, MTL_SEV_ERROR, "out of memory");
 }
 
+/* After the main file (always the first loaded) and its imports: check every
+ * material of every file. Returns 0 when there were no errors. */
+static int resolve_loaded(mtl_compiler *c)
+{
+    if (c->file_count == 0) return -1;
+    c->main_file = 0;
+    for (uint32_t i = 0; i < c->file_count; i++)
+        if (c->files[i].ast) resolve_file_materials(c, c->files[i].ast);
+    if (c->diags.out_of_memory) report_oom(c);
+    return c->diags.errors ? -1 : 0;
+}
+
 static int load_main(mtl_compiler *c, const char *path)
 {
     mtl_compiler_reset(c);
-    int index = load_file(c, path, NULL, 0);
-    if (index < 0 && c->file_count == 0) return -1;
-    c->main_file = index < 0 ? 0 : index;
-    for (uint32_t i = 0; i < c->file_count; i++)
-        if (c->files[i].ast) resolve_file_materials(c, c->files[i].ast);
-    if (c->arena.bytes && c->diags.out_of_memory) report_oom(c);
-    return c->diags.errors ? -1 : 0;
+    load_file(c, path, NULL, 0);
+    return resolve_loaded(c);
 }
 
 static const mtl_file *main_ast(const mtl_compiler *c)
@@ -468,24 +483,12 @@ int mtl_compiler_compile_text(mtl_compiler *c, const char *name, const char *tex
 {
     mtl_compiler_reset(c);
     int source = mtl_sources_add(&c->sources, name, text, length);
-    if (source < 0) {
+    if (source >= 0) load_source(c, name, (uint32_t)source, 0);
+    if (source < 0 || c->file_count == 0 || !c->files[0].ast) {
         report_oom(c);
         return -1;
     }
-    int index = push_file(c, name, (uint32_t)source);
-    mtl_file *ast = index < 0 ? NULL : mtl_parse(&c->arena, &c->sources, (uint32_t)source, &c->diags);
-    if (!ast) {
-        report_oom(c);
-        return -1;
-    }
-    c->files[index].ast = ast;
-    c->main_file = index;
-    load_imports(c, index, 0);
-    register_file_materials(c, ast);
-    c->files[index].in_progress = 0;
-    for (uint32_t i = 0; i < c->file_count; i++)
-        if (c->files[i].ast) resolve_file_materials(c, c->files[i].ast);
-    const mtl_surface_decl *s = c->diags.errors ? NULL : pick_surface(c, surface);
+    const mtl_surface_decl *s = resolve_loaded(c) != 0 ? NULL : pick_surface(c, surface);
     if (!s || c->diags.errors) return -1;
     return compile_surface(c, s, out);
 }
