@@ -16,6 +16,9 @@ add_project_arguments(cc.get_supported_arguments([
     '-Wshadow', '-Wmissing-prototypes', '-Wundef', '-Wstrict-prototypes',
     '-Werror=implicit-function-declaration', '-Werror=incompatible-pointer-types',
     '-Werror=int-conversion', '-Wno-unused-parameter', '-D_POSIX_C_SOURCE=200809L',
+    # Nothing reads errno after maths: without this, every sqrtf carries a
+    # branch to a libm call for negative input, and no sqrt is vectorised.
+    '-fno-math-errno',
   ]), language : 'c')
 
 m_dep = cc.find_library('m', required : false)

@@ -40,6 +40,7 @@ enum {
     X(SEED, "seed", 0, "S", "seed of the random numbers (default 1)")                       \
     X(ESTIMATOR, "estimator", 0, "bsdf|uniform", "sample the BSDF (default) or the sphere") \
     X(REPEAT, "repeat", 0, "N", "timed repeats; the median is reported (default 5)")      \
+    X(FILTER, "filter", 0, "TEXT", "only the cases whose name contains TEXT")             \
     X(EXR, "exr", 0, "OUT.exr", "also write the scene-linear image (and AOVs) as EXR")     \
     X(SIZE, "size", 0, "WxH", "image size in pixels (default 256x256)")                     \
     X(SPP, "spp", 0, "N", "camera samples per pixel (default 64)")                         \

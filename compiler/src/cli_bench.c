@@ -531,10 +531,21 @@ static void print_json(const bench_set *set, const cli_args *args, const char *c
     printf("\n]}\n");
 }
 
+/* Keep only the cases whose name contains `filter` (NULL: all). */
+static void filter_cases(bench_set *set, const char *filter)
+{
+    if (!filter) return;
+    int kept = 0;
+    for (int i = 0; i < set->count; i++)
+        if (strstr(set->cases[i].name, filter)) set->cases[kept++] = set->cases[i];
+    set->count = kept;
+}
+
 /* Time every case and print the table (or JSON) with the machine. */
 static void time_and_print(bench_set *set, bench_inputs *in, const cli_args *args,
                            uint32_t repeat, double *runs)
 {
+    filter_cases(set, args->value[CLI_OPT_FILTER]);
     make_inputs(in);
     for (int i = 0; i < set->count; i++) time_case(&set->cases[i], in, repeat, runs);
     struct utsname u;
@@ -547,7 +558,7 @@ static void time_and_print(bench_set *set, bench_inputs *in, const cli_args *arg
         print_table(set, args, cpu, arch, repeat);
 }
 
-/* `mtl bench [--json] [--repeat N] [--stdlib DIR]`. */
+/* `mtl bench [--json] [--repeat N] [--stdlib DIR] [--filter TEXT]`. */
 int cli_run_bench(const cli_command *cmd, const cli_args *args)
 {
     if (args->file_count > 0)

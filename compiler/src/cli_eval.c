@@ -120,7 +120,8 @@ static int setup_local(mtl_bsdf *b, const mtl_block *block)
 /* -------------------------------------------------------------- eval -- */
 
 static void print_eval_text(const mtl_block *block, mtl_vec3 wo, mtl_vec3 wi,
-                            const mtl_bsdf_eval_result *r, const float *prob)
+                            const mtl_bsdf_eval_result *r, const mtl_rgb *lobe,
+                            const float *prob)
 {
     printf("surface      %s\nwo           ", block->surface);
     print_vec(wo, 0);
@@ -132,13 +133,14 @@ static void print_eval_text(const mtl_block *block, mtl_vec3 wo, mtl_vec3 wi,
     for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++) {
         if (!(block->active_lobes & (1u << k))) continue;
         printf("lobe %-15s ", mtl_lobe_name((mtl_lobe)k));
-        print_rgb(r->lobe_value[k], 0);
+        print_rgb(lobe[k], 0);
         printf("  probability %.6g\n", prob[k]);
     }
 }
 
 static void print_eval_json(const mtl_block *block, mtl_vec3 wo, mtl_vec3 wi,
-                            const mtl_bsdf_eval_result *r, const float *prob)
+                            const mtl_bsdf_eval_result *r, const mtl_rgb *lobe,
+                            const float *prob)
 {
     printf("{\"surface\": ");
     print_json_string(block->surface);
@@ -153,7 +155,7 @@ static void print_eval_json(const mtl_block *block, mtl_vec3 wo, mtl_vec3 wi,
     for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++) {
         if (!(block->active_lobes & (1u << k))) continue;
         printf("%s\"%s\": {\"value\": ", sep, mtl_lobe_name((mtl_lobe)k));
-        print_rgb(r->lobe_value[k], 1);
+        print_rgb(lobe[k], 1);
         printf(", \"probability\": %.9g}", prob[k]);
         sep = ", ";
     }
@@ -175,13 +177,14 @@ int cli_run_eval(const cli_command *cmd, const cli_args *args)
     mtl_bsdf bsdf;
     setup_local(&bsdf, &block);
     mtl_bsdf_eval_result r;
-    mtl_bsdf_eval(&bsdf, wo, wi, &r);
+    mtl_rgb lobe[MTL_LOBE_REAL_COUNT];
+    mtl_bsdf_eval_lobes(&bsdf, wo, wi, &r, lobe);
     float prob[MTL_LOBE_REAL_COUNT];
     mtl_bsdf_lobe_probabilities(&bsdf, wo, prob);
     if (args->json)
-        print_eval_json(&block, wo, wi, &r, prob);
+        print_eval_json(&block, wo, wi, &r, lobe, prob);
     else
-        print_eval_text(&block, wo, wi, &r, prob);
+        print_eval_text(&block, wo, wi, &r, lobe, prob);
     return CLI_EXIT_OK;
 }
 

@@ -83,10 +83,11 @@ static const cli_command command_table[] = {
      "each standard material (the *.mtl files of --stdlib, default the source\n"
      "tree's stdlib_materials), and for the McQueen car paint the work of one\n"
      "path vertex (setup, one sample, one eval). Prints the machine and the\n"
-     "command line with the table.",
+     "command line with the table. --filter TEXT times only the cases whose\n"
+     "name contains TEXT (for profiling one case).",
      "", 0, 0,
      CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_JSON) | CLI_OPT_BIT(CLI_OPT_REPEAT) |
-         CLI_OPT_BIT(CLI_OPT_STDLIB),
+         CLI_OPT_BIT(CLI_OPT_STDLIB) | CLI_OPT_BIT(CLI_OPT_FILTER),
      cli_run_bench},
     {"preview", "path-trace a material ball (or a contact sheet) to PNG and EXR",
      "FILE -o OUT.png [--exr OUT.exr] [options]",

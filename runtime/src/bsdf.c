@@ -475,36 +475,44 @@ static inline void mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
     *out->pdf_rev = sanitize_nonneg(pdf_rev);
 }
 
-/* Zero *out with plain stores (a memset of this size becomes `rep stos`,
- * whose start-up cost is most of a Lambert eval). */
-static inline void zero_eval_result(mtl_bsdf_eval_result *out)
+static void zero_eval_result(mtl_bsdf_eval_result *out)
 {
-    float *f = &out->value.r;
-    _Static_assert(sizeof *out == (5 + 3 * MTL_LOBE_REAL_COUNT) * sizeof(float),
-                   "mtl_bsdf_eval_result is not all floats");
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC unroll 40
-#endif
-    for (size_t i = 0; i < sizeof *out / sizeof(float); i++) f[i] = 0.0f;
+    out->value = rgb_gray(0);
+    out->pdf = out->pdf_reverse = 0;
 }
 
-/* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */
-void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out)
+/* The whole evaluation; lobe_value (or NULL) gets each lobe's share. */
+static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
+                             mtl_bsdf_eval_result *out, rgb *lobe_value)
 {
     zero_eval_result(out);
-    const bsdf_impl *d = impl_const(b);
     vec3 lo, li;
     if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) return;
     if (d->count == 1) { /* a lone lobe: its selection probability is 1 both ways */
         lobe_eval e;
         lobe_eval_call(&d->lobes[0], lo, li, d->opt.mode, &e);
-        out->value = out->lobe_value[d->lobes[0].kind] = sanitize_rgb(e.f);
+        out->value = sanitize_rgb(e.f);
+        if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
         out->pdf = sanitize_nonneg(e.pdf);
         out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
         return;
     }
-    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, out->lobe_value};
+    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, lobe_value};
     mixture_sums(d, lo, li, -1, NULL, NULL, &m);
+}
+
+/* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */
+void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out)
+{
+    eval_into(impl_const(b), wo, wi, out, NULL);
+}
+
+/* Evaluate the BSDF and each lobe's share; see mtl/bsdf.h. */
+void mtl_bsdf_eval_lobes(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
+                         mtl_rgb lobe_value[MTL_LOBE_REAL_COUNT])
+{
+    for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++) lobe_value[k] = rgb_gray(0);
+    eval_into(impl_const(b), wo, wi, out, lobe_value);
 }
 
 /* The pdf of sampling wi from wo; see mtl/bsdf.h. */

@@ -935,9 +935,39 @@ static void test_acos_unit(void)
     CHECK(worst < 5e-7);
 }
 
+/* sincos_quarter and sincos_turn (lobe.h), the polynomial sine and cosine of
+ * the samplers, against libm in double. The Taylor remainder is 1.6e-9 on
+ * [-pi/4, pi/4]; what is left is float rounding of x, the products and, for
+ * sincos_turn, of 2 pi u itself (float u has 24 bits: 2 pi ulp(u) ~ 4e-7
+ * near u = 1). */
+static void test_sincos(void)
+{
+    double worst_q = 0, worst_t = 0;
+    for (int i = 0; i <= 200000; i++) {
+        float x = (float)(-0.78539816 + 1.5707963 * i / 200000.0), sn, cs;
+        sincos_quarter(x, &sn, &cs);
+        double e = fmax(fabs(sn - sin((double)x)), fabs(cs - cos((double)x)));
+        worst_q = e > worst_q ? e : worst_q;
+    }
+    for (int i = 0; i < 1000000; i++) {
+        float u = (float)i / 1000000.0f, sn, cs;
+        sincos_turn(u, &sn, &cs);
+        double a = 2 * 3.14159265358979323846 * (double)u;
+        double e = fmax(fabs(sn - sin(a)), fabs(cs - cos(a)));
+        worst_t = e > worst_t ? e : worst_t;
+    }
+    float sn, cs;
+    sincos_turn(NAN, &sn, &cs);
+    printf("sincos_quarter: worst error %.3g; sincos_turn: %.3g\n", worst_q, worst_t);
+    CHECK(worst_q < 2e-7);
+    CHECK(worst_t < 5e-7);
+    CHECK(fabsf(sn) < 2e-7f && fabsf(cs - 1) < 2e-7f); /* NaN is taken as u = 0 */
+}
+
 int main(void)
 {
     test_acos_unit();
+    test_sincos();
     test_diffuse_furnace();
     test_diffuse_lambert_limit();
     test_back_diffuse();

@@ -16,6 +16,13 @@
 
 /* ------------------------------------------------------------ helpers -- */
 
+/* A distribution with the given widths as they are (no clamping). */
+static microfacet mf_widths(int ndf, float ax, float ay)
+{
+    microfacet d = {ndf, ax, ay, 1 / ax, 1 / ay};
+    return d;
+}
+
 static microfacet make_mf(int ndf, double alpha, double anisotropy)
 {
     int delta = 0;
@@ -116,8 +123,8 @@ static double rel(double a, double b) { return fabs(a - b) / fmax(fabs(b), 1e-30
 /* Beckmann D and Smith G1 against Mitsuba 0.6 data. */
 static void test_golden_beckmann(void)
 {
-    microfacet iso = {MTL_NDF_BECKMANN, 0.1f, 0.1f};
-    microfacet aniso = {MTL_NDF_BECKMANN, 0.1f, 0.3f};
+    microfacet iso = mf_widths(MTL_NDF_BECKMANN, 0.1f, 0.1f);
+    microfacet aniso = mf_widths(MTL_NDF_BECKMANN, 0.1f, 0.3f);
     CHECK(rel(microfacet_D(&iso, v3(0, 0, 1)), 31.8309879) < 1e-5);
     CHECK(rel(microfacet_D(&iso, dir_at(cos(0.1), 0)), 11.86709118) < 1e-5);
     CHECK(rel(microfacet_D(&iso, dir_at(cos(0.1), 2.0)), 11.86709118) < 1e-5);
@@ -140,15 +147,15 @@ static void test_golden_beckmann(void)
 /* GGX G1 against Mitsuba 0.6 data and the closed form in mu. */
 static void test_golden_ggx(void)
 {
-    microfacet iso = {MTL_NDF_GGX, 0.1f, 0.1f};
-    microfacet aniso = {MTL_NDF_GGX, 0.1f, 0.3f};
+    microfacet iso = mf_widths(MTL_NDF_GGX, 0.1f, 0.1f);
+    microfacet aniso = mf_widths(MTL_NDF_GGX, 0.1f, 0.3f);
     vec3 w = dir_at(cos(0.98 * PI_D / 2), 0);
     CHECK(rel(microfacet_G1(&iso, w), 0.46130955) < 1e-5);
     CHECK(rel(microfacet_G1(&aniso, w), 0.46130955) < 1e-5);
     CHECK(rel(microfacet_D(&iso, v3(0, 0, 1)), 1 / (PI_D * 0.01)) < 1e-5);
     for (int i = 1; i <= 20; i++) {
         double mu = i / 20.0, al = 0.37;
-        microfacet d = {MTL_NDF_GGX, (float)al, (float)al};
+        microfacet d = mf_widths(MTL_NDF_GGX, (float)al, (float)al);
         double g1 = 2 * mu / (mu + sqrt(al * al + (1 - al * al) * mu * mu));
         CHECK(rel(microfacet_G1(&d, dir_at(mu, 0.3 * i)), g1) < 1e-5);
         vec3 wi = dir_at(1 - mu / 2, 1.1 * i);
@@ -248,8 +255,9 @@ static void test_degenerate(void)
 {
     int bad = 0;
     for (int ndf = 0; ndf <= 1; ndf++) {
-        microfacet ds[] = {{ndf, MTL_MIN_ALPHA, MTL_DELTA_ALPHA}, {ndf, 1e-3f, 1e-3f},
-                           {ndf, 3.2f, 3.2f}, {ndf, 0.5f, 0.5f}};
+        microfacet ds[] = {mf_widths(ndf, MTL_MIN_ALPHA, MTL_DELTA_ALPHA),
+                           mf_widths(ndf, 1e-3f, 1e-3f), mf_widths(ndf, 3.2f, 3.2f),
+                           mf_widths(ndf, 0.5f, 0.5f)};
         for (int i = 0; i < 4; i++) {
             const microfacet *d = &ds[i];
             CHECK(microfacet_D(d, v3(1, 0, 0)) == 0);

@@ -178,6 +178,17 @@ static void test_fresnel_conductor(void)
     CHECK_NEAR(fresnel_conductor(1, rgb_gray(0.18f), rgb_gray(3.42f)).r, f0, 1e-6);
     CHECK_NEAR(fresnel_conductor(0, rgb_gray(0.18f), rgb_gray(3.42f)).b, 1, 1e-6);
     CHECK_NEAR(fresnel_conductor(0, rgb_gray(1), rgb_gray(0)).r, 1, 1e-6);
+    /* the vector path gives the plain C lanes' bits */
+    bad = 0;
+    for (int j = 0; j < 5; j++)
+        for (int i = 0; i <= 200; i++) {
+            float c = i / 200.0f, ln[4] = {nk[j][0], 0.5f, 2.0f, 1}, lk[4] = {nk[j][1], 3, 0.1f, 1e-3f};
+            float F[4];
+            fresnel_conductor_lanes_scalar(c, ln, lk, F);
+            rgb G = fresnel_conductor(c, rgb_make(ln[0], ln[1], ln[2]), rgb_make(lk[0], lk[1], lk[2]));
+            bad += F[0] != G.r || F[1] != G.g || F[2] != G.b;
+        }
+    CHECK_MSG(bad == 0, "%d conductor values differ between the vector and the plain path", bad);
     rgb junk = fresnel_conductor(NAN, rgb_make(NAN, INFINITY, -1), rgb_make(NAN, INFINITY, -1));
     CHECK(junk.r >= 0 && junk.r <= 1 && junk.g >= 0 && junk.g <= 1 && junk.b >= 0 && junk.b <= 1);
 }

@@ -243,6 +243,17 @@ int stat_units_build(const stat_case *cases, int ncases, stat_unit **out);
 mtl_shading_point stat_shading_point(void);
 /* Set up b for the case's block with the given MIS and transport mode. */
 int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport mode);
+
+/* An evaluation with each lobe's share (mtl_bsdf_eval_lobes). */
+typedef struct stat_eval {
+    mtl_bsdf_eval_result r;
+    mtl_rgb lobe_value[MTL_LOBE_REAL_COUNT];
+} stat_eval;
+
+static inline void stat_eval_lobes(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, stat_eval *e)
+{
+    mtl_bsdf_eval_lobes(b, wo, wi, &e->r, e->lobe_value);
+}
 /* The relative IOR of the case's glass lobe (glassIor as stored), or 0 when
  * the block has no active glass. */
 double stat_case_glass_ior(const stat_case *c);

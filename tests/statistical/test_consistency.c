@@ -238,9 +238,11 @@ static void check_nomis(checks *k, const bsdfs *b, mtl_vec3 wo, const float u[3]
     if (!mtl_bsdf_sample(&b->nomis, wo, u, &s) || (s.flags & MTL_BSDF_SPECULAR)) return;
     if (s.lobe < 0 || s.lobe >= MTL_LOBE_REAL_COUNT) return; /* counted by check_flags */
     mtl_bsdf_eval_result e;
+    stat_eval el;
     mtl_bsdf_eval(&b->nomis, wo, s.wi, &e);
+    stat_eval_lobes(&b->nomis, wo, s.wi, &el);
     set_noise_probe(k, &b->nomis, wo, s.wi, &e);
-    expect_rgb(k, K_NOMIS_VALUE, s.value, e.lobe_value[s.lobe], wo, s.wi);
+    expect_rgb(k, K_NOMIS_VALUE, s.value, el.lobe_value[s.lobe], wo, s.wi);
     if (b->nlobes == 1) expect_close(k, K_NOMIS_PDF, s.pdf, e.pdf, wo, s.wi);
     else if (!(s.pdf > 0 && s.pdf <= e.pdf * (1 + REL_TOL) + ABS_TOL)) {
         double rel = fmax(REL_TOL, NOISE_FACTOR * condition(&b->nomis, wo, s.wi, &e));

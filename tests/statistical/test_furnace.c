@@ -127,8 +127,8 @@ static mtl_rgb energy_value(const stat_unit *u, mtl_transport mode, const mtl_bs
         if (s->lobe != MTL_LOBE_GLASS) return v;
         return (mtl_rgb){(float)(v.r * k), (float)(v.g * k), (float)(v.b * k)};
     }
-    mtl_bsdf_eval_result e;
-    mtl_bsdf_eval(b, u->wo, s->wi, &e);
+    stat_eval e;
+    stat_eval_lobes(b, u->wo, s->wi, &e);
     mtl_rgb g = e.lobe_value[MTL_LOBE_GLASS];
     return (mtl_rgb){(float)(v.r + (k - 1) * g.r), (float)(v.g + (k - 1) * g.g),
                      (float)(v.b + (k - 1) * g.b)};
@@ -191,9 +191,9 @@ typedef struct quad_ctx {
 static void albedo_integrand(void *ctx, mtl_vec3 w, double out[STAT_MAX_CH])
 {
     quad_ctx *q = ctx;
-    mtl_bsdf_eval_result e;
-    mtl_bsdf_eval(q->b, q->u->wo, w, &e);
-    double v[3] = {e.value.r, e.value.g, e.value.b};
+    stat_eval e;
+    stat_eval_lobes(q->b, q->u->wo, w, &e);
+    double v[3] = {e.r.value.r, e.r.value.g, e.r.value.b};
     if (q->glass_k != 1 && (double)w.z * q->u->wo.z < 0) {
         mtl_rgb g = e.lobe_value[MTL_LOBE_GLASS];
         v[0] += (q->glass_k - 1) * g.r;

@@ -76,15 +76,15 @@ static mtl_vec3 ulp_step(mtl_vec3 w, int c, int d)
 /* Largest relative change of lobe `lobe`'s value in either argument order when
  * one component of wo or wi moves by one ulp: the float noise of the pair. */
 static double noise(const mtl_bsdf *b, int lobe, mtl_vec3 wo, mtl_vec3 wi,
-                    const mtl_bsdf_eval_result *fwd, const mtl_bsdf_eval_result *rev)
+                    const stat_eval *fwd, const stat_eval *rev)
 {
     double worst = 0;
     for (int i = 0; i < 24; i++) {
         int j = i % 12, swap = i >= 12;
-        mtl_bsdf_eval_result e;
+        stat_eval e;
         mtl_vec3 a = j < 6 ? ulp_step(wo, j % 3, j / 3 ? 1 : -1) : wo;
         mtl_vec3 c = j >= 6 ? ulp_step(wi, j % 3, (j - 6) / 3 ? 1 : -1) : wi;
-        mtl_bsdf_eval(b, swap ? c : a, swap ? a : c, &e);
+        stat_eval_lobes(b, swap ? c : a, swap ? a : c, &e);
         mtl_rgb f = (swap ? rev : fwd)->lobe_value[lobe], g = e.lobe_value[lobe];
         double x[3] = {f.r, f.g, f.b}, y[3] = {g.r, g.g, g.b};
         for (int k = 0; k < 3; k++)
@@ -97,7 +97,7 @@ static double noise(const mtl_bsdf *b, int lobe, mtl_vec3 wo, mtl_vec3 wi,
 typedef struct pair_eval {
     const mtl_bsdf *b;
     mtl_vec3 wo, wi;
-    mtl_bsdf_eval_result fwd, rev, imp;
+    stat_eval fwd, rev, imp;
     double allowance;
 } pair_eval;
 
@@ -177,9 +177,9 @@ static void run_case(stat_tally *st, const stat_case *c, long n, uint64_t seed)
     p->b = &b->rad;
     for (long i = 0; i < n; i++) {
         if (!pair(b, c, i, &r, &p->wo, &p->wi)) continue;
-        mtl_bsdf_eval(&b->rad, p->wo, p->wi, &p->fwd);
-        mtl_bsdf_eval(&b->rad, p->wi, p->wo, &p->rev);
-        mtl_bsdf_eval(&b->imp, p->wo, p->wi, &p->imp);
+        stat_eval_lobes(&b->rad, p->wo, p->wi, &p->fwd);
+        stat_eval_lobes(&b->rad, p->wi, p->wo, &p->rev);
+        stat_eval_lobes(&b->imp, p->wo, p->wi, &p->imp);
         t.pairs++;
         for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
             if (c->block.active_lobes & (1u << (unsigned)l)) check_lobe(&t, l, ior, p);

@@ -239,9 +239,11 @@ static void report_failure(stats *st, const scenario *sc, const char *what, mtl_
 static void check_eval(stats *st, const scenario *sc, const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
 {
     mtl_bsdf_eval_result e;
+    stat_eval el;
     mtl_bsdf_eval(b, wo, wi, &e);
+    stat_eval_lobes(b, wo, wi, &el);
     int ok = good_rgb(e.value) && good(e.pdf) && good(e.pdf_reverse);
-    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) ok = ok && good_rgb(e.lobe_value[l]);
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) ok = ok && good_rgb(el.lobe_value[l]);
     if (!ok) report_failure(st, sc, "eval: NaN/Inf/negative value, lobe value or pdf", wo, wi, NULL);
     float p = mtl_bsdf_pdf(b, wo, wi);
     if (!good(p)) report_failure(st, sc, "mtl_bsdf_pdf: NaN/Inf/negative", wo, wi, NULL);

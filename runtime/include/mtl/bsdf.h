@@ -88,7 +88,6 @@ typedef struct mtl_bsdf_eval_result {
     mtl_rgb value;       /* sum of the active non-delta lobes' f(wo, wi) */
     float pdf;           /* pdf sample() has of producing wi from wo (solid angle) */
     float pdf_reverse;   /* pdf of producing wo from wi, selection recomputed from wi */
-    mtl_rgb lobe_value[MTL_LOBE_REAL_COUNT]; /* each lobe's f; zero for inactive lobes */
 } mtl_bsdf_eval_result;
 
 /* The result of mtl_bsdf_sample. */
@@ -113,6 +112,13 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
 /* Evaluate value, pdf and reverse pdf for the pair (wo, wi). Degenerate input
  * (zero or non-finite directions) gives zeros. */
 void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out);
+
+/* mtl_bsdf_eval, and each lobe's share of the value: lobe_value[l] is lobe l's
+ * f(wo, wi) (an mtl_lobe index; zero for inactive and delta lobes), and the
+ * lobe values sum to out->value. For per-lobe AOVs and tools; costs more than
+ * mtl_bsdf_eval, which the path-tracing loop should call. */
+void mtl_bsdf_eval_lobes(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
+                         mtl_rgb lobe_value[MTL_LOBE_REAL_COUNT]);
 
 /* Sample a direction for wo with the uniform numbers u[0..2] in [0, 1).
  * Returns 1 with *out filled, or 0 (and *out zeroed) when nothing was sampled. */

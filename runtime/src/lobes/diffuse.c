@@ -32,15 +32,16 @@ vec3 sample_cosine_hemisphere(float u0, float u1)
     float b = 2 * clampf_nan(u1, 0, 1, 0) - 1;
     if (a == 0 && b == 0)
         return v3(0, 0, 1);
-    float r, phi;
-    if (fabsf(a) > fabsf(b)) {
+    float r, s, c, x, y;
+    if (fabsf(a) > fabsf(b)) { /* phi = (pi/4)(b/a) */
         r = a;
-        phi = (MTL_PI / 4) * (b / a);
-    } else {
+        sincos_quarter((MTL_PI / 4) * (b / a), &s, &c);
+        x = r * c, y = r * s;
+    } else { /* phi = pi/2 - (pi/4)(a/b): cos phi = sin, sin phi = cos */
         r = b;
-        phi = MTL_PI / 2 - (MTL_PI / 4) * (a / b);
+        sincos_quarter((MTL_PI / 4) * (a / b), &s, &c);
+        x = r * s, y = r * c;
     }
-    float x = r * cosf(phi), y = r * sinf(phi);
     return v3(x, y, safe_sqrtf(1 - x * x - y * y));
 }
 

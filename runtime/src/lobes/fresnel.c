@@ -9,6 +9,10 @@
 
 #include "lobe.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 /* Smallest IOR accepted; smaller (or NaN) IORs are clamped here. An IOR of
  * 0 would divide by zero in Snell's law. */
 #define FRESNEL_MIN_ETA 1e-4f
@@ -16,7 +20,7 @@
 #define FRESNEL_MAX_ETA 1e4f
 /* A conductor denominator below this magnitude is the 0/0 of an index-matched
  * interface at exact grazing incidence; the limit there is F = 1. */
-#define CONDUCTOR_MIN_DENOM 1e-24
+#define CONDUCTOR_MIN_DENOM 1e-24f
 
 /*
  * Unpolarised reflectance of a dielectric interface. cos_i is the cosine
@@ -51,45 +55,114 @@ float fresnel_dielectric(float cos_i, float eta)
     return clampf_nan((float)(0.5 * (r1 * r1 + r2 * r2)), 0, 1, 1);
 }
 
-/* Reflectance of one channel for complex IOR n + ik at cosine c in [0, 1]:
- * the exact unpolarised conductor Fresnel written in real arithmetic
- * (Lagarde 2013, "Memo on Fresnel equations"), equal to the complex algebra of
- * pbrt-v4's FrComplex but without complex division: a^2 + b^2 = |eta^2 -
- * sin^2|, a = Re sqrt(eta^2 - sin^2). With k = 0 and n < 1 past the critical
- * angle, a = 0 and both terms are 1 (total internal reflection). Double
- * precision, as for the dielectric. */
-static float conductor_channel(float cos_i, float n, float k)
+/* Reflectance of the three channels (and a fourth, padding lane) for
+ * complex IOR n + ik at cosine c in [0, 1]: the exact unpolarised conductor
+ * Fresnel written in real arithmetic (Lagarde 2013, "Memo on Fresnel
+ * equations"), equal to the complex algebra of pbrt-v4's FrComplex without
+ * complex division. With (a + ib)^2 = (n + ik)^2 - sin^2: a^2 - b^2 = t0,
+ * ab = nk, a^2 + b^2 = |(n + ik)^2 - sin^2|. a is taken as sqrt((|.| + t0) / 2)
+ * for t0 >= 0 and as nk / b otherwise, so that neither form cancels (k >> n,
+ * or n < 1 past the critical angle, where k = 0 gives a = 0: total internal
+ * reflection, both terms 1). t0 = (n - 1)(n + 1) - k^2 + c^2 keeps n near 1 exact
+ * (n - 1 is exact; n^2 - sin^2 would cancel). Single precision, four independent lanes with
+ * no branches, which the compiler turns into one SSE pass; the error against
+ * the complex equations in double is measured in tests/runtime. */
+void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4], float F[4])
 {
-    double c = cos_i, c2 = c * c, s2 = 1 - c2;
-    double t0 = (double)n * n - (double)k * k - s2;
-    double a2b2 = sqrt(t0 * t0 + 4.0 * n * n * k * k);
-    double a = sqrt(fmax(0.5 * (a2b2 + t0), 0.0));
-    double t1 = a2b2 + c2, t2 = 2 * a * c;
-    if (!(t1 + t2 > CONDUCTOR_MIN_DENOM))
-        return 1;
-    double rs = (t1 - t2) / (t1 + t2);
-    double t3 = c2 * a2b2 + s2 * s2, t4 = t2 * s2;
-    double rp = t3 + t4 > CONDUCTOR_MIN_DENOM ? rs * (t3 - t4) / (t3 + t4) : rs;
-    return clampf_nan((float)(0.5 * (rs + rp)), 0, 1, 1);
+    float c2 = c * c, s2 = 1 - c2;
+    for (int i = 0; i < 4; i++) {
+        float nk = n[i] * k[i], t0 = (n[i] - 1) * (n[i] + 1) - k[i] * k[i] + c2;
+        float a2b2 = sqrtf(t0 * t0 + 4 * nk * nk);
+        float hs = 0.5f * (a2b2 + t0), hd = 0.5f * (a2b2 - t0);
+        float a_pos = sqrtf(hs > 0 ? hs : 0), b = sqrtf(hd > 0 ? hd : 0);
+        float a_neg = b > 0 ? nk / b : 0;
+        float a = t0 >= 0 ? a_pos : a_neg;
+        float t1 = a2b2 + c2, t2 = 2 * a * c;
+        float rs = t1 + t2 > CONDUCTOR_MIN_DENOM ? (t1 - t2) / (t1 + t2) : 1;
+        float t3 = c2 * a2b2 + s2 * s2, t4 = t2 * s2;
+        float q = t3 + t4 > CONDUCTOR_MIN_DENOM ? (t3 - t4) / (t3 + t4) : 1;
+        float f = 0.5f * rs * (1 + q); /* (rs + rp) / 2 with rp = rs q */
+        F[i] = f >= 0 ? (f <= 1 ? f : 1) : 0;
+    }
 }
+
+
+#if defined(__SSE2__)
+/* fresnel_conductor_lanes_scalar with the four lanes in one SSE register:
+ * the same operations in the same order (IEEE sqrt and division are exact in
+ * both), so the two give the same bits; tests/runtime checks that they do.
+ * Selects are and/andnot masks; divisors are floored first so that no lane
+ * divides by zero. */
+static inline __m128 select_ps(__m128 mask, __m128 a, __m128 b)
+{
+    return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b));
+}
+
+static inline __m128 conductor_lanes_sse(float c, __m128 vn, __m128 vk)
+{
+    const __m128 one = _mm_set1_ps(1), half = _mm_set1_ps(0.5f), zero = _mm_setzero_ps();
+    const __m128 tiny = _mm_set1_ps(CONDUCTOR_MIN_DENOM);
+    __m128 c2 = _mm_set1_ps(c * c), s2 = _mm_set1_ps(1 - c * c), vc = _mm_set1_ps(c);
+    __m128 nk = _mm_mul_ps(vn, vk);
+    __m128 t0 = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(_mm_sub_ps(vn, one), _mm_add_ps(vn, one)),
+                                      _mm_mul_ps(vk, vk)), c2);
+    __m128 a2b2 = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(t0, t0),
+                                         _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(4), nk), nk)));
+    __m128 hs = _mm_mul_ps(half, _mm_add_ps(a2b2, t0)), hd = _mm_mul_ps(half, _mm_sub_ps(a2b2, t0));
+    __m128 a_pos = _mm_sqrt_ps(_mm_max_ps(hs, zero)), b = _mm_sqrt_ps(_mm_max_ps(hd, zero));
+    __m128 b_pos = _mm_cmpgt_ps(b, zero);
+    __m128 a_neg = _mm_and_ps(b_pos, _mm_div_ps(nk, select_ps(b_pos, b, one)));
+    __m128 a = select_ps(_mm_cmpge_ps(t0, zero), a_pos, a_neg);
+    __m128 t1 = _mm_add_ps(a2b2, c2), t2 = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(2), a), vc);
+    __m128 d1 = _mm_add_ps(t1, t2), ok1 = _mm_cmpgt_ps(d1, tiny);
+    __m128 rs = select_ps(ok1, _mm_div_ps(_mm_sub_ps(t1, t2), select_ps(ok1, d1, one)), one);
+    __m128 t3 = _mm_add_ps(_mm_mul_ps(c2, a2b2), _mm_mul_ps(s2, s2)), t4 = _mm_mul_ps(t2, s2);
+    __m128 d2 = _mm_add_ps(t3, t4), ok2 = _mm_cmpgt_ps(d2, tiny);
+    __m128 q = select_ps(ok2, _mm_div_ps(_mm_sub_ps(t3, t4), select_ps(ok2, d2, one)), one);
+    __m128 f = _mm_mul_ps(_mm_mul_ps(half, rs), _mm_add_ps(one, q));
+    return _mm_min_ps(_mm_max_ps(f, zero), one);
+}
+
+/* The lanes from registers, not through memory: four scalar stores read back
+ * as one vector load stall store forwarding. */
+static void conductor_lanes(float c, const float n[4], const float k[4], float F[4])
+{
+    __m128 f = conductor_lanes_sse(c, _mm_setr_ps(n[0], n[1], n[2], n[3]),
+                                   _mm_setr_ps(k[0], k[1], k[2], k[3]));
+    F[0] = _mm_cvtss_f32(f);
+    F[1] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 1));
+    F[2] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 2));
+    F[3] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 3));
+}
+#else
+static void conductor_lanes(float c, const float n[4], const float k[4], float F[4])
+{
+    fresnel_conductor_lanes_scalar(c, n, k, F);
+}
+#endif
 
 /*
  * Conductor reflectance per channel for the complex IOR n + ik (relative to
  * the outside medium) at incidence cosine cos_i, clamped to [0, 1]. Exact for
- * any n > 0 and k >= 0; with k = 0 it equals fresnel_dielectric. Non-finite
- * or out-of-range n and k are clamped (NaN: n = 1, k = 0).
+ * any n > 0 and k >= 0 (to single precision); a channel with k = 0 is
+ * fresnel_dielectric's. Non-finite or out-of-range n and k are clamped (NaN:
+ * n = 1, k = 0).
  */
 rgb fresnel_conductor(float cos_i, rgb n, rgb k)
 {
     float c = clampf_nan(cos_i, 0, 1, 0);
-    float nr = clampf_nan(n.r, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
-    float ng = clampf_nan(n.g, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
-    float nb = clampf_nan(n.b, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1);
-    float kr = clampf_nan(k.r, 0, FRESNEL_MAX_ETA, 0);
-    float kg = clampf_nan(k.g, 0, FRESNEL_MAX_ETA, 0);
-    float kb = clampf_nan(k.b, 0, FRESNEL_MAX_ETA, 0);
-    return rgb_make(conductor_channel(c, nr, kr), conductor_channel(c, ng, kg),
-                    conductor_channel(c, nb, kb));
+    float nn[4] = {clampf_nan(n.r, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1),
+                   clampf_nan(n.g, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1),
+                   clampf_nan(n.b, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1), 1};
+    float kk[4] = {clampf_nan(k.r, 0, FRESNEL_MAX_ETA, 0), clampf_nan(k.g, 0, FRESNEL_MAX_ETA, 0),
+                   clampf_nan(k.b, 0, FRESNEL_MAX_ETA, 0), 0};
+    float F[4];
+    conductor_lanes(c, nn, kk, F);
+    /* A channel without absorption is a dielectric: its exact double-precision
+     * form keeps n near 1 and the critical angle of n < 1 accurate. */
+    for (int i = 0; i < 3; i++)
+        if (kk[i] == 0) F[i] = fresnel_dielectric(c, nn[i]);
+    return rgb_make(F[0], F[1], F[2]);
 }
 
 /*

@@ -101,6 +101,46 @@ static inline float acos_unit(float x)
 #define MTL_PI 3.14159265358979323846f
 #define MTL_INV_PI 0.31830988618379067154f
 
+/* sin and cos of x for |x| <= pi/4 by their Taylor polynomials to degree 9
+ * and 10 (remainder <= (pi/4)^11 / 11! ~ 1.6e-9, below float rounding):
+ * libm's sincosf spends most of its time on argument reduction, which these
+ * callers do not need. Error measured in tests/runtime/test_lobes_basic.c. */
+static inline void sincos_quarter(float x, float *s, float *c)
+{
+    float x2 = x * x;
+    float ps = 2.7557319e-6f;
+    ps = ps * x2 - 1.9841270e-4f;
+    ps = ps * x2 + 8.3333333e-3f;
+    ps = ps * x2 - 1.6666667e-1f;
+    *s = x + x * x2 * ps;
+    float pc = -2.7557319e-7f;
+    pc = pc * x2 + 2.4801587e-5f;
+    pc = pc * x2 - 1.3888889e-3f;
+    pc = pc * x2 + 4.1666667e-2f;
+    pc = pc * x2 - 0.5f;
+    *c = 1 + x2 * pc;
+}
+
+/* sin and cos of 2 pi u for u in [0, 1) (clamped; NaN as 0): the quadrant
+ * q = floor(4u) and the offset a in [-pi/4, pi/4) from its middle, then
+ * sincos_quarter and the exact rotations by pi/4 and q pi/2. */
+static inline void sincos_turn(float u, float *s, float *c)
+{
+    float t = 4 * (u >= 0 ? (u < 1 ? u : 0x1.fffffep-1f) : 0);
+    int q = (int)t;
+    float sa, ca;
+    sincos_quarter((t - (float)q - 0.5f) * (MTL_PI / 2), &sa, &ca);
+    const float h = 0.70710678118654752f; /* sin(pi/4) = cos(pi/4) */
+    float sb = (sa + ca) * h, cb = (ca - sa) * h; /* angle b = a + pi/4 in [0, pi/2) */
+    switch (q) {
+    case 0: *s = sb, *c = cb; break;
+    case 1: *s = cb, *c = -sb; break;
+    case 2: *s = -sb, *c = -cb; break;
+    default: *s = -cb, *c = sb; break;
+    }
+}
+
+
 /* Microfacet width below which a specular lobe is a delta lobe: D overflows in
  * float long before alpha reaches 0 (REFERENCES.md sec. 2.3, pbrt uses 1e-3). */
 #define MTL_DELTA_ALPHA 1e-3f
@@ -133,6 +173,9 @@ typedef struct lobe_sample {
 float fresnel_dielectric(float cos_i, float eta);
 /* Conductor reflectance per channel for complex IOR n + ik, cos_i in [0, 1]. */
 rgb fresnel_conductor(float cos_i, rgb n, rgb k);
+/* The four-lane conductor core of fresnel_conductor in plain C (n, k already
+ * clamped; c in [0, 1]), which the SSE path must match bit for bit. */
+void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4], float F[4]);
 /* face + (edge - face)(1 - cos)^shape, clamped to [0, 1] per channel. */
 rgb fresnel_artistic(float cos_i, rgb face, rgb edge, float shape);
 /* Refract w about normal m (both unit, w on either side); eta is inside over
@@ -149,6 +192,7 @@ typedef struct microfacet {
     int ndf;         /* MTL_NDF_BECKMANN or MTL_NDF_GGX */
     float alpha_x;   /* >= MTL_MIN_ALPHA */
     float alpha_y;
+    float inv_alpha_x, inv_alpha_y; /* 1 / alpha_x, 1 / alpha_y */
 } microfacet;
 
 /* The distribution for perceptual roughness r (alpha = r^2) and anisotropy

@@ -69,10 +69,13 @@ microfacet microfacet_make(int ndf, float roughness, float anisotropy, int *is_d
     float aspect = sqrtf(1 - ANISO_ASPECT_SCALE * fabsf(a));
     float wide = alpha / aspect, narrow = alpha * aspect;
     d.ndf = ndf == MTL_NDF_BECKMANN ? MTL_NDF_BECKMANN : MTL_NDF_GGX;
-    d.alpha_x = fmaxf(a >= 0 ? wide : narrow, MTL_MIN_ALPHA);
-    d.alpha_y = fmaxf(a >= 0 ? narrow : wide, MTL_MIN_ALPHA);
+    float ax = a >= 0 ? wide : narrow, ay = a >= 0 ? narrow : wide;
+    d.alpha_x = ax > MTL_MIN_ALPHA ? ax : MTL_MIN_ALPHA;
+    d.alpha_y = ay > MTL_MIN_ALPHA ? ay : MTL_MIN_ALPHA;
+    d.inv_alpha_x = 1 / d.alpha_x;
+    d.inv_alpha_y = 1 / d.alpha_y;
     if (is_delta)
-        *is_delta = fmaxf(wide, narrow) < MTL_DELTA_ALPHA;
+        *is_delta = wide < MTL_DELTA_ALPHA; /* wide >= narrow */
     return d;
 }
 
@@ -88,7 +91,7 @@ float microfacet_D(const microfacet *m, vec3 h)
 {
     if (!(h.z > 0))
         return 0;
-    float sx = h.x / m->alpha_x, sy = h.y / m->alpha_y;
+    float sx = h.x * m->inv_alpha_x, sy = h.y * m->inv_alpha_y;
     float norm = MTL_PI * m->alpha_x * m->alpha_y;
     if (m->ndf == MTL_NDF_GGX) {
         float s = sqr(sx) + sqr(sy) + sqr(h.z);
@@ -181,11 +184,13 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h)
 static vec3 ggx_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
 {
     vec3 v = v3_normalize(v3(m->alpha_x * wo.x, m->alpha_y * wo.y, wo.z));
-    float phi = 2 * MTL_PI * u0;
+    float sin_phi, cos_phi;
+    sincos_turn(u0, &sin_phi, &cos_phi);
     float z = (1 - u1) * (1 + v.z) - v.z;
     float sin_t = safe_sqrtf(1 - z * z);
-    vec3 h = v3(sin_t * cosf(phi) + v.x, sin_t * sinf(phi) + v.y, z + v.z);
-    return v3_normalize(v3(m->alpha_x * h.x, m->alpha_y * h.y, fmaxf(h.z, SAMPLE_MIN_MZ)));
+    vec3 h = v3(sin_t * cos_phi + v.x, sin_t * sin_phi + v.y, z + v.z);
+    float hz = h.z > SAMPLE_MIN_MZ ? h.z : SAMPLE_MIN_MZ; /* also NaN -> SAMPLE_MIN_MZ */
+    return v3_normalize(v3(m->alpha_x * h.x, m->alpha_y * h.y, hz));
 }
 
 /* Single-precision inverse error function of x in (-1, 1), by Giles 2010

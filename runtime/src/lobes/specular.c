@@ -132,6 +132,57 @@ static int eval_is_finite(const lobe_eval *e)
            isfinite(e->pdf_rev);
 }
 
+/* GGX in closed form, without Lambda's divisions: with h = wo + wi (not
+ * normalised), l2 = |h|^2 and s_u = (hx/ax)^2 + (hy/ay)^2 + hz^2,
+ * D(h/|h|) = l2^2 / (pi ax ay s_u^2); with S_w = sqrt(w.z^2 + (ax wx)^2 + (ay wy)^2),
+ * 1 + Lambda(w) = (w.z + S_w) / (2 w.z) (Heitz 2014 eq. 72 rewritten), so
+ *   4 mu_o mu_i (1 + Lo + Li) = 2 (mu_i S_o + mu_o S_i),  4 mu_o (1 + Lo) = 2 (mu_o + S_o)
+ * (the form of Filament's V_SmithGGXCorrelated, anisotropic). The cosine of wo
+ * to the half vector is |h| / 2 for unit wo, wi. Three independent divisions
+ * and three square roots in all. */
+static void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+{
+    const microfacet *m = &s->mf;
+    vec3 h = v3_add(wo, wi);
+    /* The facet must face both directions (the chi+ terms of D and G2). It
+     * always does in exact arithmetic; when the directions nearly oppose
+     * each other along the horizon, h = wo + wi is mostly rounding, and a
+     * half vector that either direction sees from behind has no value. */
+    if (!(v3_dot(wo, h) > 0) || !(v3_dot(wi, h) > 0))
+        return;
+    float l2 = v3_dot(h, h);
+    float hx = h.x * m->inv_alpha_x, hy = h.y * m->inv_alpha_y;
+    float su = hx * hx + hy * hy + h.z * h.z;
+    float ox = m->alpha_x * wo.x, oy = m->alpha_y * wo.y;
+    float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
+    float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
+    float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
+    float dn = MTL_PI * m->alpha_x * m->alpha_y * su * su, num = l2 * l2;
+    rgb F = specular_fresnel(s, 0.5f * sqrtf(l2));
+    out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
+    out->pdf = num / (dn * 2 * (wo.z + so));
+    out->pdf_rev = num / (dn * 2 * (wi.z + si));
+}
+
+/* Any NDF, through microfacet.c: D, Lambda(wo) and Lambda(wi) once each,
+ * G2 = 1 / (1 + Lo + Li). The reflection pdf of w is D_w(m) / (4 w.m) =
+ * G1(w) D(m) / (4 w.z), G1 = 1 / (1 + L) (Heitz 2018's VNDF pdf with the
+ * reflection Jacobian of Walter et al. 2007 eq. 14); the w.m factors cancel
+ * analytically, and leaving them out keeps pdf(wo, wi) and pdf(wi, wo) one
+ * expression, whatever the rounding of |wo| and |wi|. */
+static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+{
+    vec3 m = v3_normalize(v3_add(wo, wi));
+    float cos_om = v3_dot(wo, m);
+    if (!(m.z > 0) || !(cos_om > 0))
+        return;
+    float d = microfacet_D(&s->mf, m);
+    float lo = microfacet_lambda(&s->mf, wo), li = microfacet_lambda(&s->mf, wi);
+    out->f = rgb_scale(specular_fresnel(s, cos_om), d / ((1 + lo + li) * 4 * wo.z * wi.z));
+    out->pdf = d / ((1 + lo) * 4 * wo.z);
+    out->pdf_rev = d / ((1 + li) * 4 * wi.z);
+}
+
 /*
  * BSDF value, pdf and reverse pdf for (wo, wi): zero unless both are strictly
  * above the surface and the lobe is not a delta lobe. The mode is unused
@@ -144,21 +195,10 @@ void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
     *out = zero;
     if (s->is_delta || !(wo.z > 0) || !(wi.z > 0))
         return;
-    vec3 m = v3_normalize(v3_add(wo, wi));
-    float cos_om = v3_dot(wo, m);
-    if (!(m.z > 0) || !(cos_om > 0))
-        return;
-    /* D, Lambda(wo) and Lambda(wi) once each: G2 = 1 / (1 + Lo + Li). The
-     * reflection pdf of w is D_w(m) / (4 w.m) = G1(w) D(m) / (4 w.z), G1 =
-     * 1 / (1 + L) (Heitz 2018's VNDF pdf with the reflection Jacobian of Walter
-     * et al. 2007 eq. 14); the w.m factors cancel analytically, and leaving
-     * them out keeps pdf(wo, wi) and pdf(wi, wo) one expression, whatever the
-     * rounding of |wo| and |wi|. */
-    float d = microfacet_D(&s->mf, m);
-    float lo = microfacet_lambda(&s->mf, wo), li = microfacet_lambda(&s->mf, wi);
-    out->f = rgb_scale(specular_fresnel(s, cos_om), d / ((1 + lo + li) * 4 * wo.z * wi.z));
-    out->pdf = d / ((1 + lo) * 4 * wo.z);
-    out->pdf_rev = d / ((1 + li) * 4 * wi.z);
+    if (s->mf.ndf == MTL_NDF_GGX)
+        specular_eval_ggx(s, wo, wi, out);
+    else
+        specular_eval_general(s, wo, wi, out);
     if (!eval_is_finite(out))
         *out = zero;
 }

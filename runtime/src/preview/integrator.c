@@ -110,9 +110,14 @@ static int ground_sample(const surface *s, vec3 wo, const float u[3], mtl_bsdf_s
     return 1;
 }
 
-static void surface_eval(const surface *s, vec3 wo, vec3 wi, mtl_bsdf_eval_result *out)
+/* f and pdf at s; lobe_value (NULL: not wanted; only asked for on the ball)
+ * gets each lobe's share. */
+static void surface_eval(const surface *s, vec3 wo, vec3 wi, mtl_bsdf_eval_result *out,
+                         rgb *lobe_value)
 {
-    if (s->is_ball)
+    if (s->is_ball && lobe_value)
+        mtl_bsdf_eval_lobes(&s->bsdf, wo, wi, out, lobe_value);
+    else if (s->is_ball)
         mtl_bsdf_eval(&s->bsdf, wo, wi, out);
     else
         ground_eval(s, wo, wi, out);
@@ -159,7 +164,8 @@ static rgb direct_light(const integrator *it, const mtl_block *block, const surf
     rgb le = envmap_sample(it->env, u0, u1, &wi, &pdf_light);
     if (!(pdf_light > 0) || rgb_is_black(le)) return none;
     mtl_bsdf_eval_result ev;
-    surface_eval(s, wo, wi, &ev);
+    rgb lobe_value[MTL_LOBE_REAL_COUNT];
+    surface_eval(s, wo, wi, &ev, lobes ? lobe_value : NULL);
     if (rgb_is_black(ev.value)) return none;
     float vis = transmittance(it, block, s->at, wi);
     if (!(vis > 0)) return none;
@@ -167,7 +173,7 @@ static rgb direct_light(const integrator *it, const mtl_block *block, const surf
     float scale = cos_i * vis * power_heuristic(pdf_light, ev.pdf) / pdf_light;
     if (lobes)
         for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
-            lobes[l] = rgb_add(lobes[l], rgb_scale(rgb_mul(ev.lobe_value[l], le), scale));
+            lobes[l] = rgb_add(lobes[l], rgb_scale(rgb_mul(lobe_value[l], le), scale));
     return rgb_scale(rgb_mul(ev.value, le), scale);
 }
 
@@ -190,8 +196,9 @@ static void primary_shares(const surface *s, vec3 wo, const mtl_bsdf_sample_resu
         return;
     }
     mtl_bsdf_eval_result ev;
-    mtl_bsdf_eval(&s->bsdf, wo, sm->wi, &ev);
-    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) share[l] = rgb_ratio(ev.lobe_value[l], ev.value);
+    rgb lobe_value[MTL_LOBE_REAL_COUNT];
+    mtl_bsdf_eval_lobes(&s->bsdf, wo, sm->wi, &ev, lobe_value);
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) share[l] = rgb_ratio(lobe_value[l], ev.value);
 }
 
 /* Per-path record of what the AOVs need. */
