@@ -14,3 +14,13 @@ bench_preview = executable('bench_preview', files('preview_bench.c'),
   build_by_default : true,
   install : false)
 benchmark('preview', bench_preview, timeout : 1200)
+
+# The lobe functions alone (local frame) against the same lobe through the
+# public API: the dispatcher's share of an eval.
+bench_lobes = executable('bench_lobes', files('lobe_bench.c'),
+  c_args : common_defines,
+  include_directories : include_directories('../../runtime/src'),
+  dependencies : [mtl_compiler_dep],
+  build_by_default : true,
+  install : false)
+benchmark('lobes', bench_lobes, timeout : 600)
