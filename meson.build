@@ -42,6 +42,7 @@ subdir('runtime')
 subdir('compiler')
 subdir('stdlib_materials')
 subdir('examples')
+subdir('tools')
 subdir('tests')
 
 pkg = import('pkgconfig')
