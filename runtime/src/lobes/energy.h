@@ -1,0 +1,223 @@
+/*
+ * runtime/src/lobes/energy.h - energy-compensation fits (issue 5): tabulated
+ * directional albedos of the microfacet lobes, their hemispherical averages,
+ * and the Kulla-Conty helpers built on them (REFERENCES.md sec. 4 and 5).
+ *
+ * The tables are simulated and written by tools/fit (mtl_fit) into
+ * energy_tables.c; tools/fit/README.md gives the models, the measured fit
+ * errors and the command that regenerates them. The model of every table is
+ * exactly the runtime's: alpha = r^2, GGX or Beckmann, isotropic,
+ * height-correlated Smith G2 = 1 / (1 + L(wo) + L(wi)) for reflection and
+ * transmission alike (microfacet.c), single scattering.
+ *
+ *   E_ms(ndf, mu, alpha)        albedo of f = D G2 / (4 mu_o mu_i), F = 1
+ *   coat R(ndf, mu, alpha, eta) albedo of the reflection of a rough
+ *                               dielectric (exact Fresnel F(wo.m), glass.c)
+ *   coat T(ndf, mu, alpha, eta) energy it transmits (Walter 2007 eq. 21 in
+ *                               importance form, no 1/eta'^2: an energy
+ *                               fraction in [0, 1])
+ *   dielectric E(mu, alpha, eta) = R + T of the GGX interface (glass.c);
+ *                               eta < 1 is the same interface seen from the
+ *                               dense side, with TIR.
+ * Averages: Eavg = 2 int_0^1 E(mu) mu dmu, computed from the interpolated
+ * table itself, so that the Kulla-Conty lobe of energy_ms_lobe integrates to
+ * exactly 1 - E(mu_o) against the table (tests/fits).
+ *
+ * Grids (node j of n at t = j / (n - 1), bilinear or trilinear in t, clamped
+ * at the ends): mu by t = sqrt(mu) (E changes fastest near grazing, in a
+ * boundary layer of width ~ alpha), alpha by t = sqrt(alpha) = r (the
+ * artist's roughness, uniform in perceived sharpness; alpha < MTL_DELTA_ALPHA
+ * is the first cell, whose r = 0 node is the smooth limit), and eta by
+ * t = sqrt((eta - 1) / 2) over [ENERGY_ETA_MIN, ENERGY_ETA_MAX] (PxrSurface
+ * clearcoat and glass IORs; larger IORs clamp to 3): near eta = 1 the
+ * Fresnel rise at grazing and the TIR edge move with sqrt(eta^2 - 1), so
+ * the nodes crowd there (1, 1.009, 1.036, 1.08, ...).
+ *
+ * All functions are pure, allocation-free and thread-safe; any input,
+ * NaN and Inf included, gives a finite result in the range stated.
+ */
+#ifndef MTL_ENERGY_H
+#define MTL_ENERGY_H
+
+#include "lobe.h"
+
+/* Table sizes: 32 x 32 in (mu, alpha), 16 IOR nodes; the interpolation
+ * errors they give are measured in tools/fit/README.md. */
+#define ENERGY_N_MU 32
+#define ENERGY_N_ALPHA 32
+#define ENERGY_N_ETA 16
+/* IOR range of the dielectric tables (relative IOR, dense over rare side):
+ * 1 is index-matched, 3 exceeds every PxrSurface clearcoat IOR (schema
+ * default 1.5) and common glasses; outside it the lookup clamps. */
+#define ENERGY_ETA_MIN 1.0f
+#define ENERGY_ETA_MAX 3.0f
+/* 1 - Eavg below this leaves the Kulla-Conty lobe 0/0 (REFERENCES.md 5.3,
+ * MoonRay's isZero(divisor)): the lobe is 0 there. */
+#define ENERGY_MIN_ONE_MINUS_EAVG 1e-6f
+
+/* The committed tables (energy_tables.c, generated). Index order is
+ * [ndf][eta][alpha][mu], ndf = MTL_NDF_BECKMANN (0) or MTL_NDF_GGX (1). */
+extern const float energy_ms_E_table[2][ENERGY_N_ALPHA][ENERGY_N_MU];
+extern const float energy_ms_Eavg_table[2][ENERGY_N_ALPHA];
+extern const float energy_coat_R_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
+extern const float energy_coat_T_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
+extern const float energy_coat_Ravg_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA];
+extern const float energy_coat_Tavg_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA];
+/* GGX dielectric seen from the dense side (relative IOR 1 / eta). */
+extern const float energy_inside_E_table[ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
+extern const float energy_inside_Eavg_table[ENERGY_N_ETA][ENERGY_N_ALPHA];
+
+/* The lowest IOR of real coats and glasses (water 1.33, fluoride glasses
+ * ~1.4): the "typical" error figure leaves out the cells between 1 and
+ * this, where the Fresnel rise at grazing is steepest. */
+#define ENERGY_TYPICAL_ETA 1.2f
+
+/* Fit error of one table against its own simulation at points not used to
+ * build it, as tools/fit measured it (absolute albedo units). */
+typedef struct energy_fit_stat {
+    const char *name;   /* "ms_E_ggx", "coat_R_beckmann", ... */
+    float worst;        /* largest |table - simulation| */
+    float rms;          /* root mean square of the same */
+    float worst_mu01;   /* largest over mu >= 0.1 */
+    float worst_typical;/* largest over mu >= 0.1 and eta >= ENERGY_TYPICAL_ETA */
+    float sim_stderr;   /* largest standard error of the simulated nodes */
+} energy_fit_stat;
+extern const energy_fit_stat energy_fit_stats[];
+extern const int energy_fit_stat_count;
+
+/* -------------------------------------------------- grid coordinates -- */
+/* Shared by the lookups and tools/fit (which simulates at the nodes). Each
+ * maps a value to the continuous node coordinate in [0, n - 1]; NaN maps
+ * to 0. */
+
+static inline float energy_mu_coord(float mu)
+{
+    return sqrtf(clampf_nan(mu, 0, 1, 0)) * (ENERGY_N_MU - 1);
+}
+static inline float energy_alpha_coord(float alpha)
+{
+    return sqrtf(clampf_nan(alpha, 0, 1, 0)) * (ENERGY_N_ALPHA - 1);
+}
+static inline float energy_eta_coord(float eta)
+{
+    float e = clampf_nan(eta, ENERGY_ETA_MIN, ENERGY_ETA_MAX, ENERGY_ETA_MIN);
+    return sqrtf((e - ENERGY_ETA_MIN) / (ENERGY_ETA_MAX - ENERGY_ETA_MIN)) * (ENERGY_N_ETA - 1);
+}
+/* The values at node j (the inverses of the maps above). */
+static inline double energy_mu_node(int j)
+{
+    double t = (double)j / (ENERGY_N_MU - 1);
+    return t * t;
+}
+static inline double energy_alpha_node(int j)
+{
+    double t = (double)j / (ENERGY_N_ALPHA - 1);
+    return t * t;
+}
+static inline double energy_eta_node(int j)
+{
+    double t = (double)j / (ENERGY_N_ETA - 1);
+    return ENERGY_ETA_MIN + (double)(ENERGY_ETA_MAX - ENERGY_ETA_MIN) * t * t;
+}
+
+/* The cell of coordinate x in [0, n - 1] (clamped; n >= 2): writes the
+ * lower node index and returns the weight of the upper one, in [0, 1]. */
+static inline float energy_cell(float x, int n, int *i)
+{
+    float c = clampf_nan(x, 0, (float)(n - 1), 0);
+    int j = (int)c;
+    j = j > n - 2 ? n - 2 : j;
+    *i = j;
+    return c - (float)j;
+}
+
+/* Linear interpolation of a table of n values at node coordinate x, clamped. */
+static inline float energy_lerp1(const float *table, int n, float x)
+{
+    int i;
+    float t = energy_cell(x, n, &i);
+    return table[i] + t * (table[i + 1] - table[i]);
+}
+
+/* Bilinear interpolation of a row-major [ny][nx] table at node coordinates
+ * (x, y), each clamped to its range. Inline so that tools/fit measures the
+ * error of this very interpolation. */
+static inline float energy_lerp2(const float *table, int nx, int ny, float x, float y)
+{
+    int i, j;
+    float tx = energy_cell(x, nx, &i), ty = energy_cell(y, ny, &j);
+    const float *r0 = table + (long)j * nx + i, *r1 = r0 + nx;
+    float a = r0[0] + tx * (r0[1] - r0[0]);
+    float b = r1[0] + tx * (r1[1] - r1[0]);
+    return a + ty * (b - a);
+}
+
+/* Trilinear interpolation of a [nz][ny][nx] table at (x, y, z), clamped. */
+static inline float energy_lerp3(const float *table, int nx, int ny, int nz, float x, float y,
+                                 float z)
+{
+    int k;
+    float tz = energy_cell(z, nz, &k);
+    const float *slab = table + (long)k * nx * ny;
+    float a = energy_lerp2(slab, nx, ny, x, y);
+    float b = energy_lerp2(slab + (long)nx * ny, nx, ny, x, y);
+    return a + tz * (b - a);
+}
+
+/* ----------------------------------------------------------- lookups -- */
+
+/* Directional albedo in [0, 1] of the F = 1 single-scattering GGX (ndf =
+ * MTL_NDF_GGX, the default for any other value) or Beckmann BRDF at cosine
+ * mu (clamped to [0, 1]) and width alpha (clamped to [0, 1]). */
+float energy_ms_E(int ndf, float mu, float alpha);
+/* Its average 2 int E mu dmu, in [0, 1]. */
+float energy_ms_Eavg(int ndf, float alpha);
+
+/* Directional albedo (R + T, Fresnel included, energy units) of the rough
+ * GGX dielectric of glass.c at cosine mu and width alpha, for relative IOR
+ * eta: eta >= 1 seen from outside, eta < 1 from inside (looked up at
+ * 1 / eta in the inside table). IORs beyond [1/3, 3] clamp. In [0, 1]. */
+float energy_dielectric_E(float mu, float alpha, float eta);
+/* Its average 2 int E mu dmu, in [0, 1], same conventions. */
+float energy_dielectric_Eavg(float alpha, float eta);
+
+/* Energy in [0, 1] a rough dielectric coat (ndf, width alpha, IOR eta >= 1
+ * over the outside medium, clamped to [1, 3]) reflects, single scattering,
+ * for light arriving at cosine mu from outside. */
+float energy_coat_reflected(int ndf, float mu, float alpha, float eta);
+/* Energy in [0, 1] the same coat transmits into the medium beneath. */
+float energy_coat_transmitted(int ndf, float mu, float alpha, float eta);
+/* Averages 2 int . mu dmu of the two, in [0, 1]. */
+float energy_coat_reflected_avg(int ndf, float alpha, float eta);
+float energy_coat_transmitted_avg(int ndf, float alpha, float eta);
+
+/* ------------------------------------------------------ Kulla-Conty -- */
+
+/* The reciprocal multiple-scattering lobe for F = 1 (Kulla & Conty 2017):
+ * (1 - E(mu_o)) (1 - E(mu_i)) / (pi (1 - Eavg)), from the E and Eavg given
+ * (each clamped to [0, 1]); 0 when 1 - Eavg < ENERGY_MIN_ONE_MINUS_EAVG.
+ * Finite and >= 0. */
+float energy_kc_lobe(float E_o, float E_i, float Eavg);
+/* The same lobe from the tables: ndf, the two cosines and alpha. */
+float energy_ms_lobe(int ndf, float mu_o, float mu_i, float alpha);
+/* The Fresnel factor of the coloured lobe, Favg^2 Eavg / (1 - Favg (1 -
+ * Eavg)) (the series of bounces, REFERENCES.md 5.1), in [0, 1]. */
+float energy_kc_fresnel_factor(float Favg, float Eavg);
+
+/* Favg = 2 int F(mu) mu dmu of the artistic Fresnel face + (edge - face)
+ * (1 - mu)^shape: face + (edge - face) 2 / ((shape + 1)(shape + 2)), per
+ * channel, inputs clamped as fresnel_artistic clamps them. In [0, 1]. */
+float energy_favg_artistic(float face, float edge, float shape);
+rgb energy_favg_artistic_rgb(rgb face, rgb edge, float shape);
+/* Favg of the exact dielectric Fresnel for relative IOR eta (clamped to
+ * [1e-4, 1e4]; eta < 1 from the dense side, with TIR), by 16-point
+ * Gauss-Legendre quadrature of the smooth eta >= 1 side; for eta < 1 by
+ * reciprocity of the hemispherical transmittance, 1 - Favg(eta) =
+ * eta^2 (1 - Favg(1 / eta)), which avoids integrating across the TIR kink.
+ * In [0, 1]. */
+float energy_favg_dielectric(float eta);
+/* Favg of the exact conductor Fresnel for complex IOR n + ik, per channel,
+ * by 16-point Gauss-Legendre quadrature. In [0, 1]. */
+rgb energy_favg_conductor(rgb n, rgb k);
+
+#endif /* MTL_ENERGY_H */

@@ -1,0 +1,288 @@
+/*
+ * tests/fits/test_fits.c - the committed energy tables (runtime/src/lobes/
+ * energy.h) against a fresh, small run of mtl_fit's independent simulation
+ * (tools/fit/fit_sim.c), plus the properties of the lookups: finite and in
+ * range for any input, the Kulla-Conty lobe's white furnace, and the Favg
+ * helpers against dense quadrature.
+ *
+ * Tolerances are not chosen by hand: a table may differ from a fresh
+ * simulation by the worst error mtl_fit measured for it in the point's
+ * region (energy_fit_stats: all cells, mu >= 0.1, or mu >= 0.1 with
+ * eta >= ENERGY_TYPICAL_ETA), plus Z_LIMIT standard errors of the tool's
+ * simulations and of this test's own.
+ *
+ * MTL_STAT_SCALE (default 1; 0.05 in the sanitizer build) scales the
+ * sample counts.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "energy.h"
+#include "fit_sim.h"
+#include "harness.h"
+
+/* Standard errors allowed on each side: a 4-sigma excursion in any of the
+ * ~40 comparisons has probability < 3e-3 (Gaussian, two-sided, Sidak). */
+#define Z_LIMIT 4.0
+/* Sobol' points per replicate at scale 1 (2^14) and replicates. */
+#define SIM_LOG2N 14
+#define SIM_REPLICATES 8
+/* Kulla-Conty furnace: E + albedo of the ms lobe within this of 1 (the
+ * issue's 0.2 %). */
+#define FURNACE_TOL 0.002
+/* Favg helpers against dense midpoint quadrature. */
+#define FAVG_TOL 1e-4
+#define DENSE_POINTS 200000
+
+static int sim_log2n(void)
+{
+    const char *s = getenv("MTL_STAT_SCALE");
+    double scale = s && *s ? atof(s) : 1;
+    if (!(scale > 1e-4 && scale < 100))
+        scale = 1;
+    int k = (int)floor(SIM_LOG2N + log2(scale) + 0.5);
+    return k < 8 ? 8 : k;
+}
+
+static const energy_fit_stat *stat_named(const char *name)
+{
+    for (int i = 0; i < energy_fit_stat_count; i++)
+        if (!strcmp(energy_fit_stats[i].name, name))
+            return &energy_fit_stats[i];
+    return NULL;
+}
+
+/* One comparison: |table - simulation| within the table's measured error. */
+static void compare(const char *table, float mu, float eta, float value, const fit_value *sim)
+{
+    const energy_fit_stat *st = stat_named(table);
+    CHECK_MSG(st != NULL, "no fit stat named %s", table);
+    if (!st)
+        return;
+    float eta_rel = eta < 1 ? 1 / eta : eta; /* eta 0: no interface */
+    int typical = mu >= 0.1f && (eta == 0 || eta_rel >= ENERGY_TYPICAL_ETA);
+    double fit = typical ? st->worst_typical : (mu >= 0.1f ? st->worst_mu01 : st->worst);
+    double tol = fit + Z_LIMIT * (st->sim_stderr + sim->se);
+    CHECK_MSG(fabs(value - sim->mean) <= tol,
+              "%s at mu %g: table %.6f, simulation %.6f +- %.1e (tol %.2e = fit %.2e + %g se)",
+              table, mu, value, sim->mean, sim->se, tol, fit, Z_LIMIT);
+}
+
+typedef struct point { int ndf; float mu, alpha, eta; } point;
+
+static fit_result simulate(int ndf, double mu, double alpha, double eta, int average)
+{
+    fit_case c = {ndf, FIT_PROPOSAL_VNDF, mu, alpha, eta, average};
+    fit_result r;
+    fit_simulate(&c, sim_log2n(), SIM_REPLICATES, 0x5eed + (uint64_t)(1e6 * mu + 1e3 * alpha),
+                 &r);
+    return r;
+}
+
+/* The F = 1 tables at grazing, near-smooth and fully rough points. */
+static void test_ms_tables(void)
+{
+    static const point pts[] = {
+        {FIT_GGX, 0.001f, 0.5f, 0}, {FIT_GGX, 1, 1, 0},        {FIT_GGX, 0.5f, 0.0015f, 0},
+        {FIT_GGX, 0.1f, 0.25f, 0},  {FIT_GGX, 0.73f, 0.04f, 0}, {FIT_BECKMANN, 0.002f, 0.9f, 0},
+        {FIT_BECKMANN, 1, 1, 0},    {FIT_BECKMANN, 0.3f, 0.3f, 0}, {FIT_BECKMANN, 0.12f, 0.002f, 0},
+    };
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        const point *p = &pts[i];
+        fit_result r = simulate(p->ndf, p->mu, p->alpha, 0, 0);
+        const char *name = p->ndf == FIT_GGX ? "ms_E_ggx" : "ms_E_beckmann";
+        compare(name, p->mu, 0, energy_ms_E(p->ndf, p->mu, p->alpha), &r.E);
+    }
+    fit_result g = simulate(FIT_GGX, 0, 0.6, 0, 1), b = simulate(FIT_BECKMANN, 0, 0.15, 0, 1);
+    compare("ms_Eavg_ggx", 1, 0, energy_ms_Eavg(FIT_GGX, 0.6f), &g.E);
+    compare("ms_Eavg_beckmann", 1, 0, energy_ms_Eavg(FIT_BECKMANN, 0.15f), &b.E);
+}
+
+/* The coat and dielectric tables, eta near 1 and at the far end included. */
+static void test_dielectric_tables(void)
+{
+    static const point coat[] = {
+        {FIT_GGX, 0.5f, 0.3f, 1.5f},       {FIT_GGX, 0.05f, 0.8f, 1.02f},
+        {FIT_GGX, 1, 0.0015f, 2.5f},       {FIT_BECKMANN, 0.2f, 1, 3},
+        {FIT_BECKMANN, 0.6f, 0.1f, 1.33f}, {FIT_BECKMANN, 0.01f, 0.5f, 1.8f},
+    };
+    for (size_t i = 0; i < sizeof coat / sizeof coat[0]; i++) {
+        const point *p = &coat[i];
+        fit_result r = simulate(p->ndf, p->mu, p->alpha, p->eta, 0);
+        int ggx = p->ndf == FIT_GGX;
+        compare(ggx ? "coat_R_ggx" : "coat_R_beckmann", p->mu, p->eta,
+                energy_coat_reflected(p->ndf, p->mu, p->alpha, p->eta), &r.R);
+        compare(ggx ? "coat_T_ggx" : "coat_T_beckmann", p->mu, p->eta,
+                energy_coat_transmitted(p->ndf, p->mu, p->alpha, p->eta), &r.T);
+        if (ggx)
+            compare("dielectric_E_outside", p->mu, p->eta,
+                    energy_dielectric_E(p->mu, p->alpha, p->eta), &r.E);
+    }
+    static const point inside[] = {
+        {FIT_GGX, 0.6f, 0.3f, 1 / 1.5f}, {FIT_GGX, 0.3f, 0.05f, 1 / 1.33f},
+        {FIT_GGX, 0.9f, 1, 1 / 1.01f},   {FIT_GGX, 0.003f, 0.2f, 1 / 2.2f},
+    };
+    for (size_t i = 0; i < sizeof inside / sizeof inside[0]; i++) {
+        const point *p = &inside[i];
+        fit_result r = simulate(FIT_GGX, p->mu, p->alpha, p->eta, 0);
+        compare("dielectric_E_inside", p->mu, p->eta,
+                energy_dielectric_E(p->mu, p->alpha, p->eta), &r.E);
+    }
+    fit_result a = simulate(FIT_GGX, 0, 0.3, 1.5, 1), b = simulate(FIT_GGX, 0, 0.5, 1 / 1.5, 1);
+    compare("coat_Ravg_ggx", 1, 1.5f, energy_coat_reflected_avg(FIT_GGX, 0.3f, 1.5f), &a.R);
+    compare("dielectric_Eavg_outside", 1, 1.5f, energy_dielectric_Eavg(0.3f, 1.5f), &a.E);
+    compare("dielectric_Eavg_inside", 1, 1 / 1.5f, energy_dielectric_Eavg(0.5f, 1 / 1.5f), &b.E);
+}
+
+/* Whether x is finite and in [lo, hi]. */
+static int in_range(float x, float lo, float hi) { return isfinite(x) && x >= lo && x <= hi; }
+
+/* NaN, infinities and out-of-range values in every argument. */
+static void test_hostile_inputs(void)
+{
+    const float bad[] = {NAN, INFINITY, -INFINITY, -1, 0, 1e-30f, 0.5f, 1, 2, 1e30f};
+    const int nb = (int)(sizeof bad / sizeof bad[0]);
+    float lobe_max = 1 / (MTL_PI * ENERGY_MIN_ONE_MINUS_EAVG);
+    for (int i = 0; i < nb; i++)
+        for (int j = 0; j < nb; j++)
+            for (int k = 0; k < nb; k++) {
+                float x = bad[i], y = bad[j], z = bad[k];
+                for (int ndf = -1; ndf <= 2; ndf++) {
+                    CHECK(in_range(energy_ms_E(ndf, x, y), 0, 1));
+                    CHECK(in_range(energy_coat_reflected(ndf, x, y, z), 0, 1));
+                    CHECK(in_range(energy_coat_transmitted(ndf, x, y, z), 0, 1));
+                    CHECK(in_range(energy_coat_reflected_avg(ndf, x, y), 0, 1));
+                    CHECK(in_range(energy_coat_transmitted_avg(ndf, x, y), 0, 1));
+                    CHECK(in_range(energy_ms_lobe(ndf, x, y, z), 0, lobe_max));
+                }
+                CHECK(in_range(energy_ms_Eavg(1, x), 0, 1));
+                CHECK(in_range(energy_dielectric_E(x, y, z), 0, 1));
+                CHECK(in_range(energy_dielectric_Eavg(x, y), 0, 1));
+                CHECK(in_range(energy_kc_lobe(x, y, z), 0, lobe_max));
+                CHECK(in_range(energy_kc_fresnel_factor(x, y), 0, 1));
+                CHECK(in_range(energy_favg_artistic(x, y, z), 0, 1));
+                CHECK(in_range(energy_favg_dielectric(x), 0, 1));
+                rgb c = energy_favg_conductor(rgb_make(x, y, z), rgb_make(z, x, y));
+                CHECK(in_range(c.r, 0, 1) && in_range(c.g, 0, 1) && in_range(c.b, 0, 1));
+            }
+}
+
+/* int f_ms(mu_o, mu_i) mu_i dw_i = 2 pi int_0^1 f_ms mu_i dmu_i, by the
+ * midpoint rule in s = sqrt(mu_i) (dmu = 2 s ds), dense enough (4096
+ * points) that its own error is < 1e-6. */
+static double ms_albedo(int ndf, float mu_o, float alpha)
+{
+    const int n = 4096;
+    double sum = 0;
+    for (int i = 0; i < n; i++) {
+        double s = (i + 0.5) / n, mu = s * s;
+        sum += energy_ms_lobe(ndf, mu_o, (float)mu, alpha) * mu * 2 * s;
+    }
+    return 2 * 3.14159265358979323846 * sum / n;
+}
+
+/* White F = 1 furnace with the Kulla-Conty lobe: E(mu_o) + its albedo = 1
+ * (REFERENCES.md 5.4: alpha in {0.25, 0.5, 1}, mu_o in {0.1, 0.5, 1}; also
+ * a smoother lobe). With the simulated E checked above, this closes the
+ * furnace of the compensated lobe. */
+static void test_kulla_conty_furnace(void)
+{
+    const float alphas[] = {0.05f, 0.25f, 0.5f, 1}, mus[] = {0.1f, 0.5f, 1};
+    for (int ndf = 0; ndf < 2; ndf++)
+        for (int a = 0; a < 4; a++)
+            for (int m = 0; m < 3; m++) {
+                double E = energy_ms_E(ndf, mus[m], alphas[a]);
+                double ms = ms_albedo(ndf, mus[m], alphas[a]);
+                CHECK_MSG(fabs(E + ms - 1) <= FURNACE_TOL,
+                          "ndf %d alpha %g mu_o %g: E %.6f + ms %.6f = %.6f (1 - E %.6f)", ndf,
+                          alphas[a], mus[m], E, ms, E + ms, 1 - E);
+            }
+}
+
+/* 2 int F mu dmu by the midpoint rule. */
+static double dense_favg_dielectric(double eta)
+{
+    double sum = 0;
+    for (int i = 0; i < DENSE_POINTS; i++) {
+        double mu = (i + 0.5) / DENSE_POINTS;
+        sum += fit_fresnel(mu, eta) * mu;
+    }
+    return 2 * sum / DENSE_POINTS;
+}
+
+static double dense_favg_artistic(double face, double edge, double shape)
+{
+    double sum = 0;
+    for (int i = 0; i < DENSE_POINTS; i++) {
+        double mu = (i + 0.5) / DENSE_POINTS;
+        sum += (face + (edge - face) * pow(1 - mu, shape)) * mu;
+    }
+    return 2 * sum / DENSE_POINTS;
+}
+
+static double dense_favg_conductor(float n, float k)
+{
+    double sum = 0;
+    for (int i = 0; i < DENSE_POINTS; i++) {
+        double mu = (i + 0.5) / DENSE_POINTS;
+        sum += fresnel_conductor((float)mu, rgb_gray(n), rgb_gray(k)).r * mu;
+    }
+    return 2 * sum / DENSE_POINTS;
+}
+
+static void test_favg(void)
+{
+    const float etas[] = {1, 1.01f, 1.33f, 1.5f, 2.5f, 1 / 1.5f, 1 / 1.33f, 0.2f};
+    for (size_t i = 0; i < sizeof etas / sizeof etas[0]; i++)
+        CHECK_NEAR(energy_favg_dielectric(etas[i]), dense_favg_dielectric(etas[i]), FAVG_TOL);
+    const float shapes[] = {5, 1, 0.2f, 20};
+    for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; i++)
+        CHECK_NEAR(energy_favg_artistic(0.04f, 0.9f, shapes[i]),
+                   dense_favg_artistic(0.04, 0.9, shapes[i]), FAVG_TOL);
+    /* gold and aluminium at about 550 nm, and an index-matched conductor */
+    const float nk[][2] = {{0.43f, 2.45f}, {0.96f, 6.69f}, {1, 0}};
+    for (size_t i = 0; i < sizeof nk / sizeof nk[0]; i++)
+        CHECK_NEAR(energy_favg_conductor(rgb_gray(nk[i][0]), rgb_gray(nk[i][1])).g,
+                   dense_favg_conductor(nk[i][0], nk[i][1]), FAVG_TOL);
+    CHECK_NEAR(energy_kc_fresnel_factor(1, 0.4f), 1, 1e-6); /* white: full compensation */
+}
+
+static double seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Cost per lookup (information, not a verdict: it depends on the machine
+ * and the build). */
+static void report_speed(void)
+{
+    const int n = 1 << 20;
+    volatile float sink = 0;
+    double t0 = seconds();
+    for (int i = 0; i < n; i++)
+        sink += energy_ms_E(MTL_NDF_GGX, (float)(i & 1023) / 1024, (float)(i >> 10) / 1024);
+    double t1 = seconds();
+    for (int i = 0; i < n; i++)
+        sink += energy_coat_reflected(MTL_NDF_GGX, (float)(i & 1023) / 1024,
+                                      (float)(i >> 10) / 1024, 1 + (float)(i & 255) / 128);
+    double t2 = seconds();
+    printf("INFO lookup cost: energy_ms_E %.1f ns, energy_coat_reflected %.1f ns\n",
+           1e9 * (t1 - t0) / n, 1e9 * (t2 - t1) / n);
+    (void)sink;
+}
+
+int main(void)
+{
+    report_speed();
+    test_ms_tables();
+    test_dielectric_tables();
+    test_hostile_inputs();
+    test_kulla_conty_furnace();
+    test_favg();
+    return test_summary("test_fits");
+}
