@@ -52,9 +52,10 @@ PY
     failed=$((failed + $2))
     skipped=$((skipped + $3))
 done
+# Skips are reported on their own line: the closing line is always the
+# "N passed, N failed" that CI reads.
 if [ "$skipped" -gt 0 ]; then
-    echo "$passed passed, $failed failed, $skipped skipped"
-else
-    echo "$passed passed, $failed failed"
+    echo "$skipped skipped"
 fi
+echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

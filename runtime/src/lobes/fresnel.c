@@ -64,9 +64,11 @@ float fresnel_dielectric(float cos_i, float eta)
  * for t0 >= 0 and as nk / b otherwise, so that neither form cancels (k >> n,
  * or n < 1 past the critical angle, where k = 0 gives a = 0: total internal
  * reflection, both terms 1). t0 = (n - 1)(n + 1) - k^2 + c^2 keeps n near 1 exact
- * (n - 1 is exact; n^2 - sin^2 would cancel). Single precision, four independent lanes with
- * no branches, which the compiler turns into one SSE pass; the error against
- * the complex equations in double is measured in tests/runtime. */
+ * (n - 1 is exact; n^2 - sin^2 would cancel). Single precision, four
+ * independent lanes: the plain C form of conductor_lanes, used where there is
+ * no SSE2 and as the reference the SSE path must match (GCC does not
+ * vectorise this loop itself). The error against the complex equations in
+ * double is measured in tests/runtime. */
 void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4], float F[4])
 {
     float c2 = c * c, s2 = 1 - c2;
@@ -85,7 +87,6 @@ void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4],
         F[i] = f >= 0 ? (f <= 1 ? f : 1) : 0;
     }
 }
-
 
 #if defined(__SSE2__)
 /* fresnel_conductor_lanes_scalar with the four lanes in one SSE register:
