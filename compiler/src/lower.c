@@ -29,27 +29,12 @@ typedef struct stack {
 
 static double mix(double a, double b, double w) { return a + (b - a) * w; }
 
-/* Roughness through slope variance: alpha^2 = r^4 mixes linearly. */
-static double blend_slope_variance(double below, double up, double w)
+/* A microfacet roughness through its width alpha = r^2, which mixes linearly
+ * (ALPHA domain; tools/study chart 3). */
+static double blend_alpha(double below, double up, double w)
 {
-    double v = mix(below * below * below * below, up * up * up * up, w);
-    return v > 0 ? sqrt(sqrt(v)) : 0;
-}
-
-/* An IOR through its normal-incidence reflectance F0 = s^2, s = (n-1)/(n+1).
- * Both on one side of 1: F0 mixes and s keeps the common sign. Across 1, F0
- * is not monotonic in n, so the signed amplitude s mixes instead. */
-static double blend_f0(double below, double up, double w)
-{
-    double sb = (below - 1) / (below + 1), su = (up - 1) / (up + 1), s;
-    if ((sb >= 0) == (su >= 0)) {
-        double f0 = mix(sb * sb, su * su, w);
-        s = (sb >= 0 ? 1 : -1) * sqrt(f0);
-    } else {
-        s = mix(sb, su, w);
-    }
-    double n = (1 + s) / (1 - s);
-    return isfinite(n) && n > 0 ? n : (w < 0.5 ? below : up);
+    double v = mix(below * below, up * up, w);
+    return v > 0 ? sqrt(v) : 0;
 }
 
 static double blend_log(double below, double up, double w)
@@ -65,8 +50,7 @@ static float blend(mtl_blend domain, double below, double up, double a, double w
     switch (domain) {
     case MTL_BLEND_WEIGHT: return (float)(a * up + (1 - a) * below);
     case MTL_BLEND_LINEAR: return (float)mix(below, up, w);
-    case MTL_BLEND_SLOPE_VARIANCE: return (float)blend_slope_variance(below, up, w);
-    case MTL_BLEND_F0: return (float)blend_f0(below, up, w);
+    case MTL_BLEND_ALPHA: return (float)blend_alpha(below, up, w);
     case MTL_BLEND_LOG: return (float)blend_log(below, up, w);
     default: return (float)up;
     }
@@ -270,7 +254,7 @@ static int surface_header(mtl_compiler *c, const mtl_surface_decl *s, mtl_block 
     return 0;
 }
 
-/* Blends of in-range values stay in range, up to float rounding (a cube root
+/* Blends of in-range values stay in range, up to float rounding (a square root
  * of a sum, a logarithm); snap what rounding pushed past the documented range
  * so that every block the compiler writes validates. */
 static void snap_to_ranges(mtl_params *p)

@@ -58,11 +58,10 @@ static void test_over_formulas(void)
     CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = High mask 0.3 over Low;", NULL), 0);
     /* WEIGHT: premultiplied; LINEAR family with w = a / A' = 0.3 (A = 1 below). */
     CHECK_NEAR(blk.params.specularFaceColor.r, m * 0.6 + (1 - m) * 0.2, 1e-6);
-    double r4 = (1 - m) * pow(0.2, 4) + m * pow(0.8, 4);
-    CHECK_NEAR(blk.params.specularRoughness, pow(r4, 0.25), 1e-6);
-    double f_lo = pow(0.5 / 2.5, 2), f_hi = pow(1.0 / 3.0, 2);
-    double s = sqrt((1 - m) * f_lo + m * f_hi);
-    CHECK_NEAR(blk.params.specularIor.g, (1 + s) / (1 - s), 1e-5);
+    /* ALPHA: the width r^2 mixes, sqrt(0.7 * 0.04 + 0.3 * 0.64) = sqrt(0.22). */
+    CHECK_NEAR(blk.params.specularRoughness, sqrt(0.22), 1e-6);
+    /* LINEAR IOR: 0.7 * 1.5 + 0.3 * 2.0 = 1.65. */
+    CHECK_NEAR(blk.params.specularIor.g, 1.65, 1e-6);
     /* Nothing below for diffuse: colour is the top layer's, the gain is scaled. */
     CHECK_NEAR(blk.params.diffuseColor.b, 0.3, 1e-7);
     CHECK_NEAR(blk.params.diffuseGain, m * 0.8, 1e-7);
@@ -71,6 +70,70 @@ static void test_over_formulas(void)
     CHECK_NEAR(blk.params.clearcoatRoughness, 0.05f, 0);
     CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_DIFFUSE) | bit(MTL_LOBE_SPECULAR) |
                                         bit(MTL_LOBE_CLEARCOAT));
+}
+
+/* The ALPHA and LINEAR-IOR domains of every microfacet roughness and every
+ * IOR, against values worked by hand: r 0.2 over 0.8 at mask 0.5 gives
+ * sqrt((0.04 + 0.64) / 2) = sqrt(0.34); IOR 1.33 over 2.4 gives 1.865. */
+static void test_alpha_and_ior_domains(void)
+{
+    CHECK_EQ_INT(compile(
+        "material Smooth {"
+        " specular { specularFaceColor = 1; specularRoughness = 0.2; specularIor = 1.33; }"
+        " roughSpecular { roughSpecularFaceColor = 1; roughSpecularRoughness = 0.2; }"
+        " clearcoat { clearcoatFaceColor = 1; clearcoatRoughness = 0.2; clearcoatIor = 1.33; }"
+        " iridescence { iridescenceFaceGain = 1; iridescenceRoughness = 0.2;"
+        " iridescenceFilmIor = 1.33; iridescenceSubstrateIor = 1.33; }"
+        " subsurface { subsurfaceGain = 1; subsurfaceIor = 1.33; }"
+        " singleScatter { singlescatterGain = 1; singlescatterIor = 1.33; }"
+        " glass { refractionGain = 1; glassRoughness = 0.2; glassIor = 1.33; }"
+        " diffuse { diffuseRoughness = 0.2; } }\n"
+        "material Rough {"
+        " specular { specularFaceColor = 1; specularRoughness = 0.8; specularIor = 2.4; }"
+        " roughSpecular { roughSpecularFaceColor = 1; roughSpecularRoughness = 0.8; }"
+        " clearcoat { clearcoatFaceColor = 1; clearcoatRoughness = 0.8; clearcoatIor = 2.4; }"
+        " iridescence { iridescenceFaceGain = 1; iridescenceRoughness = 0.8;"
+        " iridescenceFilmIor = 2.4; iridescenceSubstrateIor = 2.4; }"
+        " subsurface { subsurfaceGain = 1; subsurfaceIor = 2.4; }"
+        " singleScatter { singlescatterGain = 1; singlescatterIor = 2.4; }"
+        " glass { refractionGain = 1; glassRoughness = 0.8; glassIor = 2.4; }"
+        " diffuse { diffuseRoughness = 0.8; } }\n"
+        "surface S = Smooth mask 0.5 over Rough;", NULL), 0);
+    const double r = sqrt(0.34), n = 1.865;
+    CHECK_NEAR(blk.params.specularRoughness, r, 1e-6);
+    CHECK_NEAR(blk.params.roughSpecularRoughness, r, 1e-6);
+    CHECK_NEAR(blk.params.clearcoatRoughness, r, 1e-6);
+    CHECK_NEAR(blk.params.iridescenceRoughness, r, 1e-6);
+    CHECK_NEAR(blk.params.glassRoughness, r, 1e-6);
+    /* Oren-Nayar sigma is not a microfacet width: it stays LINEAR. */
+    CHECK_NEAR(blk.params.diffuseRoughness, 0.5, 1e-6);
+    CHECK_NEAR(blk.params.specularIor.r, n, 1e-6);
+    CHECK_NEAR(blk.params.specularIor.b, n, 1e-6);
+    CHECK_NEAR(blk.params.clearcoatIor.g, n, 1e-6);
+    CHECK_NEAR(blk.params.iridescenceFilmIor, n, 1e-6);
+    CHECK_NEAR(blk.params.iridescenceSubstrateIor, n, 1e-6);
+    CHECK_NEAR(blk.params.subsurfaceIor, n, 1e-6);
+    CHECK_NEAR(blk.params.singlescatterIor, n, 1e-6);
+    CHECK_NEAR(blk.params.glassIor, n, 1e-6);
+}
+
+/* The edges of the ALPHA domain: a smooth layer at full mask replaces, a
+ * zero roughness blends to sqrt(w) r, and two equal roughnesses stay put. */
+static void test_alpha_domain_edges(void)
+{
+    CHECK_EQ_INT(compile("material Z { specular { specularFaceColor = 1; specularRoughness = 0; } }\n"
+                         "material R { specular { specularFaceColor = 1; specularRoughness = 0.6; } }\n"
+                         "surface S = R mask 0.25 over Z;", NULL), 0);
+    /* sqrt(0.75 * 0 + 0.25 * 0.36) = sqrt(0.09) = 0.3 */
+    CHECK_NEAR(blk.params.specularRoughness, 0.3, 1e-6);
+    CHECK_EQ_INT(compile("material Z { specular { specularFaceColor = 1; specularRoughness = 0; } }\n"
+                         "material R { specular { specularFaceColor = 1; specularRoughness = 0.6; } }\n"
+                         "surface S = Z over R;", NULL), 0);
+    CHECK_NEAR(blk.params.specularRoughness, 0, 0);
+    CHECK_EQ_INT(compile("material A { specular { specularFaceColor = 1; specularRoughness = 0.35; } }\n"
+                         "material B { specular { specularFaceColor = 0.5; specularRoughness = 0.35; } }\n"
+                         "surface S = A mask 0.4 over B;", NULL), 0);
+    CHECK_NEAR(blk.params.specularRoughness, 0.35f, 1e-7);
 }
 
 static void test_layers_form_equals_over(void)
@@ -194,10 +257,10 @@ static void test_spec_worked_example(void)
     CHECK_NEAR(blk.params.diffuseColor.b, 0.052, 5e-4);
     CHECK_NEAR(blk.params.specularFaceColor.r, 0.636, 5e-4);
     CHECK_NEAR(blk.params.specularEdgeColor.r, 0.73, 5e-4);
-    CHECK_NEAR(blk.params.specularRoughness, 0.52797, 5e-5);
+    CHECK_NEAR(blk.params.specularRoughness, 0.45826, 5e-5);
     CHECK_NEAR(blk.params.clearcoatFaceColor.r, 0.006, 5e-5);
     CHECK_NEAR(blk.params.clearcoatEdgeColor.r, 0.03, 5e-5);
-    CHECK_NEAR(blk.params.clearcoatRoughness, 0.51806, 5e-5);
+    CHECK_NEAR(blk.params.clearcoatRoughness, 0.38341, 5e-5);
     CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_DIFFUSE) | bit(MTL_LOBE_SPECULAR) |
                                         bit(MTL_LOBE_CLEARCOAT));
 }
@@ -209,6 +272,8 @@ int main(void)
     if (!cc) return test_summary("lowering");
     test_single_layer();
     test_over_formulas();
+    test_alpha_and_ior_domains();
+    test_alpha_domain_edges();
     test_layers_form_equals_over();
     test_kill_and_mask_zero();
     test_presence_and_log();

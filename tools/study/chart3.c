@@ -112,8 +112,7 @@ static domain schema_domain(const char *name)
     int id = mtl_param_find(name, (uint32_t)strlen(name));
     if (id < 0) return DOM_LINEAR;
     switch (mtl_param_get((mtl_param_id)id)->blend) {
-    case MTL_BLEND_SLOPE_VARIANCE: return DOM_SLOPE_VARIANCE;
-    case MTL_BLEND_F0: return DOM_F0;
+    case MTL_BLEND_ALPHA: return DOM_ALPHA;
     case MTL_BLEND_LOG: return DOM_LOG;
     default: return DOM_LINEAR;
     }

@@ -54,17 +54,20 @@ typedef enum mtl_type {
  * below, A' = a + (1 - a) A, and w = a / A':
  *   WEIGHT: premultiplied linear, v' = a v_up + (1 - a) v_below; a lobe no layer
  *           covered has weight 0. Gains and Fresnel colours, which scale a lobe.
- *   LINEAR: v' = lerp(v_below, v_up, w).
- *   SLOPE_VARIANCE: roughness r; blends alpha^2 = r^4 linearly with w.
- *   F0:     an IOR n; blends normal-incidence reflectance ((n-1)/(n+1))^2 with w.
+ *   LINEAR: v' = lerp(v_below, v_up, w). Also every IOR n: linear n matched a
+ *           closure mix better than blending F0 (tools/study chart 3).
+ *   ALPHA:  a microfacet roughness r; blends the width alpha = r^2 linearly with
+ *           w, r' = sqrt(lerp(r_below^2, r_up^2, w)): the smallest directional-
+ *           albedo error against a closure mix (chart 3; lang/SPEC.md sec. 10).
  *   LOG:    a length; blends log(max(v, 1e-6)) with w.
  *   NONE:   surface-wide choice, never blended (two layers that set it differently
- *           are an error). */
+ *           are an error).
+ * The numeric values are not stored anywhere (block files, JSON); the schema
+ * hash covers every row's domain by name, so changing a row's domain changes it. */
 typedef enum mtl_blend {
     MTL_BLEND_WEIGHT,
     MTL_BLEND_LINEAR,
-    MTL_BLEND_SLOPE_VARIANCE,
-    MTL_BLEND_F0,
+    MTL_BLEND_ALPHA,
     MTL_BLEND_LOG,
     MTL_BLEND_NONE
 } mtl_blend;
@@ -109,11 +112,11 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
       "Artistic: reflectance at grazing incidence. Unused in physical mode.")              \
     X(P##FresnelShape, FLOAT, L, LINEAR, 5, 0, 0, 0, 20, NONNEG, NONE,                       \
       "Artistic: exponent p of F = face + (edge - face)(1 - mu)^p.")                       \
-    X(P##Ior, COLOR, L, F0, 1.5f, 1.5f, 1.5f, 0.01f, 5, POSITIVE, NONE,                      \
+    X(P##Ior, COLOR, L, LINEAR, 1.5f, 1.5f, 1.5f, 0.01f, 5, POSITIVE, NONE,                  \
       "Physical: real part n of the index of refraction per channel.")                     \
     X(P##ExtinctionCoeff, COLOR, L, LINEAR, 0, 0, 0, 0, 10, NONNEG, NONE,                    \
       "Physical: imaginary part k of the index of refraction per channel (0: dielectric).")\
-    X(P##Roughness, FLOAT, L, SLOPE_VARIANCE, rough, 0, 0, 0, 1, NONE, NONE,                 \
+    X(P##Roughness, FLOAT, L, ALPHA, rough, 0, 0, 0, 1, NONE, NONE,                          \
       "Perceptual roughness r; the microfacet width is alpha = r^2.")                      \
     X(P##Anisotropy, FLOAT, L, LINEAR, 0, 0, 0, -1, 1, NONE, NONE,                           \
       "Anisotropy in [-1, 1]; positive stretches highlights along the tangent.")           \
@@ -169,11 +172,11 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
       "Artistic: number of ramp repeats from face to edge.")                               \
     X(iridescenceThickness, FLOAT, IRIDESCENCE, LINEAR, 500, 0, 0, 0, 3000, NONNEG, NONE,    \
       "Physical: film thickness in nanometres.")                                           \
-    X(iridescenceFilmIor, FLOAT, IRIDESCENCE, F0, 1.33f, 0, 0, 1, 3, POSITIVE, NONE,         \
+    X(iridescenceFilmIor, FLOAT, IRIDESCENCE, LINEAR, 1.33f, 0, 0, 1, 3, POSITIVE, NONE,     \
       "Physical: index of refraction of the film.")                                        \
-    X(iridescenceSubstrateIor, FLOAT, IRIDESCENCE, F0, 1.5f, 0, 0, 1, 5, POSITIVE, NONE,     \
+    X(iridescenceSubstrateIor, FLOAT, IRIDESCENCE, LINEAR, 1.5f, 0, 0, 1, 5, POSITIVE, NONE, \
       "Physical: index of refraction beneath the film.")                                   \
-    X(iridescenceRoughness, FLOAT, IRIDESCENCE, SLOPE_VARIANCE, 0.2f, 0, 0, 0, 1, NONE, NONE,\
+    X(iridescenceRoughness, FLOAT, IRIDESCENCE, ALPHA, 0.2f, 0, 0, 0, 1, NONE, NONE,         \
       "Roughness of the iridescent lobe (alpha = r^2).")                                   \
     X(fuzzGain, FLOAT, FUZZ, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                            \
       "Scale of the fuzz (fibre sheen) lobe.")                                             \
@@ -195,7 +198,7 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
       "Phase function anisotropy g (path-traced model).")                                  \
     X(subsurfaceBleed, FLOAT, SUBSURFACE, LINEAR, 0, 0, 0, 0, 1, NONNEG, NONE,               \
       "Non-exponential free-flight profile; 0 is exponential.")                            \
-    X(subsurfaceIor, FLOAT, SUBSURFACE, F0, 1.4f, 0, 0, 1, 3, POSITIVE, NONE,                \
+    X(subsurfaceIor, FLOAT, SUBSURFACE, LINEAR, 1.4f, 0, 0, 1, 3, POSITIVE, NONE,            \
       "Index of refraction of the scattering medium.")                                     \
     X(singlescatterGain, FLOAT, SINGLE_SCATTER, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,         \
       "Scale of the single-scattering lobe.")                                              \
@@ -207,7 +210,7 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
       "Per-channel scale of singlescatterMfp.")                                            \
     X(singlescatterDirectionality, FLOAT, SINGLE_SCATTER, LINEAR, 0, 0, 0, -0.99f, 0.99f,    \
       NONE, NONE, "Henyey-Greenstein anisotropy g of the medium.")                         \
-    X(singlescatterIor, FLOAT, SINGLE_SCATTER, F0, 1.3f, 0, 0, 1, 3, POSITIVE, NONE,         \
+    X(singlescatterIor, FLOAT, SINGLE_SCATTER, LINEAR, 1.3f, 0, 0, 1, 3, POSITIVE, NONE,     \
       "Index of refraction of the boundary above the medium.")                             \
     X(reflectionGain, FLOAT, GLASS, WEIGHT, 0, 0, 0, 0, 1, NONNEG, NONE,                     \
       "Scale of the glass lobe's reflection.")                                             \
@@ -215,11 +218,11 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
       "Scale of the glass lobe's refraction.")                                             \
     X(refractionColor, COLOR, GLASS, LINEAR, 1, 1, 1, 0, 1, NONNEG, NONE,                    \
       "Tint of the refracted light.")                                                      \
-    X(glassRoughness, FLOAT, GLASS, SLOPE_VARIANCE, 0.1f, 0, 0, 0, 1, NONE, NONE,            \
+    X(glassRoughness, FLOAT, GLASS, ALPHA, 0.1f, 0, 0, 0, 1, NONE, NONE,                     \
       "Roughness of the glass interface (alpha = r^2).")                                   \
     X(glassAnisotropy, FLOAT, GLASS, LINEAR, 0, 0, 0, -1, 1, NONE, NONE,                     \
       "Anisotropy of the glass interface.")                                                \
-    X(glassIor, FLOAT, GLASS, F0, 1.5f, 0, 0, 1, 4, POSITIVE, NONE,                          \
+    X(glassIor, FLOAT, GLASS, LINEAR, 1.5f, 0, 0, 1, 4, POSITIVE, NONE,                      \
       "The one index of refraction used for both reflection and refraction.")             \
     X(presence, FLOAT, GLOBAL, LINEAR, 1, 0, 0, 0, 1, NONNEG, NONE,                          \
       "Geometric presence (cut-out opacity) of the whole surface.")                        \
