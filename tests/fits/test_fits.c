@@ -23,6 +23,8 @@
 #include "energy.h"
 #include "fit_sim.h"
 #include "harness.h"
+#include "mtl/block.h"
+#include "mtl/error.h"
 
 /* Standard errors allowed on each side: a 4-sigma excursion in any of the
  * ~40 comparisons has probability < 3e-3 (Gaussian, two-sided, Sidak). */
@@ -36,6 +38,24 @@
 /* Favg helpers against dense midpoint quadrature. */
 #define FAVG_TOL 1e-4
 #define DENSE_POINTS 200000
+
+/* A block from mtl_block_init and "name=value;..." settings; 0 or -1. */
+static int set_block(mtl_block *b, const char *settings, mtl_error *err)
+{
+    mtl_block_init(b);
+    char buf[512];
+    snprintf(buf, sizeof buf, "%s", settings);
+    for (char *save = NULL, *item = strtok_r(buf, ";", &save); item;
+         item = strtok_r(NULL, ";", &save)) {
+        char *eq = strchr(item, '=');
+        if (!eq)
+            return mtl_error_set(err, "setting without '=': %s", item);
+        *eq = 0;
+        if (mtl_block_set_param(b, item, eq + 1, NULL, err))
+            return -1;
+    }
+    return 0;
+}
 
 static int sim_log2n(void)
 {
@@ -250,6 +270,97 @@ static void test_favg(void)
     CHECK_NEAR(energy_kc_fresnel_factor(1, 0.4f), 1, 1e-6); /* white: full compensation */
 }
 
+/* The slices (energy.h) the lobes look up at run time. The coat slice is
+ * the bilinear table lookup regrouped: equal up to rounding. The ms slice
+ * interpolates across alpha by Catmull-Rom: at the nodes it is the table;
+ * between them it must stay within the table's own tolerance of a fresh
+ * simulation and, summed over mid-cell points, be closer to it than the
+ * bilinear table (the reason it exists). */
+static void test_slices(void)
+{
+    for (int ndf = 0; ndf < 2; ndf++)
+        for (float a = 0.002f; a <= 1; a *= 1.7f)
+            for (float eta = 1; eta <= 3.2f; eta += 0.27f) {
+                energy_slice r = energy_slice_coat_reflected(ndf, a, eta);
+                for (float mu = 0; mu <= 1; mu += 0.0625f)
+                    CHECK_NEAR(energy_slice_eval(&r, mu), energy_coat_reflected(ndf, mu, a, eta),
+                               2e-6);
+            }
+    for (int ndf = 0; ndf < 2; ndf++)
+        for (int j = 0; j < ENERGY_N_ALPHA; j += 5) {
+            float a = (float)energy_alpha_node(j), eavg;
+            energy_slice e = energy_slice_ms(ndf, a, &eavg);
+            CHECK_NEAR(eavg, energy_ms_Eavg(ndf, a), 2e-6);
+            for (float mu = 0; mu <= 1; mu += 0.125f)
+                CHECK_NEAR(energy_slice_eval(&e, mu), energy_ms_E(ndf, mu, a), 2e-6);
+        }
+    static const point mid[] = {
+        {FIT_GGX, 1, 0.0f, 0},         {FIT_GGX, 0.5f, 0.0f, 0},      {FIT_GGX, 0.2f, 0.0f, 0},
+        {FIT_BECKMANN, 1, 0.0f, 0},    {FIT_BECKMANN, 0.5f, 0.0f, 0}, {FIT_BECKMANN, 0.2f, 0.0f, 0},
+    };
+    const int cells[] = {9, 15, 21, 27}; /* r = (j + 0.5) / 31 */
+    double err_slice = 0, err_table = 0;
+    for (size_t i = 0; i < sizeof mid / sizeof mid[0]; i++)
+        for (size_t c = 0; c < sizeof cells / sizeof cells[0]; c++) {
+            float r = (cells[c] + 0.5f) / (ENERGY_N_ALPHA - 1), a = r * r, eavg;
+            fit_result sim = simulate(mid[i].ndf, mid[i].mu, a, 0, 0);
+            energy_slice e = energy_slice_ms(mid[i].ndf, a, &eavg);
+            float vs = energy_slice_eval(&e, mid[i].mu);
+            compare(mid[i].ndf == FIT_GGX ? "ms_E_ggx" : "ms_E_beckmann", mid[i].mu, 0, vs,
+                    &sim.E);
+            err_slice += fabs(vs - sim.E.mean);
+            err_table += fabs(energy_ms_E(mid[i].ndf, mid[i].mu, a) - sim.E.mean);
+        }
+    printf("INFO mid-cell |E - simulation| summed over 24 points: Catmull-Rom slice %.2e, "
+           "bilinear table %.2e\n", err_slice, err_table);
+    CHECK_MSG(err_slice < err_table, "slice %.3e not closer than the table %.3e", err_slice,
+              err_table);
+}
+
+/* A specular lobe's energy average (specular.c, used by the Kelemen form of
+ * the layer attenuation) against dense quadrature of its own directional
+ * energy: an error d in it moves the energy of a Lambertian beneath by
+ * d / (1 - Eavg) relative, so it must stay below 1e-3 for the issue's 0.5 %
+ * coat target (1 - Eavg >= 0.2 for every coat here). */
+static void test_energy_average(void)
+{
+    static const char *cases[] = {
+        "clearcoatFaceColor=0.04;clearcoatEdgeColor=1;clearcoatRoughness=0.3",
+        "clearcoatFaceColor=0.04;clearcoatEdgeColor=1;clearcoatRoughness=0.05",
+        "clearcoatFaceColor=0.2,0.1,0.05;clearcoatEdgeColor=0.9,0.6,0.3;clearcoatFresnelShape=2;"
+        "clearcoatRoughness=0.5",
+        "clearcoatFaceColor=0.04;clearcoatEdgeColor=1;clearcoatFresnelShape=12;clearcoatRoughness=0.8",
+        "clearcoatFresnelMode=physical;clearcoatFaceColor=1;clearcoatIor=1.5;clearcoatRoughness=0.3",
+        "clearcoatFresnelMode=physical;clearcoatFaceColor=1;clearcoatIor=1.5;clearcoatRoughness=0.3;"
+        "specularEnergyCompensation=1",
+        "clearcoatFresnelMode=physical;clearcoatFaceColor=1;clearcoatIor=1.8;"
+        "clearcoatExtinctionCoeff=2;clearcoatRoughness=0.4",
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        mtl_block b;
+        mtl_error err;
+        char settings[512];
+        snprintf(settings, sizeof settings, "%s;clearcoatEnergyCompensation=1", cases[i]);
+        CHECK_MSG(set_block(&b, settings, &err) == 0, "%s: %s", settings, err.message);
+        specular_state st;
+        CHECK(specular_setup(&st, &b.params, SPECULAR_CLEARCOAT) != 0);
+        CHECK(st.atten == 1);
+        const int n = 20000;
+        double sum[3] = {0, 0, 0};
+        for (int k = 0; k < n; k++) {
+            double t = (k + 0.5) / n, mu = t * t; /* dmu = 2 t dt: resolves grazing */
+            rgb e = specular_energy(&st, (float)mu);
+            sum[0] += e.r * mu * 2 * t, sum[1] += e.g * mu * 2 * t, sum[2] += e.b * mu * 2 * t;
+        }
+        double dense[3] = {2 * sum[0] / n, 2 * sum[1] / n, 2 * sum[2] / n};
+        float got[3] = {st.energy_avg.r, st.energy_avg.g, st.energy_avg.b};
+        for (int c = 0; c < 3; c++)
+            CHECK_MSG(fabs(got[c] - dense[c]) <= 1e-3, "%s channel %d: Eavg %.5f, quadrature %.5f",
+                      cases[i], c, got[c], dense[c]);
+        printf("INFO energy average %zu: %.5f (quadrature %.5f)\n", i, got[1], dense[1]);
+    }
+}
+
 static double seconds(void)
 {
     struct timespec t;
@@ -284,5 +395,7 @@ int main(void)
     test_hostile_inputs();
     test_kulla_conty_furnace();
     test_favg();
+    test_slices();
+    test_energy_average();
     return test_summary("test_fits");
 }

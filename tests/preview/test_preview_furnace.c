@@ -19,6 +19,9 @@
  * The lobe AOV of each ball also sums to 1 over the ball (the AOVs split the
  * radiance between lobes), which checks the test is not vacuous: the ball is
  * there and covers much of the frame.
+ *
+ * check_strategies_agree (not a furnace): every BSDF option of the preview
+ * renders the same image mean, within the same K_MEAN deviations.
  */
 #include <math.h>
 #include <stdio.h>
@@ -71,15 +74,19 @@ static double ball_fraction(const mtl_preview_image *img)
     return (double)on / n;
 }
 
-static void check_furnace(const char *name, const mtl_block *b, uint32_t lobe, uint32_t depth)
+/* lobes: the AOV bits (1u << mtl_lobe) that together carry all the light;
+ * bsdf: the ball's BSDF options (NULL: the default). */
+static void check_furnace(const char *name, const mtl_block *b, uint32_t lobes, uint32_t depth,
+                          const mtl_bsdf_options *bsdf)
 {
     mtl_preview_options o = {0};
+    if (bsdf) o.bsdf = *bsdf;
     o.width = o.height = SIZE;
     o.spp = preview_scaled_spp(SPP, MIN_SPP);
     o.env = MTL_PREVIEW_ENV_FURNACE;
     o.max_depth = depth;
     o.want_variance = 1;
-    o.aov_lobes = 1u << lobe;
+    o.aov_lobes = lobes;
     o.seed = 7;
     mtl_preview_image img;
     if (render_one(b, &o, &img) != 0) return;
@@ -96,9 +103,65 @@ static void check_furnace(const char *name, const mtl_block *b, uint32_t lobe, u
               "%s: %zu of %zu values beyond %g sigma of 1 (worst %.2f sigma)", name,
               st.exceeding, st.values, K_PIXEL, st.worst_z);
     double frac = ball_fraction(&img);
-    CHECK_MSG(frac >= MIN_BALL_FRACTION, "%s: the %s AOV is 1 on only %.1f%% of the frame",
-              name, mtl_lobe_name((mtl_lobe)lobe), 100 * frac);
+    CHECK_MSG(frac >= MIN_BALL_FRACTION, "%s: the lobe AOVs sum to 1 on only %.1f%% of the frame",
+              name, 100 * frac);
     mtl_preview_image_free(&img);
+}
+
+/* Mean of a render's beauty image and the standard deviation of that mean. */
+static void image_mean(const mtl_preview_image *img, double *mean, double *sigma)
+{
+    size_t n = (size_t)img->width * img->height * 3;
+    double sum = 0, var = 0;
+    for (size_t i = 0; i < n; i++) sum += img->beauty[i], var += img->variance[i];
+    *mean = sum / n;
+    *sigma = sqrt(var) / n;
+}
+
+/* Every lobe-selection strategy, with and without one-sample MIS
+ * (mtl_preview_options.bsdf), is an unbiased estimator of the same image:
+ * a Lambert under a rough specular (lobes that overlap in direction, so the
+ * strategies really differ) in the studio light has the same image mean
+ * under each, within K_MEAN combined deviations. Without MIS, the
+ * light-sampling weight of a BSDF-sampled ray that escapes must use the
+ * mixture pdf; with the chosen lobe's pdf the no-MIS images are biased. */
+static void check_strategies_agree(void)
+{
+    mtl_block b;
+    mtl_block_init(&b);
+    set_param(&b, "diffuseColor", "0.6,0.3,0.1");
+    set_param(&b, "specularFaceColor", "0.3");
+    set_param(&b, "specularEdgeColor", "1");
+    set_param(&b, "specularRoughness", "0.4");
+    const mtl_lobe_selection sel[] = {MTL_SELECT_FRESNEL, MTL_SELECT_ALBEDO, MTL_SELECT_UNIFORM};
+    const char *sel_name[] = {"fresnel", "albedo", "uniform"};
+    double ref_mean = 0, ref_sigma = 0;
+    for (int i = 0; i < 3; i++)
+        for (int no_mis = 0; no_mis < 2; no_mis++) {
+            mtl_preview_options o = {0};
+            o.width = o.height = SIZE;
+            o.spp = preview_scaled_spp(SPP, MIN_SPP);
+            o.want_variance = 1;
+            o.seed = 11 + 2 * i + no_mis;
+            o.bsdf.selection = sel[i];
+            o.bsdf.no_mis = no_mis;
+            mtl_preview_image img;
+            if (render_one(&b, &o, &img) != 0) return;
+            double mean, sigma;
+            image_mean(&img, &mean, &sigma);
+            CHECK_EQ_INT(img.invalid_samples, 0);
+            mtl_preview_image_free(&img);
+            if (i == 0 && !no_mis) {
+                ref_mean = mean, ref_sigma = sigma;
+                printf("strategies: fresnel + MIS image mean %.5f (sigma %.2g)\n", mean, sigma);
+                continue;
+            }
+            double z = fabs(mean - ref_mean) / sqrt(sigma * sigma + ref_sigma * ref_sigma);
+            printf("strategies: %s%s image mean %.5f (sigma %.2g), %.2f sigma from the first\n",
+                   sel_name[i], no_mis ? ", no MIS" : " + MIS", mean, sigma, z);
+            CHECK_MSG(z <= K_MEAN, "%s%s: image mean %.5f is %.1f sigma from %.5f", sel_name[i],
+                      no_mis ? " no MIS" : " MIS", mean, z, ref_mean);
+        }
 }
 
 int main(void)
@@ -106,10 +169,11 @@ int main(void)
     mtl_block lambert, glass;
     white_lambert(&lambert);
     white_glass(&glass);
-    check_furnace("white Lambert", &lambert, MTL_LOBE_DIFFUSE, 0);
+    check_furnace("white Lambert", &lambert, 1u << MTL_LOBE_DIFFUSE, 0, NULL);
     /* Light inside a glass sphere reflects internally with Fresnel ~ 4% per
      * hit; 64 events leave nothing measurable behind (Russian roulette keeps
      * the estimate unbiased after the third). */
-    check_furnace("white glass", &glass, MTL_LOBE_GLASS, 64);
+    check_furnace("white glass", &glass, 1u << MTL_LOBE_GLASS, 64, NULL);
+    check_strategies_agree();
     return test_summary("test_preview_furnace");
 }

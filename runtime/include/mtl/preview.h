@@ -35,6 +35,7 @@
 #include <stdint.h>
 
 #include "mtl/block.h"
+#include "mtl/bsdf.h"
 #include "mtl/color.h"
 #include "mtl/error.h"
 #include "mtl/schema.h"
@@ -122,6 +123,10 @@ typedef struct mtl_preview_options {
                                       AOVs, in this order); NULL: none */
     uint32_t mask_count;           /* entries in masks, [0, MTL_PREVIEW_MAX_MASKS]; 0: none */
     int want_variance;  /* non-zero: fill mtl_preview_image.variance */
+    mtl_bsdf_options bsdf; /* the ball's BSDF options: lobe selection strategy and
+                              one-sample MIS on or off (all zero: Fresnel-estimate
+                              selection with MIS, the default); `mode` is ignored,
+                              the preview traces radiance */
 
     volatile sig_atomic_t *cancel; /* non-NULL: checked before each tile; when it becomes
                                       non-zero the render stops and returns

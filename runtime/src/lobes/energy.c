@@ -168,3 +168,51 @@ rgb energy_favg_conductor(rgb n, rgb k)
         }
     return rgb_make(unit_clamp((float)sr), unit_clamp((float)sg), unit_clamp((float)sb));
 }
+
+/* ------------------------------------------------------------ slices -- */
+
+/* Rows j - 1 .. j + 2 with Catmull-Rom weights at t in [0, 1] (exact for
+ * quadratics, so the interpolation error in alpha falls from O(h^2) to
+ * O(h^3); E is curved in r); linear in the first and last cells. */
+static void alpha_weights(int j, float t, int *first, float w[4])
+{
+    if (j == 0 || j >= ENERGY_N_ALPHA - 2) {
+        *first = j;
+        w[0] = 1 - t, w[1] = t, w[2] = w[3] = 0;
+        return;
+    }
+    float t2 = t * t, t3 = t2 * t;
+    *first = j - 1;
+    w[0] = 0.5f * (-t + 2 * t2 - t3);
+    w[1] = 0.5f * (2 - 5 * t2 + 3 * t3);
+    w[2] = 0.5f * (t + 4 * t2 - 3 * t3);
+    w[3] = 0.5f * (-t2 + t3);
+}
+
+energy_slice energy_slice_ms(int ndf, float alpha, float *eavg)
+{
+    int j, first;
+    float t = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    energy_slice s;
+    alpha_weights(j, t, &first, s.w);
+    const float *base = energy_ms_E_table[ndf_index(ndf)][first];
+    s.lo = base;
+    s.hi = s.w[2] != 0 || s.w[3] != 0 ? base + 2 * ENERGY_N_MU : base;
+    const float *avg = &energy_ms_Eavg_table[ndf_index(ndf)][first];
+    float a = s.w[0] * avg[0] + s.w[1] * avg[1];
+    if (s.hi != s.lo)
+        a += s.w[2] * avg[2] + s.w[3] * avg[3];
+    *eavg = unit_clamp(a);
+    return s;
+}
+
+energy_slice energy_slice_coat_reflected(int ndf, float alpha, float eta)
+{
+    int j, k;
+    float ta = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    float te = energy_cell(energy_eta_coord(eta), ENERGY_N_ETA, &k);
+    const float *lo = energy_coat_R_table[ndf_index(ndf)][k][j];
+    const float *hi = energy_coat_R_table[ndf_index(ndf)][k + 1][j];
+    energy_slice s = {lo, hi, {(1 - ta) * (1 - te), ta * (1 - te), (1 - ta) * te, ta * te}};
+    return s;
+}

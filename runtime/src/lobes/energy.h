@@ -191,6 +191,34 @@ float energy_coat_transmitted(int ndf, float mu, float alpha, float eta);
 float energy_coat_reflected_avg(int ndf, float alpha, float eta);
 float energy_coat_transmitted_avg(int ndf, float alpha, float eta);
 
+/* ------------------------------------------------------------ slices -- */
+/* A lobe's roughness and IOR are fixed at setup: the slice keeps the table
+ * rows around them with their weights (energy_slice, lobe.h), so a lookup at
+ * run time only interpolates in mu. A slice lookup equals the full lookup up
+ * to float rounding (tests/fits). */
+
+/* E_ms(mu) of ndf at width alpha (clamped as energy_ms_E clamps), with
+ * Catmull-Rom interpolation across alpha (four rows; linear in the end
+ * cells), and *eavg its average with the same weights, so that the
+ * Kulla-Conty lobe built on the slice integrates to 1 - E(mu_o) exactly
+ * against it. Closer to the simulation than energy_ms_E (tests/fits). */
+energy_slice energy_slice_ms(int ndf, float alpha, float *eavg);
+/* The coat's reflected energy R(mu) at alpha and eta (as energy_coat_reflected). */
+energy_slice energy_slice_coat_reflected(int ndf, float alpha, float eta);
+
+/* The slice's value at cosine mu (clamped to [0, 1]), in [0, 1]. */
+static inline float energy_slice_eval(const energy_slice *s, float mu)
+{
+    int i;
+    float t = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i), v = 0;
+    const float *rows[4] = {s->lo, s->lo + ENERGY_N_MU, s->hi, s->hi + ENERGY_N_MU};
+    for (int r = 0; r < 4; r++) {
+        const float *row = rows[r];
+        v += s->w[r] * (row[i] + t * (row[i + 1] - row[i]));
+    }
+    return clampf_nan(v, 0, 1, 0);
+}
+
 /* ------------------------------------------------------ Kulla-Conty -- */
 
 /* The reciprocal multiple-scattering lobe for F = 1 (Kulla & Conty 2017):

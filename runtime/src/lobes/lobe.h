@@ -231,6 +231,21 @@ typedef struct back_diffuse_state {
     rgb albedo;
 } back_diffuse_state;
 
+/* A one-dimensional view E(mu) of an energy table (energy.h) at a lobe's
+ * fixed roughness (and IOR): up to four mu rows and their bilinear weights,
+ * so that a lookup at run time is one mu interpolation per row. */
+typedef struct energy_slice {
+    const float *lo, *hi; /* two pairs of adjacent rows, ENERGY_N_MU values each */
+    float w[4];           /* weights of lo, lo + 1 row, hi, hi + 1 row; sum 1 */
+} energy_slice;
+
+/* How specular_energy estimates a specular lobe's directional albedo. */
+typedef enum specular_energy_model {
+    SPECULAR_ENERGY_DELTA,     /* mirror: F(mu) exactly */
+    SPECULAR_ENERGY_TABLE,     /* physical dielectric: the tabulated coat R(mu) */
+    SPECULAR_ENERGY_FRESNEL_E  /* any other Fresnel: F(mu) E(mu) at the macro cosine */
+} specular_energy_model;
+
 /* The three specular lobes (specular, roughSpecular, clearcoat) share one
  * implementation; setup picks the family. */
 typedef struct specular_state {
@@ -243,6 +258,20 @@ typedef struct specular_state {
     int is_conductor;  /* physical with any k > 0 */
     rgb absorption;    /* clearcoat: absorption coefficient * thickness; 0 otherwise */
     float coat_eta;    /* clearcoat: real IOR used to refract into the coat */
+    /* Multiple-scattering compensation (Kulla-Conty, issue 5): the added
+     * lobe ms_color (1 - E(mu_o)) (1 - E(mu_i)) ms_norm. */
+    rgb ms_color;      /* specularEnergyCompensation x Favg^2 Eavg / (1 - Favg (1 - Eavg)) */
+    float ms_norm;     /* 1 / (pi (1 - Eavg)); 0 when the lobe adds nothing */
+    float ms_lum;      /* luminance of ms_color: the cosine-sampling share */
+    float ss_lum;      /* luminance of Favg: the single-scattering share */
+    energy_slice E;    /* E_ms(mu) at this lobe's (isotropic-equivalent) alpha */
+    /* Attenuation of the lobes beneath (clearcoat: clearcoatEnergyCompensation,
+     * specular and roughSpecular: specularEnergyCompensation). */
+    float atten;       /* strength in [0, 1]; 0: the lobes beneath are left alone */
+    int energy_model;  /* specular_energy_model */
+    energy_slice R;    /* SPECULAR_ENERGY_TABLE: coat R(mu) at alpha and IOR */
+    rgb energy_avg;    /* 2 int specular_energy(mu) mu dmu (set when atten > 0) */
+    int uses_fits;     /* ms or atten on: the selection weight uses the fits */
 } specular_state;
 
 typedef enum specular_family {
@@ -301,6 +330,56 @@ LOBE_FUNCTIONS(specular, specular_state)
 /* Clearcoat Beer-Lambert transmittance for the lobes beneath the coat, for
  * light entering along wi and leaving along wo (1 without absorption). */
 rgb specular_coat_transmittance(const specular_state *s, vec3 wo, vec3 wi);
+/* The lobe's directional albedo at cosine mu (in [0, 1], clamped) as the
+ * energy fits estimate it, Kulla-Conty term included: what it takes from the
+ * lobes beneath. Per channel in [0, 1]. */
+rgb specular_energy(const specular_state *s, float mu);
+
+/* ------------------------------------------------ layer attenuation -- */
+/* layering.c: the Fresnel energy compensation of the course notes (sec.
+ * 3.3, issue 5). The clearcoat takes the energy it reflects from every other
+ * lobe (clearcoatEnergyCompensation); the specular and rough specular take
+ * theirs from the base lobes (specularEnergyCompensation). With E(mu) the
+ * layer's directional albedo (specular_energy) and c its strength, a lobe
+ * beneath is multiplied per channel by 1 - c + c a(wo, wi), where, with both
+ * directions above the surface,
+ *   diffuse-like lobes:  a = (1 - E(mu_o)) (1 - E(mu_i)) / (1 - Eavg)
+ *                        (Kelemen et al. 2001: exact for a Lambertian,
+ *                        whose albedo beneath becomes rho (1 - E(mu_o)));
+ *   glossy lobes:        a = sqrt((1 - E(mu_o)) (1 - E(mu_i)))
+ *                        (exact for a mirror, where mu_i = mu_o);
+ * with one direction above and one below (transmission): a = 1 - E(mu)
+ * of the one above; with both below: a = 1. Every form is symmetric in wo
+ * and wi, so the BSDF stays reciprocal. */
+
+typedef enum layer_form {
+    LAYER_FORM_NONE,    /* not beneath the layer */
+    LAYER_FORM_DIFFUSE, /* the Kelemen form */
+    LAYER_FORM_GLOSSY   /* the square-root form */
+} layer_form;
+
+/* How lobe `lobe` (mtl_lobe) sits beneath layer `layer` (MTL_LOBE_CLEARCOAT,
+ * _SPECULAR or _ROUGH_SPECULAR); NONE for any other pair. The clearcoat
+ * covers every other lobe; the two speculars cover diffuse, backDiffuse,
+ * fuzz, subsurface, singleScatter and glass, but not each other, the
+ * iridescence (their sibling on the base) or the clearcoat. */
+layer_form layer_form_of(int layer, int lobe);
+
+/* One layer's 1 - E at the two directions of an evaluation. */
+typedef struct layer_energies {
+    rgb out_o, out_i; /* 1 - E(|mu|) per channel; 1 for a direction below */
+    int o_top, i_top; /* whether wo, wi are above the surface */
+} layer_energies;
+
+/* The energies of layer s (a specular state with atten > 0) for (wo, wi). */
+void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e);
+/* The factor 1 - c + c a of a lobe of form `form` beneath s, per channel in
+ * [0, 1 / (1 - Eavg)]; 1 for LAYER_FORM_NONE. Finite and >= 0. */
+rgb layer_factor(const specular_state *s, const layer_energies *e, layer_form form);
+/* The selection weight factor of a lobe beneath s for a direction of cosine
+ * mu: 1 - c lum(E(mu)) above the surface, 1 below; in [0, 1]. */
+float layer_weight_factor(const specular_state *s, float mu);
+
 int iridescence_setup(iridescence_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(iridescence, iridescence_state)
 int fuzz_setup(fuzz_state *s, const mtl_params *p);

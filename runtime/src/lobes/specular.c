@@ -16,7 +16,7 @@
  * never enters the coat); it is the transmittance specular_coat_transmittance
  * gives the lobes beneath it.
  */
-#include "lobe.h"
+#include "energy.h"
 
 /* Largest IOR and extinction coefficient kept (schema: n in [0.01, 5], k in
  * [0, 10]); clamping keeps eta^2 and k^2 far from overflow. */
@@ -69,6 +69,7 @@ static rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
 }
 
 static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
+static rgb specular_fresnel(const specular_state *s, float c);
 
 /* The clearcoat's absorption (coefficient x thickness, per channel) and the
  * real coat IOR used to refract into it: the mean of the clearcoatIor
@@ -85,6 +86,129 @@ static void setup_coat(specular_state *s, const mtl_params *p, specular_family f
     s->absorption = rgb_clamp_nan(rgb_scale(sigma, d), 0, COAT_MAX_ABSORPTION, 0);
     float n = (s->eta.r + s->eta.g + s->eta.b) / 3;
     s->coat_eta = fmaxf(n, 1);
+}
+
+/* The lobe's average Fresnel Favg = 2 int F mu dmu per channel (energy.h),
+ * with the same F the lobe evaluates. */
+static rgb specular_favg(const specular_state *s)
+{
+    if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
+        return energy_favg_artistic_rgb(s->face, s->edge, s->shape);
+    if (s->is_conductor)
+        return rgb_mul(energy_favg_conductor(s->eta, s->k), s->face);
+    float fr = energy_favg_dielectric(s->eta.r);
+    float fg = s->eta.g == s->eta.r ? fr : energy_favg_dielectric(s->eta.g);
+    float fb = s->eta.b == s->eta.r ? fr : energy_favg_dielectric(s->eta.b);
+    return rgb_mul(rgb_make(fr, fg, fb), s->face);
+}
+
+/* The mean IOR of a physical dielectric lobe, or 0 when the lobe's albedo
+ * is not in the coat table (artistic, conductor, IOR outside [1, 3]). */
+static float table_eta(const specular_state *s)
+{
+    if (s->fresnel_mode != MTL_FRESNEL_PHYSICAL || s->is_conductor)
+        return 0;
+    float n = (s->eta.r + s->eta.g + s->eta.b) / 3;
+    return n >= ENERGY_ETA_MIN && n <= ENERGY_ETA_MAX ? n : 0;
+}
+
+/* The two-point Gauss rule on [0, 1] for the weight mu (1 - mu)^p (exact
+ * for cubics times the weight): nodes x and weights w from the moments
+ * M_k = int mu^k mu (1 - mu)^p dmu = B(k + 2, p + 1), which follow from
+ * M_0 = 1 / ((p + 1)(p + 2)) and M_{k+1} = M_k (k + 2) / (k + p + 3). */
+static void gauss2_weighted(float p, float x[2], float w[2])
+{
+    double m0 = 1 / ((p + 1.0) * (p + 2.0)), m1 = m0 * 2 / (p + 3.0);
+    double m2 = m1 * 3 / (p + 4.0), m3 = m2 * 4 / (p + 5.0);
+    double det = m1 * m1 - m0 * m2; /* < 0 (Cauchy-Schwarz) */
+    double a = (m0 * m3 - m1 * m2) / det, b = (m2 * m2 - m1 * m3) / det;
+    double r = sqrt(fmax(a * a - 4 * b, 0));
+    double x0 = (-a - r) / 2, x1 = (-a + r) / 2;
+    double w0 = x1 > x0 ? (m0 * x1 - m1) / (x1 - x0) : m0;
+    x[0] = (float)x0, x[1] = (float)x1;
+    w[0] = (float)w0, w[1] = (float)(m0 - w0);
+}
+
+/* 2 int F(mu) E(mu) mu dmu, the average of the FRESNEL_E energy model: for
+ * the artistic Fresnel face + (edge - face)(1 - mu)^p, face Eavg plus
+ * (edge - face) times the two-point Gauss rule of E for the weight
+ * mu (1 - mu)^p; for the other Fresnels (conductors: a steep rise at
+ * grazing) four-point Gauss-Legendre of F E mu. Its error against quadrature is measured in tests/fits. */
+static rgb fresnel_e_average(const specular_state *s, float eavg)
+{
+    float x[2], w[2];
+    if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
+        gauss2_weighted(s->shape, x, w);
+        float e_edge = 2 * (w[0] * energy_slice_eval(&s->E, x[0]) +
+                            w[1] * energy_slice_eval(&s->E, x[1]));
+        rgb d = rgb_make(s->edge.r - s->face.r, s->edge.g - s->face.g, s->edge.b - s->face.b);
+        return rgb_add(rgb_scale(s->face, eavg), rgb_scale(d, e_edge));
+    }
+    /* Four-point Gauss-Legendre on [0, 1] (Abramowitz & Stegun table 25.4). */
+    static const float gx[4] = {0.0694318442f, 0.3300094782f, 0.6699905218f, 0.9305681558f};
+    static const float gw[4] = {0.1739274226f, 0.3260725774f, 0.3260725774f, 0.1739274226f};
+    rgb sum = rgb_gray(0);
+    for (int i = 0; i < 4; i++)
+        sum = rgb_add(sum, rgb_scale(specular_fresnel(s, gx[i]),
+                                     2 * gw[i] * gx[i] * energy_slice_eval(&s->E, gx[i])));
+    return sum;
+}
+
+static rgb rgb_unit_clamp(rgb c) { return rgb_clamp_nan(c, 0, 1, 0); }
+
+/*
+ * Energy compensation (issue 5, REFERENCES.md sec. 4 and 5). The Kulla-Conty
+ * lobe of strength specularEnergyCompensation (every family): colour Fms =
+ * Favg^2 Eavg / (1 - Favg (1 - Eavg)), tables at the isotropic-equivalent
+ * alpha = sqrt(alpha_x alpha_y) (the tables are isotropic). The attenuation
+ * strength for the lobes beneath: clearcoatEnergyCompensation for the
+ * clearcoat, specularEnergyCompensation for the two speculars; with it the
+ * energy model and its hemispherical average. A delta lobe has no
+ * multiple scattering (E = 1 below MTL_DELTA_ALPHA).
+ */
+static void setup_compensation(specular_state *s, const mtl_params *p, specular_family family)
+{
+    float ms = clampf_nan(p->specularEnergyCompensation, 0, 1, 0);
+    s->atten = clampf_nan(family == SPECULAR_CLEARCOAT ? p->clearcoatEnergyCompensation
+                                                       : p->specularEnergyCompensation,
+                          0, 1, 0);
+    s->ms_color = rgb_gray(0);
+    s->ms_norm = s->ms_lum = s->ss_lum = 0;
+    s->energy_avg = rgb_gray(0);
+    s->uses_fits = 0;
+    s->energy_model = s->is_delta ? SPECULAR_ENERGY_DELTA : SPECULAR_ENERGY_FRESNEL_E;
+    if (s->is_delta)
+        ms = 0;
+    if (!(ms > 0) && !(s->atten > 0))
+        return;
+    s->uses_fits = 1;
+    float alpha = sqrtf(s->mf.alpha_x * s->mf.alpha_y);
+    float eavg;
+    s->E = energy_slice_ms(s->mf.ndf, alpha, &eavg);
+    rgb favg = specular_favg(s);
+    s->ss_lum = rgb_luminance(favg);
+    if (ms > 0 && 1 - eavg >= ENERGY_MIN_ONE_MINUS_EAVG) {
+        s->ms_color = rgb_scale(rgb_make(energy_kc_fresnel_factor(favg.r, eavg),
+                                         energy_kc_fresnel_factor(favg.g, eavg),
+                                         energy_kc_fresnel_factor(favg.b, eavg)),
+                                ms);
+        s->ms_lum = rgb_luminance(s->ms_color);
+        s->ms_norm = s->ms_lum > 0 ? 1 / (MTL_PI * (1 - eavg)) : 0;
+    }
+    if (!(s->atten > 0))
+        return;
+    rgb ms_avg = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - eavg : 0);
+    float n = table_eta(s);
+    if (s->is_delta) {
+        s->energy_avg = rgb_unit_clamp(favg);
+    } else if (n > 0) {
+        s->energy_model = SPECULAR_ENERGY_TABLE;
+        s->R = energy_slice_coat_reflected(s->mf.ndf, alpha, n);
+        float ravg = energy_coat_reflected_avg(s->mf.ndf, alpha, n);
+        s->energy_avg = rgb_unit_clamp(rgb_add(rgb_scale(s->face, ravg), ms_avg));
+    } else {
+        s->energy_avg = rgb_unit_clamp(rgb_add(fresnel_e_average(s, eavg), ms_avg));
+    }
 }
 
 /*
@@ -107,6 +231,7 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
     s->k = rgb_clamp_nan(q.k, 0, SPECULAR_MAX_IOR, 0);
     s->is_conductor = rgb_any_positive(s->k);
     setup_coat(s, p, family);
+    setup_compensation(s, p, family);
     int lit = rgb_any_positive(s->face) ||
               (s->fresnel_mode == MTL_FRESNEL_ARTISTIC && rgb_any_positive(s->edge));
     if (!lit)
@@ -183,6 +308,29 @@ static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lob
     out->pdf_rev = d / ((1 + li) * 4 * wi.z);
 }
 
+/* Probability of drawing the cosine-distributed multiple-scattering part
+ * rather than a visible normal, from the albedo E at the cosine of the
+ * direction sampled from: its share ms (1 - E) / (ss E + ms (1 - E)) of the
+ * lobe's energy, with the luminances of Favg and of the ms colour. */
+static float ms_share(const specular_state *s, float E)
+{
+    float ms = s->ms_lum * (1 - E), total = s->ss_lum * E + ms;
+    return total > 0 ? ms / total : 0;
+}
+
+/* The Kulla-Conty lobe ms_color (1 - E_o)(1 - E_i) / (pi (1 - Eavg)) added
+ * to the single-scattering record, and the pdfs turned into those of the
+ * sampler's mixture (visible normals, or a cosine lobe with ms_share). */
+static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+{
+    float eo = energy_slice_eval(&s->E, wo.z), ei = energy_slice_eval(&s->E, wi.z);
+    float k = (1 - eo) * (1 - ei) * s->ms_norm;
+    out->f = rgb_add(out->f, rgb_scale(s->ms_color, k));
+    float qo = ms_share(s, eo), qi = ms_share(s, ei);
+    out->pdf = (1 - qo) * out->pdf + qo * wi.z * MTL_INV_PI;
+    out->pdf_rev = (1 - qi) * out->pdf_rev + qi * wo.z * MTL_INV_PI;
+}
+
 /*
  * BSDF value, pdf and reverse pdf for (wo, wi): zero unless both are strictly
  * above the surface and the lobe is not a delta lobe. The mode is unused
@@ -199,6 +347,8 @@ void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
         specular_eval_ggx(s, wo, wi, out);
     else
         specular_eval_general(s, wo, wi, out);
+    if (s->ms_norm > 0)
+        add_multiple_scattering(s, wo, wi, out);
     if (!eval_is_finite(out))
         *out = zero;
 }
@@ -236,8 +386,13 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
         return 0;
     if (s->is_delta)
         return specular_sample_delta(s, wo, out);
-    vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
-    vec3 wi = v3_normalize(reflect_dir(wo, m));
+    vec3 wi;
+    if (s->ms_norm > 0 && u[2] < ms_share(s, energy_slice_eval(&s->E, wo.z))) {
+        wi = sample_cosine_hemisphere(u[0], u[1]);
+    } else {
+        vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
+        wi = v3_normalize(reflect_dir(wo, m));
+    }
     lobe_eval e;
     specular_eval(s, wo, wi, mode, &e);
     if (!(e.pdf > 0))
@@ -260,12 +415,29 @@ float specular_pdf(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
 }
 
 /* Lobe-selection weight: luminance of the Fresnel at the macro cosine mu_o
- * (course notes sec. 3.1), 0 for wo at or below the surface. */
+ * (course notes sec. 3.1); with compensation on, the luminance of the
+ * fitted albedo specular_energy (issue 5). 0 for wo at or below the surface. */
 float specular_weight(const specular_state *s, vec3 wo)
 {
     if (!(wo.z > 0))
         return 0;
+    if (s->uses_fits)
+        return sanitize_nonneg(rgb_luminance(specular_energy(s, wo.z)));
     return sanitize_nonneg(rgb_luminance(specular_fresnel(s, fminf(wo.z, 1))));
+}
+
+/* The lobe's directional albedo at mu as the fits estimate it (lobe.h). */
+rgb specular_energy(const specular_state *s, float mu)
+{
+    float c = clampf_nan(mu, 0, 1, 0);
+    if (s->energy_model == SPECULAR_ENERGY_DELTA || !s->uses_fits)
+        return rgb_unit_clamp(specular_fresnel(s, c));
+    float e = energy_slice_eval(&s->E, c);
+    rgb ss = s->energy_model == SPECULAR_ENERGY_TABLE
+                 ? rgb_scale(s->face, energy_slice_eval(&s->R, c))
+                 : rgb_scale(specular_fresnel(s, c), e);
+    rgb ms = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - e : 0);
+    return rgb_unit_clamp(rgb_add(ss, ms));
 }
 
 /* Cosine inside the coat of a direction with cosine mu outside (Snell). */

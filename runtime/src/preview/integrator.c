@@ -68,7 +68,8 @@ typedef struct surface {
  * outward normal to tell entering from leaving); otherwise it is a thin
  * two-sided shell, whose shading normal faces the viewer, so that the inside
  * seen through a cut-out is shaded rather than black. */
-static void surface_setup(surface *s, hit *h, const mtl_block *block, vec3 wo)
+static void surface_setup(surface *s, hit *h, const mtl_block *block, vec3 wo,
+                          const mtl_bsdf_options *opt)
 {
     scene_shading_frame(h);
     s->at = h;
@@ -81,7 +82,7 @@ static void surface_setup(surface *s, hit *h, const mtl_block *block, vec3 wo)
     int solid = (block->active_lobes & (1u << MTL_LOBE_GLASS)) != 0;
     if (!solid && vec3_dot(n, wo) < 0) n = vec3_scale(n, -1.0f);
     mtl_shading_point sp = {n, h->tangent, h->u, h->v, 0};
-    (void)mtl_bsdf_setup(&s->bsdf, block, &sp, NULL);
+    (void)mtl_bsdf_setup(&s->bsdf, block, &sp, opt);
 }
 
 /* f and pdf of the ground's Lambert: albedo / pi on the upper side only. */
@@ -239,7 +240,7 @@ static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *
         if (depth >= it->max_depth) break;
         surface s;
         vec3 wo = vec3_scale(r.dir, -1.0f);
-        surface_setup(&s, &h, block, wo);
+        surface_setup(&s, &h, block, wo, &it->bsdf);
         if (depth == 0) aov->on_ball = s.is_ball;
         int primary = depth == 0 && aov->lobes && s.is_ball;
         sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
@@ -254,6 +255,11 @@ static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *
         beta = rgb_mul(beta, rgb_scale(sm.value, fabsf(vec3_dot(h.normal, sm.wi)) / sm.pdf));
         after_delta = (sm.flags & MTL_BSDF_SPECULAR) != 0;
         bsdf_pdf = sm.pdf;
+        /* Without one-sample MIS, sm.pdf is the chosen lobe's alone; the
+         * light-sampling weight needs the density with which the BSDF as a
+         * whole produced wi, the mixture pdf. */
+        if (s.is_ball && it->bsdf.no_mis && !after_delta)
+            bsdf_pdf = mtl_bsdf_pdf(&s.bsdf, wo, sm.wi);
         depth++;
         if (rgb_is_black(beta)) break;
         if (depth >= RR_START_DEPTH && !roulette(&beta, rng)) break;

@@ -27,6 +27,7 @@ typedef struct integrator {
     uint32_t max_depth;
     uint64_t seed;
     int want_aovs; /* non-zero: fill pixel_result.lobe */
+    mtl_bsdf_options bsdf; /* the ball's BSDF options (mtl_preview_options.bsdf) */
     volatile sig_atomic_t *cancel; /* non-NULL: a pixel stops early once it is set (the
                                       render is then thrown away) */
 } integrator;

@@ -372,8 +372,10 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     world.block_count = block_count;
     envmap *env = NULL;
     if (create_env(&r, &env, err) != 0) return -1;
+    mtl_bsdf_options bsdf = r.o.bsdf;
+    bsdf.mode = MTL_TRANSPORT_RADIANCE;
     integrator it = {&world, env, r.o.spp, r.o.max_depth, r.o.seed, r.o.aov_lobes != 0,
-                     r.o.cancel};
+                     bsdf, r.o.cancel};
     int rc = alloc_image(&r, out, err);
     if (rc == 0) rc = place_labels(&r, &world.grid, out, err);
     if (rc == 0) rc = render_image(&it, &r, out, err);
