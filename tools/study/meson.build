@@ -8,7 +8,7 @@ study_reference_sources = files(
   '../../tests/reference/ref_mix.c',
 )
 mtl_study = executable('mtl_study',
-  files('study_main.c', 'chart.c', 'chart3.c', 'chart4.c') + study_reference_sources,
+  files('study_main.c', 'chart.c', 'chart1.c', 'chart2.c', 'chart3.c', 'chart4.c') + study_reference_sources,
   include_directories : include_directories('../../tests/reference'),
   c_args : common_defines,
   dependencies : [mtl_compiler_dep, m_dep])

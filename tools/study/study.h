@@ -2,12 +2,8 @@
  * tools/study/study.h - the accuracy-against-cost study of issue 5: each
  * chart is one function that computes its numbers, prints a summary on
  * stdout, and writes chartN.svg and chartN.csv into the output folder.
- *
- * Charts 1 (white rough conductor E(mu), single scattering and compensated)
- * and 2 (car paint: fast model against the physical stack, error against
- * cost) come with the energy-compensation runtime work; their slot is
- * study_chart1 / study_chart2 with the same signature, listed in
- * study_main.c's chart table as not yet available.
+ * Charts 1 and 2 measure the runtime's energy compensation through the
+ * public API (they measure whatever the runtime does; nothing is fitted).
  */
 #ifndef MTL_STUDY_H
 #define MTL_STUDY_H
@@ -17,6 +13,16 @@ typedef struct study_options {
     double effort;       /* multiplies sample counts; 1 = the documented run */
     unsigned threads;    /* reserved; every chart runs on one thread (timings) */
 } study_options;
+
+/* Chart 1: directional albedo E(mu) of a white (Fresnel 1) rough conductor,
+ * GGX and Beckmann, alpha 0.05..1, specularEnergyCompensation 0 and 1.
+ * Returns 0, or -1 after a message on stderr. */
+int study_chart1(const study_options *o);
+
+/* Chart 2: car paint (clearcoat over a metallic base), the fast model with
+ * compensation off and on against the physical stack (ref_stack): albedo
+ * and BRDF-slice error against cost per sample. Returns 0 or -1. */
+int study_chart2(const study_options *o);
 
 /* Chart 3: parameter-space "over" per blend domain against closure-space
  * mixing. Returns 0, or -1 after a message on stderr. */

@@ -23,8 +23,8 @@ typedef struct chart_entry {
 } chart_entry;
 
 static const chart_entry charts[] = {
-    {1, NULL, "white rough conductor E(mu): single scattering and compensated (not yet)"},
-    {2, NULL, "car paint: fast model vs physical stack, error against cost (not yet)"},
+    {1, study_chart1, "white rough conductor E(mu): single scattering and compensated"},
+    {2, study_chart2, "car paint: fast model vs physical stack, error against cost"},
     {3, study_chart3, "parameter-space \"over\" per blend domain vs closure-space mixing"},
     {4, study_chart4, "lobe selection strategies, with and without MIS: RMSE vs time"},
 };
@@ -82,7 +82,7 @@ static int run_charts(const study_options *o, int mask)
 int main(int argc, char **argv)
 {
     study_options o = {.effort = 1.0};
-    int mask = (1 << 2) | (1 << 3); /* the available charts */
+    int mask = (1 << CHART_COUNT) - 1; /* every chart */
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
