@@ -6,7 +6,9 @@
  * diffuse turned off, then mtl_block_set_param turns one lobe on), each
  * standard material (the .mtl files of stdlib_materials compiled), and the McQueen car
  * paint of examples/mcqueen.mtl. For each case: setup, eval, sample and pdf,
- * and the work of one path vertex (setup + one sample + one eval).
+ * and the work of one path vertex (setup + one sample + one eval), plainly
+ * and with mtl_bsdf_set_wo first (vertex+wo), which lets the sample and the
+ * eval share what depends on wo alone.
  *
  * Method: the inputs (shading frames, directions, uniform numbers) are drawn
  * once before any timing, so the random-number cost is not measured; each
@@ -49,11 +51,12 @@ typedef enum measure {
     MEASURE_SAMPLE,
     MEASURE_PDF,
     MEASURE_VERTEX,
+    MEASURE_VERTEX_WO,
     MEASURE_COUNT
 } measure;
 
 static const char *const measure_names[MEASURE_COUNT] = {"setup", "eval", "sample", "pdf",
-                                                         "vertex"};
+                                                         "vertex", "vertex+wo"};
 
 /* The inputs every case is timed with. eval, sample and pdf use the frame
  * normal +z, tangent +x with wo and wi; setup and the vertex use the random
@@ -306,6 +309,29 @@ static double run_vertex(const mtl_block *blk, const bench_inputs *in, uint32_t 
     return (t1 - t0) / calls;
 }
 
+/* run_vertex with mtl_bsdf_set_wo(wo) after the setup: the same results. */
+static double run_vertex_wo(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf b;
+    mtl_bsdf_sample_result s;
+    mtl_bsdf_eval_result r;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        mtl_bsdf_setup(&b, blk, &in->sp[j], NULL);
+        mtl_bsdf_set_wo(&b, in->vwo[j]);
+        mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
+        mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
+        acc += s.pdf + r.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
 static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
                        const bench_inputs *in, uint32_t calls)
 {
@@ -315,6 +341,7 @@ static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
     case MEASURE_SAMPLE: return run_sample(b, in, calls);
     case MEASURE_PDF: return run_pdf(b, in, calls);
     case MEASURE_VERTEX: return run_vertex(blk, in, calls);
+    case MEASURE_VERTEX_WO: return run_vertex_wo(blk, in, calls);
     default: return 0;
     }
 }
@@ -496,7 +523,8 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
     printf("mtl bench: %s, %s\ncommand: ", arch, cpu);
     print_command_line(args, 0);
     printf("\nns per call, single thread, median of %u runs of %u calls; wo, wi\n"
-           "cosine-distributed over the upper hemisphere; vertex = setup + sample + eval\n\n",
+           "cosine-distributed over the upper hemisphere; vertex = setup + sample + eval;\n"
+           "vertex+wo = the same with mtl_bsdf_set_wo after the setup\n\n",
            repeat, BENCH_CALLS);
     printf("%-9s %-34s %5s", "kind", "case", "lobes");
     for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);

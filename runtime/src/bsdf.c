@@ -76,6 +76,22 @@ typedef struct bsdf_lobe {
     lobe_state_any state;
 } bsdf_lobe;
 
+/* What one direction w (local, unit) gives every call that uses it: the
+ * selection probabilities P(w) and the diffuse lobe's EON term for w. */
+typedef struct dir_terms {
+    vec3 w;
+    float deficit;                 /* diffuse_deficit(w.z); 0 without a diffuse lobe */
+    float P[MTL_LOBE_REAL_COUNT];  /* select_probabilities(w) */
+} dir_terms;
+
+/* The terms of the wo given to mtl_bsdf_set_wo. */
+typedef struct wo_cache {
+    int valid;       /* set by mtl_bsdf_set_wo, cleared by setup */
+    int usable;      /* wo was a usable direction (to_local succeeded) */
+    mtl_vec3 wo;     /* world space, as passed: reused only for the same bits */
+    dir_terms terms;
+} wo_cache;
+
 /* What mtl_bsdf holds. */
 typedef struct BSDF_MAY_ALIAS bsdf_impl {
     vec3 normal, tangent, bitangent; /* orthonormal, right-handed: t x b = n */
@@ -83,6 +99,12 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int count;                       /* lobes in use */
     int density_count;               /* lobes with has_density */
     int coat;                        /* index of an absorbing clearcoat, or -1 */
+    int diffuse;                     /* index of the diffuse lobe, or -1 */
+    int eon;                         /* the same when it is EON (sigma > 0), else -1:
+                                        Lambert has no per-direction terms */
+    int lambert;                     /* the only lobe is a Lambert diffuse */
+    rgb lambert_value;               /* its value, sanitised */
+    wo_cache cache;
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
 } bsdf_impl;
 
@@ -141,11 +163,16 @@ static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
     return 1;
 }
 
-/* w in the local frame, unit length; 0 when w is zero or not finite. */
+/* w in the local frame, unit length; 0 when w is zero or not finite. The
+ * length is tested (and if need be made 1) before the rotation: the frame is
+ * orthonormal, so a unit w stays unit to rounding, and a lobe that needs only
+ * w.z (Lambert) needs one dot product, not three. */
 static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
 {
-    *out = unit(v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal)));
-    return !is_zero(*out);
+    w = unit(w);
+    if (is_zero(w)) return 0;
+    *out = v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal));
+    return 1;
 }
 
 static inline vec3 to_world(const bsdf_impl *d, vec3 l)
@@ -178,12 +205,13 @@ static uint32_t lobe_setup(bsdf_lobe *l, const mtl_params *p)
     }
 }
 
-static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport mode,
-                           lobe_eval *out)
+/* The diffuse lobe takes the EON terms d_o, d_i of wo and wi (dir_terms). */
+static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, float d_o, float d_i,
+                           mtl_transport mode, lobe_eval *out)
 {
     const lobe_state_any *s = &l->state;
     switch (l->kind) {
-    case MTL_LOBE_DIFFUSE: diffuse_eval(&s->diffuse, wo, wi, mode, out); return;
+    case MTL_LOBE_DIFFUSE: diffuse_eval_deficit(&s->diffuse, wo, wi, d_o, d_i, out); return;
     case MTL_LOBE_BACK_DIFFUSE: back_diffuse_eval(&s->back_diffuse, wo, wi, mode, out); return;
     case MTL_LOBE_SPECULAR:
     case MTL_LOBE_ROUGH_SPECULAR:
@@ -199,12 +227,15 @@ static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport m
     }
 }
 
-static int lobe_sample_call(const bsdf_lobe *l, vec3 wo, const float u[3], mtl_transport mode,
-                            lobe_sample *out)
+/* The diffuse lobe takes wo's EON term from o and writes the sampled
+ * direction's to *d_i; the other lobes leave *d_i alone. */
+static int lobe_sample_call(const bsdf_lobe *l, const dir_terms *o, const float u[3],
+                            mtl_transport mode, lobe_sample *out, float *d_i)
 {
     const lobe_state_any *s = &l->state;
+    vec3 wo = o->w;
     switch (l->kind) {
-    case MTL_LOBE_DIFFUSE: return diffuse_sample(&s->diffuse, wo, u, mode, out);
+    case MTL_LOBE_DIFFUSE: return diffuse_sample_deficit(&s->diffuse, wo, u, o->deficit, out, d_i);
     case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_sample(&s->back_diffuse, wo, u, mode, out);
     case MTL_LOBE_SPECULAR:
     case MTL_LOBE_ROUGH_SPECULAR:
@@ -237,11 +268,12 @@ static float lobe_pdf_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport m
     }
 }
 
-static float lobe_weight_call(const bsdf_lobe *l, vec3 wo)
+/* deficit: the diffuse lobe's EON term for wo (dir_terms). */
+static float lobe_weight_call(const bsdf_lobe *l, vec3 wo, float deficit)
 {
     const lobe_state_any *s = &l->state;
     switch (l->kind) {
-    case MTL_LOBE_DIFFUSE: return diffuse_weight(&s->diffuse, wo);
+    case MTL_LOBE_DIFFUSE: return diffuse_weight_deficit(&s->diffuse, wo, deficit);
     case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_weight(&s->back_diffuse, wo);
     case MTL_LOBE_SPECULAR:
     case MTL_LOBE_ROUGH_SPECULAR:
@@ -314,12 +346,13 @@ static float lobe_albedo(const bsdf_lobe *l)
  * max(w_k, eps sum) / sum, flooring at eps sum and normalising once is the
  * same and takes one division. When no estimate is positive (or they
  * overflow) the selection is uniform, which is what the floor gives. */
-static void select_among_several(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_REAL_COUNT])
+static void select_among_several(const bsdf_impl *d, vec3 w, float deficit,
+                                 float P[MTL_LOBE_REAL_COUNT])
 {
     float sum = 0.0f;
     for (int k = 0; k < d->count; k++) {
         const bsdf_lobe *l = &d->lobes[k];
-        float wk = d->opt.selection == MTL_SELECT_FRESNEL ? lobe_weight_call(l, w)
+        float wk = d->opt.selection == MTL_SELECT_FRESNEL ? lobe_weight_call(l, w, deficit)
                                                           : l->fixed_weight;
         wk = sanitize_nonneg(wk);
         P[k] = wk < SELECT_WEIGHT_MAX ? wk : SELECT_WEIGHT_MAX;
@@ -340,13 +373,49 @@ static void select_among_several(const bsdf_impl *d, vec3 w, float P[MTL_LOBE_RE
 
 /* select_among_several, or 1 for a single lobe (floored and renormalised,
  * a lone lobe's probability is 1), without the call. */
-static inline void select_probabilities(const bsdf_impl *d, vec3 w,
+static inline void select_probabilities(const bsdf_impl *d, vec3 w, float deficit,
                                         float P[MTL_LOBE_REAL_COUNT])
 {
     if (d->count == 1)
         P[0] = 1.0f;
     else
-        select_among_several(d, w, P);
+        select_among_several(d, w, deficit, P);
+}
+
+/* Does anything need the diffuse lobe's EON term of a direction: its
+ * evaluation (need_eval) or its selection weight? */
+static inline int needs_deficit(const bsdf_impl *d, int need_eval)
+{
+    return d->eon >= 0 &&
+           (need_eval || (d->count > 1 && d->opt.selection == MTL_SELECT_FRESNEL));
+}
+
+/* The terms of the local unit direction w into *t. known is w's EON term when
+ * the caller has it already (a diffuse sample), or negative. */
+static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_eval, dir_terms *t)
+{
+    t->w = w;
+    t->deficit = 0.0f;
+    if (known >= 0.0f)
+        t->deficit = known;
+    else if (needs_deficit(d, need_eval))
+        t->deficit = diffuse_deficit(&d->lobes[d->eon].state.diffuse, w.z);
+    select_probabilities(d, w, t->deficit, t->P);
+}
+
+static inline int same_bits(mtl_vec3 a, mtl_vec3 b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* The terms of the world direction wo: mtl_bsdf_set_wo's when wo has the same
+ * bits, else computed into *own. NULL when wo is zero or not finite. */
+static inline const dir_terms *wo_terms(const bsdf_impl *d, mtl_vec3 wo, int need_eval,
+                                 dir_terms *own)
+{
+    if (d->cache.valid && same_bits(wo, d->cache.wo))
+        return d->cache.usable ? &d->cache.terms : NULL;
+    vec3 lo;
+    if (!to_local(d, wo, &lo)) return NULL;
+    terms_of(d, lo, -1.0f, need_eval, own);
+    return own;
 }
 
 /* The lobe whose slice of [0, 1) holds *u0, and *u0 remapped to [0, 1)
@@ -362,6 +431,11 @@ static int pick_lobe(const float P[MTL_LOBE_REAL_COUNT], int count, float *u0)
 }
 
 /* ------------------------------------------------------------ setup -- */
+
+static rgb sanitize_rgb(rgb c)
+{
+    return rgb_make(sanitize_nonneg(c.r), sanitize_nonneg(c.g), sanitize_nonneg(c.b));
+}
 
 static mtl_bsdf_options sanitize_options(const mtl_bsdf_options *opt)
 {
@@ -386,6 +460,7 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     l->fixed_weight = 1.0f;
     if (d->opt.selection == MTL_SELECT_ALBEDO) l->fixed_weight = sanitize_nonneg(lobe_albedo(l));
     d->density_count += l->has_density;
+    if (kind == MTL_LOBE_DIFFUSE) d->diffuse = d->count;
     if (kind == MTL_LOBE_CLEARCOAT && (l->state.specular.absorption.r > 0 ||
                                        l->state.specular.absorption.g > 0 ||
                                        l->state.specular.absorption.b > 0))
@@ -403,19 +478,35 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->count = 0;
     d->density_count = 0;
     d->coat = -1;
+    d->diffuse = d->eon = -1;
+    d->lambert = 0;
+    d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
     for (int kind = 0; kind < MTL_LOBE_REAL_COUNT; kind++)
         if (active & (1u << kind)) add_lobe(d, kind, &block->params);
+    if (d->diffuse >= 0 && d->lobes[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
+    if (d->count == 1 && d->diffuse == 0 && d->eon < 0) {
+        d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
+        d->lambert_value = sanitize_rgb(rgb_scale(d->lobes[0].state.diffuse.albedo, MTL_INV_PI));
+    }
     return d->count;
 }
 
-/* ------------------------------------------------------------- eval -- */
-
-static rgb sanitize_rgb(rgb c)
+/* Compute what depends on wo alone once; see mtl/bsdf.h. */
+void mtl_bsdf_set_wo(mtl_bsdf *b, mtl_vec3 wo)
 {
-    return rgb_make(sanitize_nonneg(c.r), sanitize_nonneg(c.g), sanitize_nonneg(c.b));
+    bsdf_impl *d = impl(b);
+    d->cache.valid = 0;
+    if (d->count == 0) return;
+    vec3 lo;
+    d->cache.usable = to_local(d, wo, &lo);
+    if (d->cache.usable) terms_of(d, lo, -1.0f, 1, &d->cache.terms);
+    d->cache.wo = wo;
+    d->cache.valid = 1;
 }
+
+/* ------------------------------------------------------------- eval -- */
 
 /* The clearcoat is the top layer (PxrSurface: "a top glazed layer"): light
  * reaching any other lobe crosses it on the way in and out, so every other
@@ -439,19 +530,14 @@ typedef struct mixture_out {
 
 /* The sums over the lobes with a density (delta lobes give nothing):
  * value = sum f_j(wo, wi), pdf = sum P_j(wo) p_j(wi | wo) and pdf_rev =
- * sum P_j(wi) p_j(wo | wi), P from select_probabilities (REFERENCES.md sec. 13).
- * Lobe `skip` (or -1) is taken from *known instead of being evaluated again;
- * P_wo, when not NULL, is select_probabilities(d, wo) already computed. */
-static inline void mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
-                                const lobe_eval *known, const float *P_wo,
-                                const mixture_out *out)
+ * sum P_j(wi) p_j(wo | wi), P from select_probabilities (REFERENCES.md sec. 13),
+ * here in the dir_terms o of wo and i of wi. Lobe `skip` (or -1) is taken
+ * from *known instead of being evaluated again. */
+static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const dir_terms *i,
+                                int skip, const lobe_eval *known, const mixture_out *out)
 {
-    float P_wo_own[MTL_LOBE_REAL_COUNT], P_wi[MTL_LOBE_REAL_COUNT];
-    if (!P_wo) {
-        select_probabilities(d, wo, P_wo_own);
-        P_wo = P_wo_own;
-    }
-    select_probabilities(d, wi, P_wi);
+    vec3 wo = o->w, wi = i->w;
+    const float *P_wo = o->P, *P_wi = i->P;
     rgb value = {0, 0, 0};
     float pdf = 0.0f, pdf_rev = 0.0f;
     rgb coat_t = rgb_gray(1);
@@ -463,7 +549,7 @@ static inline void mixture_sums(const bsdf_impl *d, vec3 wo, vec3 wi, int skip,
         if (k == skip)
             e = *known;
         else
-            lobe_eval_call(l, wo, wi, d->opt.mode, &e);
+            lobe_eval_call(l, wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
         if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
         if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
         value = rgb_add(value, e.f);
@@ -481,24 +567,67 @@ static void zero_eval_result(mtl_bsdf_eval_result *out)
     out->pdf = out->pdf_reverse = 0;
 }
 
+/* The local cosine of the world direction w, as to_local would give it; 0
+ * (below every lobe) when w is zero or not finite. */
+static inline float local_cos(const bsdf_impl *d, vec3 w)
+{
+    w = unit(w);
+    return v3_dot(w, d->normal);
+}
+
+/* A lone Lambert lobe: diffuse_eval needs only the two cosines, and its
+ * value was worked out at setup (REFERENCES.md sec. 6: sigma = 0). The
+ * same results as the general path, bit for bit. */
+static inline void lambert_eval(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
+                                mtl_bsdf_eval_result *out, rgb *lobe_value)
+{
+    float co = local_cos(d, wo), ci = local_cos(d, wi);
+    if (!(co > 0 && ci > 0)) {
+        zero_eval_result(out);
+        return;
+    }
+    out->value = d->lambert_value;
+    out->pdf = ci * MTL_INV_PI;
+    out->pdf_reverse = co * MTL_INV_PI;
+    if (lobe_value) lobe_value[MTL_LOBE_DIFFUSE] = out->value;
+}
+
 /* The whole evaluation; lobe_value (or NULL) gets each lobe's share. */
 static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
                              mtl_bsdf_eval_result *out, rgb *lobe_value)
 {
-    zero_eval_result(out);
+    if (d->lambert) {
+        lambert_eval(d, wo, wi, out, lobe_value);
+        return;
+    }
     vec3 lo, li;
-    if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) return;
     if (d->count == 1) { /* a lone lobe: its selection probability is 1 both ways */
+        if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) {
+            zero_eval_result(out);
+            return;
+        }
+        float d_o = 0.0f, d_i = 0.0f;
+        if (d->eon >= 0) {
+            d_o = diffuse_deficit(&d->lobes[0].state.diffuse, lo.z);
+            d_i = diffuse_deficit(&d->lobes[0].state.diffuse, li.z);
+        }
         lobe_eval e;
-        lobe_eval_call(&d->lobes[0], lo, li, d->opt.mode, &e);
+        lobe_eval_call(&d->lobes[0], lo, li, d_o, d_i, d->opt.mode, &e);
         out->value = sanitize_rgb(e.f);
         if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
         out->pdf = sanitize_nonneg(e.pdf);
         out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
         return;
     }
+    dir_terms own_o, ti;
+    const dir_terms *o;
+    if (d->density_count == 0 || !(o = wo_terms(d, wo, 1, &own_o)) || !to_local(d, wi, &li)) {
+        zero_eval_result(out);
+        return;
+    }
+    terms_of(d, li, -1.0f, 1, &ti);
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, lobe_value};
-    mixture_sums(d, lo, li, -1, NULL, NULL, &m);
+    mixture_sums(d, o, &ti, -1, NULL, &m);
 }
 
 /* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */
@@ -520,13 +649,23 @@ float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
 {
     const bsdf_impl *d = impl_const(b);
     vec3 lo, li;
-    if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) return 0;
-    float P[MTL_LOBE_REAL_COUNT];
-    select_probabilities(d, lo, P);
+    if (d->count == 1) { /* P = 1; 0 + x as the sum below gives it (-0 becomes +0) */
+        if (d->density_count == 0) return 0;
+        if (d->lambert) {
+            float co = local_cos(d, wo), ci = local_cos(d, wi);
+            return sanitize_nonneg(0.0f + ((co > 0 && ci > 0) ? ci * MTL_INV_PI : 0));
+        }
+        if (!to_local(d, wo, &lo) || !to_local(d, wi, &li)) return 0;
+        return sanitize_nonneg(0.0f + lobe_pdf_call(&d->lobes[0], lo, li, d->opt.mode));
+    }
+    dir_terms own;
+    const dir_terms *o;
+    if (d->density_count == 0 || !(o = wo_terms(d, wo, 0, &own)) || !to_local(d, wi, &li))
+        return 0;
     float pdf = 0.0f;
     for (int k = 0; k < d->count; k++) {
         const bsdf_lobe *l = &d->lobes[k];
-        if (l->has_density) pdf += P[k] * lobe_pdf_call(l, lo, li, d->opt.mode);
+        if (l->has_density) pdf += o->P[k] * lobe_pdf_call(l, o->w, li, d->opt.mode);
     }
     return sanitize_nonneg(pdf);
 }
@@ -537,35 +676,40 @@ void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
 {
     for (int k = 0; k < MTL_LOBE_REAL_COUNT; k++) prob[k] = 0.0f;
     const bsdf_impl *d = impl_const(b);
-    vec3 lo;
-    if (d->count == 0 || !to_local(d, wo, &lo)) return;
-    float P[MTL_LOBE_REAL_COUNT];
-    select_probabilities(d, lo, P);
-    for (int k = 0; k < d->count; k++) prob[d->lobes[k].kind] = P[k];
+    dir_terms own;
+    const dir_terms *o;
+    if (d->count == 0 || !(o = wo_terms(d, wo, 0, &own))) return;
+    for (int k = 0; k < d->count; k++) prob[d->lobes[k].kind] = o->P[k];
 }
 
 /* ----------------------------------------------------------- sample -- */
 
-/* Fill *out from the lobe sample s of lobe k (selection probabilities P
- * from wo): a delta event or no MIS keeps the lobe's own value with the pdf
- * times the selection probabilities (from wo forward, from wi in reverse,
- * course notes sec. 3.1); with MIS a non-delta event gets the whole mixture. */
-static void finish_sample(const bsdf_impl *d, vec3 wo, int k, const float *P,
-                          const lobe_sample *s, mtl_bsdf_sample_result *out)
+/* Fill *out from the lobe sample s of lobe k (o: the terms of wo; d_i: the
+ * EON term of s->wi when the lobe gave it, else negative): a delta event or
+ * no MIS keeps the lobe's own value with the pdf times the selection
+ * probabilities (from wo forward, from wi in reverse, course notes sec. 3.1);
+ * with MIS a non-delta event gets the whole mixture. */
+static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const lobe_sample *s,
+                          float d_i, mtl_bsdf_sample_result *out)
 {
     /* A lone lobe is its own mixture: the sums would give back s itself. */
-    if ((s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1) {
-        float P_wi[MTL_LOBE_REAL_COUNT];
-        select_probabilities(d, s->wi, P_wi);
+    int alone = (s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1;
+    dir_terms ti;
+    if (alone && d->count == 1)
+        ti.P[0] = 1.0f; /* select_probabilities of a lone lobe, without its terms */
+    else
+        terms_of(d, s->wi, d_i, !alone, &ti);
+    if (alone) {
         rgb t;
-        out->value = sanitize_rgb(coat_factor(d, k, wo, s->wi, &t) ? rgb_mul(s->f, t) : s->f);
-        out->pdf = sanitize_nonneg(P[k] * s->pdf);
-        out->pdf_reverse = sanitize_nonneg(P_wi[k] * s->pdf_rev);
+        out->value =
+            sanitize_rgb(coat_factor(d, k, o->w, s->wi, &t) ? rgb_mul(s->f, t) : s->f);
+        out->pdf = sanitize_nonneg(o->P[k] * s->pdf);
+        out->pdf_reverse = sanitize_nonneg(ti.P[k] * s->pdf_rev);
         return;
     }
     lobe_eval known = {s->f, s->pdf, s->pdf_rev};
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, NULL};
-    mixture_sums(d, wo, s->wi, k, &known, P, &m);
+    mixture_sums(d, o, &ti, k, &known, &m);
 }
 
 /* Sample a direction for wo; see mtl/bsdf.h. */
@@ -574,19 +718,22 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
 {
     memset(out, 0, sizeof *out);
     const bsdf_impl *d = impl_const(b);
-    vec3 lo;
-    if (d->count == 0 || !u || !to_local(d, wo, &lo)) return 0;
-    float P[MTL_LOBE_REAL_COUNT];
-    select_probabilities(d, lo, P);
+    dir_terms own;
+    const dir_terms *o;
+    if (d->count == 0 || !u || !(o = wo_terms(d, wo, 1, &own))) return 0;
     float uu[3];
     for (int i = 0; i < 3; i++) uu[i] = clampf_nan(u[i], 0.0f, ONE_MINUS_EPSILON, 0.0f);
-    int k = pick_lobe(P, d->count, &uu[0]);
+    /* a lone lobe's slice is all of [0, 1): u0 would come back unchanged */
+    int k = d->count == 1 ? 0 : pick_lobe(o->P, d->count, &uu[0]);
     lobe_sample s;
-    if (!lobe_sample_call(&d->lobes[k], lo, uu, d->opt.mode, &s) || !(s.pdf > 0.0f)) return 0;
+    float d_i = -1.0f;
+    if (!lobe_sample_call(&d->lobes[k], o, uu, d->opt.mode, &s, &d_i) || !(s.pdf > 0.0f))
+        return 0;
     vec3 wi = unit(s.wi);
     if (is_zero(wi)) return 0;
+    if (!same_bits(wi, s.wi)) d_i = -1.0f; /* the lobe's term was for the unnormalised wi */
     s.wi = wi;
-    finish_sample(d, lo, k, P, &s, out);
+    finish_sample(d, o, k, &s, d_i, out);
     if (!(out->pdf > 0.0f)) {
         memset(out, 0, sizeof *out);
         return 0;

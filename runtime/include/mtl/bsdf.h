@@ -109,6 +109,18 @@ typedef struct mtl_bsdf_sample_result {
 int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
                    const mtl_bsdf_options *opt);
 
+/* Optional: compute, once, what depends on wo alone (the frame change of wo,
+ * the selection probabilities P(wo), per-lobe terms such as EON's directional
+ * albedo at wo) for the eval, sample, pdf and lobe_probabilities calls on b
+ * that follow. A call whose wo has exactly the same bits as this one reuses
+ * them; any other wo is handled as if this call had not been made, so results
+ * are identical either way: this only saves time when a path vertex samples
+ * and evaluates (light samples) with the same wo. Reverse pdfs still compute
+ * the selection from wi. mtl_bsdf_setup forgets the wo; calling this again
+ * replaces it. Not thread-safe with other calls on the same b (an mtl_bsdf
+ * belongs to one thread anyway). */
+void mtl_bsdf_set_wo(mtl_bsdf *b, mtl_vec3 wo);
+
 /* Evaluate value, pdf and reverse pdf for the pair (wo, wi). Degenerate input
  * (zero or non-finite directions) gives zeros. */
 void mtl_bsdf_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out);

@@ -84,17 +84,31 @@ static float fon_s_over_t(vec3 wo, vec3 wi)
  *   f = (rho / pi) A (1 + sigma s/t)                        (FON)
  *     + (rho_ms / pi) (1 - E(mu_i)) (1 - E(mu_o)) / (1 - <E>)   (EON compensation)
  * where 1 - E(mu) = sigma A d(mu) (fon_deficit) and 1 - <E> = sigma A (FON_C1 - FON_C2).
+ * d_o, d_i are diffuse_deficit(s, wo.z), diffuse_deficit(s, wi.z).
  * sigma = 0 is Lambert, bit for bit. */
-static rgb diffuse_value(const diffuse_state *s, vec3 wo, vec3 wi)
+static rgb diffuse_value(const diffuse_state *s, vec3 wo, vec3 wi, float d_o, float d_i)
 {
     if (s->sigma == 0)
         return rgb_scale(s->albedo, MTL_INV_PI);
     float single = s->A * (1 + s->sigma * fon_s_over_t(wo, wi));
     single = single > 0 ? single : 0;
     /* (1 - E_i)(1 - E_o) / (1 - <E>) = sigma A d_i d_o / (FON_C1 - FON_C2). */
-    float comp = s->sigma * s->A * fon_deficit(wi.z) * fon_deficit(wo.z) / (FON_C1 - FON_C2);
+    float comp = s->sigma * s->A * d_i * d_o / (FON_C1 - FON_C2);
     rgb f = rgb_add(rgb_scale(s->albedo, single), rgb_scale(s->rho_ms, comp));
     return rgb_scale(f, MTL_INV_PI);
+}
+
+/* EON's per-direction term fon_deficit(mu) (0 for Lambert, which does not use
+ * it, and for mu <= 0, where the lobe is 0): the one costly part of the lobe
+ * (an acos, two square roots and a division) and a function of one direction,
+ * so the dispatcher computes it once per direction and passes it to the
+ * *_deficit forms below, which give bit for bit what diffuse_eval,
+ * diffuse_sample and diffuse_weight give. */
+float diffuse_deficit(const diffuse_state *s, float mu)
+{
+    if (s->sigma == 0 || !(mu > 0))
+        return 0;
+    return fon_deficit(mu);
 }
 
 /* MaterialX's EON compensation albedo rho^2 <E> / (1 - rho (1 - <E>)) for one
@@ -115,29 +129,46 @@ int diffuse_setup(diffuse_state *s, const mtl_params *p)
                          gain * clampf_nan(p->diffuseColor.g, 0, 1, 0),
                          gain * clampf_nan(p->diffuseColor.b, 0, 1, 0));
     s->sigma = clampf_nan(p->diffuseRoughness, 0, 1, 0);
-    s->A = 1 / (1 + FON_C1 * s->sigma);
-    s->B = s->sigma * s->A;
-    s->E_avg = s->A * (1 + FON_C2 * s->sigma);
-    float one_minus_avg = s->sigma * s->A * (FON_C1 - FON_C2);
-    s->rho_ms = rgb_make(rho_ms(s->albedo.r, s->E_avg, one_minus_avg),
-                         rho_ms(s->albedo.g, s->E_avg, one_minus_avg),
-                         rho_ms(s->albedo.b, s->E_avg, one_minus_avg));
+    if (s->sigma == 0) { /* Lambert: the values below at sigma = 0, exactly, without
+                            their four divisions */
+        s->A = 1, s->B = 0, s->E_avg = 1;
+        s->rho_ms = rgb_mul(s->albedo, s->albedo);
+    } else {
+        s->A = 1 / (1 + FON_C1 * s->sigma);
+        s->B = s->sigma * s->A;
+        s->E_avg = s->A * (1 + FON_C2 * s->sigma);
+        float one_minus_avg = s->sigma * s->A * (FON_C1 - FON_C2);
+        s->rho_ms = rgb_make(rho_ms(s->albedo.r, s->E_avg, one_minus_avg),
+                             rho_ms(s->albedo.g, s->E_avg, one_minus_avg),
+                             rho_ms(s->albedo.b, s->E_avg, one_minus_avg));
+    }
     if (s->albedo.r <= 0 && s->albedo.g <= 0 && s->albedo.b <= 0)
         return 0;
     return MTL_BSDF_REFLECTION | MTL_BSDF_DIFFUSE;
+}
+
+/* diffuse_eval with d_o = diffuse_deficit(s, wo.z), d_i = diffuse_deficit(s, wi.z). */
+void diffuse_eval_deficit(const diffuse_state *s, vec3 wo, vec3 wi, float d_o, float d_i,
+                          lobe_eval *out)
+{
+    out->f = rgb_gray(0);
+    out->pdf = out->pdf_rev = 0;
+    if (!(wo.z > 0 && wi.z > 0))
+        return;
+    out->f = diffuse_value(s, wo, wi, d_o, d_i);
+    out->pdf = wi.z * MTL_INV_PI;
+    out->pdf_rev = wo.z * MTL_INV_PI;
 }
 
 /* Value, pdf mu_i / pi and reverse pdf mu_o / pi; zeros unless both wo and
  * wi are strictly above the surface. */
 void diffuse_eval(const diffuse_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out)
 {
-    out->f = rgb_gray(0);
-    out->pdf = out->pdf_rev = 0;
-    if (!(wo.z > 0 && wi.z > 0))
+    if (s->sigma == 0) { /* Lambert (and subsurface's Lambert): no terms to work out */
+        diffuse_eval_deficit(s, wo, wi, 0, 0, out);
         return;
-    out->f = diffuse_value(s, wo, wi);
-    out->pdf = wi.z * MTL_INV_PI;
-    out->pdf_rev = wo.z * MTL_INV_PI;
+    }
+    diffuse_eval_deficit(s, wo, wi, diffuse_deficit(s, wo.z), diffuse_deficit(s, wi.z), out);
 }
 
 /* The direction, pdf (mu_i / pi), reverse pdf (mu_o / pi) and flags of a
@@ -165,14 +196,25 @@ float cosine_reflection_pdf(vec3 wo, vec3 wi)
     return (wo.z > 0 && wi.z > 0) ? wi.z * MTL_INV_PI : 0;
 }
 
+/* diffuse_sample with d_o = diffuse_deficit(s, wo.z); writes the sampled
+ * direction's diffuse_deficit(s, wi.z) to *d_i (0 when nothing is sampled). */
+int diffuse_sample_deficit(const diffuse_state *s, vec3 wo, const float u[3], float d_o,
+                           lobe_sample *out, float *d_i)
+{
+    *d_i = 0;
+    if (!sample_cosine_reflection(wo, u[0], u[1], out))
+        return 0;
+    *d_i = diffuse_deficit(s, out->wi.z);
+    out->f = diffuse_value(s, wo, out->wi, d_o, *d_i);
+    return 1;
+}
+
 /* Cosine-weighted sample of wi (u[0], u[1]); see sample_cosine_reflection. */
 int diffuse_sample(const diffuse_state *s, vec3 wo, const float u[3], mtl_transport mode,
                    lobe_sample *out)
 {
-    if (!sample_cosine_reflection(wo, u[0], u[1], out))
-        return 0;
-    out->f = diffuse_value(s, wo, out->wi);
-    return 1;
+    float d_i;
+    return diffuse_sample_deficit(s, wo, u, diffuse_deficit(s, wo.z), out, &d_i);
 }
 
 /* mu_i / pi when both directions are above the surface, else 0. */
@@ -181,16 +223,22 @@ float diffuse_pdf(const diffuse_state *s, vec3 wo, vec3 wi, mtl_transport mode)
     return cosine_reflection_pdf(wo, wi);
 }
 
-/* Luminance of EON's directional albedo at mu_o,
- * E(mu_o) = rho E_FON(mu_o) + rho_ms (1 - E_FON(mu_o)) (EON paper; REFERENCES.md
- * sec. 6); rho itself at sigma = 0. 0 for wo on or below the surface. */
-float diffuse_weight(const diffuse_state *s, vec3 wo)
+/* diffuse_weight with d_o = diffuse_deficit(s, wo.z). */
+float diffuse_weight_deficit(const diffuse_state *s, vec3 wo, float d_o)
 {
     if (!(wo.z > 0))
         return 0;
     if (s->sigma == 0) /* Lambert: the albedo itself, without EON's acos */
         return sanitize_nonneg(rgb_luminance(s->albedo));
-    float k = s->sigma * s->A * fon_deficit(wo.z);
+    float k = s->sigma * s->A * d_o;
     rgb e = rgb_add(rgb_scale(s->albedo, 1 - k), rgb_scale(s->rho_ms, k));
     return sanitize_nonneg(rgb_luminance(e));
+}
+
+/* Luminance of EON's directional albedo at mu_o,
+ * E(mu_o) = rho E_FON(mu_o) + rho_ms (1 - E_FON(mu_o)) (EON paper; REFERENCES.md
+ * sec. 6); rho itself at sigma = 0. 0 for wo on or below the surface. */
+float diffuse_weight(const diffuse_state *s, vec3 wo)
+{
+    return diffuse_weight_deficit(s, wo, diffuse_deficit(s, wo.z));
 }

@@ -64,7 +64,13 @@ float fresnel_dielectric(float cos_i, float eta)
  * for t0 >= 0 and as nk / b otherwise, so that neither form cancels (k >> n,
  * or n < 1 past the critical angle, where k = 0 gives a = 0: total internal
  * reflection, both terms 1). t0 = (n - 1)(n + 1) - k^2 + c^2 keeps n near 1 exact
- * (n - 1 is exact; n^2 - sin^2 would cancel). Single precision, four
+ * (n - 1 is exact; n^2 - sin^2 would cancel). Only the root each lane
+ * needs is taken: r = sqrt(hs) = a for t0 >= 0, r = sqrt(hd) = b otherwise;
+ * and a = nk / b is never divided out: with a = A / B (A = r, B = 1, or
+ * A = nk, B = b), rs = (t1 - 2ac) / (t1 + 2ac) and q = (t3 - t4) / (t3 + t4)
+ * are the same ratios with numerator and denominator times B, so each lane
+ * has two square roots in a row and then two independent divisions (there
+ * were three roots and a division before the two). Single precision, four
  * independent lanes: the plain C form of conductor_lanes, used where there is
  * no SSE2 and as the reference the SSE path must match (GCC does not
  * vectorise this loop itself). The error against the complex equations in
@@ -75,14 +81,16 @@ void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4],
     for (int i = 0; i < 4; i++) {
         float nk = n[i] * k[i], t0 = (n[i] - 1) * (n[i] + 1) - k[i] * k[i] + c2;
         float a2b2 = sqrtf(t0 * t0 + 4 * nk * nk);
-        float hs = 0.5f * (a2b2 + t0), hd = 0.5f * (a2b2 - t0);
-        float a_pos = sqrtf(hs > 0 ? hs : 0), b = sqrtf(hd > 0 ? hd : 0);
-        float a_neg = b > 0 ? nk / b : 0;
-        float a = t0 >= 0 ? a_pos : a_neg;
-        float t1 = a2b2 + c2, t2 = 2 * a * c;
-        float rs = t1 + t2 > CONDUCTOR_MIN_DENOM ? (t1 - t2) / (t1 + t2) : 1;
-        float t3 = c2 * a2b2 + s2 * s2, t4 = t2 * s2;
-        float q = t3 + t4 > CONDUCTOR_MIN_DENOM ? (t3 - t4) / (t3 + t4) : 1;
+        int pos = t0 >= 0;
+        float h = 0.5f * (pos ? a2b2 + t0 : a2b2 - t0);
+        float r = sqrtf(h > 0 ? h : 0);
+        int scaled = !pos && r > 0;            /* a = nk / r: A = nk, B = r */
+        float A = pos ? r : (scaled ? nk : 0); /* b = 0 there: a = 0 (as nk / b was) */
+        float B = scaled ? r : 1;
+        float t1 = (a2b2 + c2) * B, t2 = 2 * A * c, tiny = CONDUCTOR_MIN_DENOM * B;
+        float rs = t1 + t2 > tiny ? (t1 - t2) / (t1 + t2) : 1;
+        float t3 = (c2 * a2b2 + s2 * s2) * B, t4 = t2 * s2;
+        float q = t3 + t4 > tiny ? (t3 - t4) / (t3 + t4) : 1;
         float f = 0.5f * rs * (1 + q); /* (rs + rp) / 2 with rp = rs q */
         F[i] = f >= 0 ? (f <= 1 ? f : 1) : 0;
     }
@@ -102,22 +110,23 @@ static inline __m128 select_ps(__m128 mask, __m128 a, __m128 b)
 static inline __m128 conductor_lanes_sse(float c, __m128 vn, __m128 vk)
 {
     const __m128 one = _mm_set1_ps(1), half = _mm_set1_ps(0.5f), zero = _mm_setzero_ps();
-    const __m128 tiny = _mm_set1_ps(CONDUCTOR_MIN_DENOM);
     __m128 c2 = _mm_set1_ps(c * c), s2 = _mm_set1_ps(1 - c * c), vc = _mm_set1_ps(c);
     __m128 nk = _mm_mul_ps(vn, vk);
     __m128 t0 = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(_mm_sub_ps(vn, one), _mm_add_ps(vn, one)),
                                       _mm_mul_ps(vk, vk)), c2);
     __m128 a2b2 = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(t0, t0),
                                          _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(4), nk), nk)));
-    __m128 hs = _mm_mul_ps(half, _mm_add_ps(a2b2, t0)), hd = _mm_mul_ps(half, _mm_sub_ps(a2b2, t0));
-    __m128 a_pos = _mm_sqrt_ps(_mm_max_ps(hs, zero)), b = _mm_sqrt_ps(_mm_max_ps(hd, zero));
-    __m128 b_pos = _mm_cmpgt_ps(b, zero);
-    __m128 a_neg = _mm_and_ps(b_pos, _mm_div_ps(nk, select_ps(b_pos, b, one)));
-    __m128 a = select_ps(_mm_cmpge_ps(t0, zero), a_pos, a_neg);
-    __m128 t1 = _mm_add_ps(a2b2, c2), t2 = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(2), a), vc);
+    __m128 pos = _mm_cmpge_ps(t0, zero);
+    __m128 h = _mm_mul_ps(half, select_ps(pos, _mm_add_ps(a2b2, t0), _mm_sub_ps(a2b2, t0)));
+    __m128 r = _mm_sqrt_ps(_mm_max_ps(h, zero));
+    __m128 scaled = _mm_andnot_ps(pos, _mm_cmpgt_ps(r, zero));
+    __m128 A = select_ps(pos, r, _mm_and_ps(scaled, nk)), B = select_ps(scaled, r, one);
+    __m128 tiny = _mm_mul_ps(_mm_set1_ps(CONDUCTOR_MIN_DENOM), B);
+    __m128 t1 = _mm_mul_ps(_mm_add_ps(a2b2, c2), B), t2 = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(2), A), vc);
     __m128 d1 = _mm_add_ps(t1, t2), ok1 = _mm_cmpgt_ps(d1, tiny);
     __m128 rs = select_ps(ok1, _mm_div_ps(_mm_sub_ps(t1, t2), select_ps(ok1, d1, one)), one);
-    __m128 t3 = _mm_add_ps(_mm_mul_ps(c2, a2b2), _mm_mul_ps(s2, s2)), t4 = _mm_mul_ps(t2, s2);
+    __m128 t3 = _mm_mul_ps(_mm_add_ps(_mm_mul_ps(c2, a2b2), _mm_mul_ps(s2, s2)), B);
+    __m128 t4 = _mm_mul_ps(t2, s2);
     __m128 d2 = _mm_add_ps(t3, t4), ok2 = _mm_cmpgt_ps(d2, tiny);
     __m128 q = select_ps(ok2, _mm_div_ps(_mm_sub_ps(t3, t4), select_ps(ok2, d2, one)), one);
     __m128 f = _mm_mul_ps(_mm_mul_ps(half, rs), _mm_add_ps(one, q));

@@ -323,6 +323,16 @@ typedef struct glass_state {
 
 int diffuse_setup(diffuse_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(diffuse, diffuse_state)
+/* EON's per-direction term diffuse_deficit(s, mu) (0 for Lambert), which the
+ * dispatcher computes once per direction and shares between the selection
+ * weight and the evaluations; the *_deficit forms take it and give bit for
+ * bit what diffuse_eval, diffuse_sample and diffuse_weight give. */
+float diffuse_deficit(const diffuse_state *s, float mu);
+void diffuse_eval_deficit(const diffuse_state *s, vec3 wo, vec3 wi, float d_o, float d_i,
+                          lobe_eval *out);
+int diffuse_sample_deficit(const diffuse_state *s, vec3 wo, const float u[3], float d_o,
+                           lobe_sample *out, float *d_i);
+float diffuse_weight_deficit(const diffuse_state *s, vec3 wo, float d_o);
 int back_diffuse_setup(back_diffuse_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(back_diffuse, back_diffuse_state)
 int specular_setup(specular_state *s, const mtl_params *p, specular_family family);
