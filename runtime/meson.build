@@ -18,6 +18,7 @@ mtl_runtime_sources = files(
   'src/lobes/subsurface.c',
   'src/lobes/single_scatter.c',
   'src/lobes/energy.c', 'src/lobes/energy_tables.c',
+  'src/lobes/layering.c',
   'src/preview/image_io_loader.c',
   'src/preview/envmap.c',
   'src/preview/scene.c',

@@ -14,8 +14,12 @@
  * are only ever sampled; they add nothing to eval and pdf.
  *
  * Layering: the clearcoat is the top layer, and its Beer-Lambert absorption
- * (specular_coat_transmittance) multiplies the value of every other lobe. The
- * selection uses each lobe's own weight, without attenuation from above.
+ * (specular_coat_transmittance) multiplies the value of every other lobe.
+ * With energy compensation on (clearcoatEnergyCompensation,
+ * specularEnergyCompensation), the clearcoat and the two speculars are
+ * attenuating layers: each lobe beneath one is multiplied by the reciprocal
+ * factor of layering.c (lobe.h, "layer attenuation"), and its selection
+ * weight by 1 - c lum(E(mu)) of each layer above it (issue 5: the same fits).
  *
  * A BSDF with one lobe skips the mixture (its selection probability is 1 in
  * both directions, so the sums are the lobe itself); benchmarks: `mtl bench`.
@@ -67,20 +71,28 @@ typedef union lobe_state_any {
     glass_state glass;
 } lobe_state_any;
 
+/* Most attenuating layers: the clearcoat, the specular, the rough specular. */
+#define MAX_LAYERS 3
+
 /* One set-up lobe of the compact list. */
 typedef struct bsdf_lobe {
     int kind;             /* mtl_lobe */
     uint32_t flags;       /* MTL_BSDF_* its setup returned (never 0 in the list) */
     int has_density;      /* can be non-zero in eval/pdf: not a pure delta lobe */
     float fixed_weight;   /* selection weight of the wo-independent modes */
+    int layered;          /* beneath at least one attenuating layer */
+    float beta;           /* its spread for the layer factors (layer_beta; 1 diffuse) */
+    unsigned char form[MAX_LAYERS]; /* layer_form beneath bsdf_impl.layer[j] */
     lobe_state_any state;
 } bsdf_lobe;
 
 /* What one direction w (local, unit) gives every call that uses it: the
- * selection probabilities P(w) and the diffuse lobe's EON term for w. */
+ * selection probabilities P(w), the diffuse lobe's EON term for w, and
+ * 1 - E(w) of each attenuating layer. */
 typedef struct dir_terms {
     vec3 w;
     float deficit;                 /* diffuse_deficit(w.z); 0 without a diffuse lobe */
+    rgb layer_out[MAX_LAYERS];     /* 1 - specular_energy(layer j, w.z); 1 below the surface */
     float P[MTL_LOBE_REAL_COUNT];  /* select_probabilities(w) */
 } dir_terms;
 
@@ -103,6 +115,8 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int eon;                         /* the same when it is EON (sigma > 0), else -1:
                                         Lambert has no per-direction terms */
     int lambert;                     /* the only lobe is a Lambert diffuse */
+    int layer_count;                 /* attenuating layers (specular atten > 0) */
+    int layer[MAX_LAYERS];           /* their lobe indices, clearcoat first */
     rgb lambert_value;               /* its value, sanitised */
     wo_cache cache;
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
@@ -346,14 +360,20 @@ static float lobe_albedo(const bsdf_lobe *l)
  * max(w_k, eps sum) / sum, flooring at eps sum and normalising once is the
  * same and takes one division. When no estimate is positive (or they
  * overflow) the selection is uniform, which is what the floor gives. */
-static void select_among_several(const bsdf_impl *d, vec3 w, float deficit,
+static void select_among_several(const bsdf_impl *d, const dir_terms *t,
                                  float P[MTL_LOBE_REAL_COUNT])
 {
-    float sum = 0.0f;
+    float sum = 0.0f, below[MAX_LAYERS];
+    int fresnel = d->opt.selection == MTL_SELECT_FRESNEL;
+    for (int j = 0; fresnel && j < d->layer_count; j++) /* 1 - c lum(E(w)) */
+        below[j] = clampf(1 - d->lobes[d->layer[j]].state.specular.atten *
+                                  (1 - rgb_luminance(t->layer_out[j])),
+                          0, 1);
     for (int k = 0; k < d->count; k++) {
         const bsdf_lobe *l = &d->lobes[k];
-        float wk = d->opt.selection == MTL_SELECT_FRESNEL ? lobe_weight_call(l, w, deficit)
-                                                          : l->fixed_weight;
+        float wk = fresnel ? lobe_weight_call(l, t->w, t->deficit) : l->fixed_weight;
+        for (int j = 0; fresnel && l->layered && j < d->layer_count; j++)
+            if (l->form[j] != LAYER_FORM_NONE) wk *= below[j];
         wk = sanitize_nonneg(wk);
         P[k] = wk < SELECT_WEIGHT_MAX ? wk : SELECT_WEIGHT_MAX;
         sum += P[k];
@@ -373,13 +393,13 @@ static void select_among_several(const bsdf_impl *d, vec3 w, float deficit,
 
 /* select_among_several, or 1 for a single lobe (floored and renormalised,
  * a lone lobe's probability is 1), without the call. */
-static inline void select_probabilities(const bsdf_impl *d, vec3 w, float deficit,
+static inline void select_probabilities(const bsdf_impl *d, const dir_terms *t,
                                         float P[MTL_LOBE_REAL_COUNT])
 {
     if (d->count == 1)
         P[0] = 1.0f;
     else
-        select_among_several(d, w, deficit, P);
+        select_among_several(d, t, P);
 }
 
 /* Does anything need the diffuse lobe's EON term of a direction: its
@@ -400,7 +420,14 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
         t->deficit = known;
     else if (needs_deficit(d, need_eval))
         t->deficit = diffuse_deficit(&d->lobes[d->eon].state.diffuse, w.z);
-    select_probabilities(d, w, t->deficit, t->P);
+    for (int j = 0; j < d->layer_count; j++) {
+        t->layer_out[j] = rgb_gray(1);
+        if (w.z > 0) {
+            rgb e = specular_energy(&d->lobes[d->layer[j]].state.specular, w.z);
+            t->layer_out[j] = rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
+        }
+    }
+    select_probabilities(d, t, t->P);
 }
 
 static inline int same_bits(mtl_vec3 a, mtl_vec3 b) { return memcmp(&a, &b, sizeof a) == 0; }
@@ -468,6 +495,51 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     d->count++;
 }
 
+/* A lobe's spread for layer_factor: 1 for the diffuse-like forms, the
+ * layer_beta of its width for the glossy ones (the specular family, glass,
+ * iridescence), 0 for a delta lobe. */
+static float lobe_beta(const bsdf_lobe *l)
+{
+    const microfacet *m = NULL;
+    int delta = 0;
+    switch (l->kind) {
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT:
+        m = &l->state.specular.mf, delta = l->state.specular.is_delta;
+        break;
+    case MTL_LOBE_GLASS: m = &l->state.glass.mf, delta = l->state.glass.is_delta; break;
+    case MTL_LOBE_IRIDESCENCE:
+        m = &l->state.iridescence.mf, delta = l->state.iridescence.is_delta;
+        break;
+    default: return 1;
+    }
+    return delta ? 0 : layer_beta(sqrtf(m->alpha_x * m->alpha_y));
+}
+
+/* The attenuating layers (a clearcoat or specular with atten > 0, top
+ * first) and, for every lobe, its form beneath each (layering.c). */
+static void find_layers(bsdf_impl *d)
+{
+    static const int order[MAX_LAYERS] = {MTL_LOBE_CLEARCOAT, MTL_LOBE_SPECULAR,
+                                          MTL_LOBE_ROUGH_SPECULAR};
+    for (int r = 0; r < MAX_LAYERS; r++)
+        for (int k = 0; k < d->count; k++)
+            if (d->lobes[k].kind == order[r] && d->lobes[k].state.specular.atten > 0)
+                d->layer[d->layer_count++] = k;
+    for (int k = 0; k < d->count; k++) {
+        bsdf_lobe *l = &d->lobes[k];
+        l->layered = 0;
+        l->beta = lobe_beta(l);
+        for (int j = 0; j < MAX_LAYERS; j++) {
+            l->form[j] = LAYER_FORM_NONE;
+            if (j < d->layer_count)
+                l->form[j] = (unsigned char)layer_form_of(d->lobes[d->layer[j]].kind, l->kind);
+            l->layered |= l->form[j] != LAYER_FORM_NONE;
+        }
+    }
+}
+
 /* Set up b for block at sp; see mtl/bsdf.h. */
 int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
                    const mtl_bsdf_options *opt)
@@ -480,12 +552,14 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->coat = -1;
     d->diffuse = d->eon = -1;
     d->lambert = 0;
+    d->layer_count = 0;
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
     for (int kind = 0; kind < MTL_LOBE_REAL_COUNT; kind++)
         if (active & (1u << kind)) add_lobe(d, kind, &block->params);
     if (d->diffuse >= 0 && d->lobes[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
+    find_layers(d);
     if (d->count == 1 && d->diffuse == 0 && d->eon < 0) {
         d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
         d->lambert_value = sanitize_rgb(rgb_scale(d->lobes[0].state.diffuse.albedo, MTL_INV_PI));
@@ -520,6 +594,21 @@ static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
     return 1;
 }
 
+/* The product of the layer factors (layering.c) of lobe l for the
+ * directions of o and i. */
+static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms *o,
+                         const dir_terms *i)
+{
+    rgb a = rgb_gray(1);
+    for (int j = 0; j < d->layer_count; j++) {
+        if (l->form[j] == LAYER_FORM_NONE) continue;
+        layer_energies e = {o->layer_out[j], i->layer_out[j], o->w.z > 0, i->w.z > 0,
+                            fabsf(o->w.z), fabsf(i->w.z)};
+        a = rgb_mul(a, layer_factor(&d->lobes[d->layer[j]].state.specular, &e, l->beta));
+    }
+    return a;
+}
+
 /* Where mixture_sums writes: straight into the caller's result record, so
  * that no temporary is copied through memory. lobe_value may be NULL. */
 typedef struct mixture_out {
@@ -551,6 +640,7 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
         else
             lobe_eval_call(l, wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
         if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
+        if (l->layered) e.f = rgb_mul(e.f, layer_product(d, l, o, i));
         if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
         value = rgb_add(value, e.f);
         pdf += P_wo[k] * e.pdf;
@@ -700,9 +790,10 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     else
         terms_of(d, s->wi, d_i, !alone, &ti);
     if (alone) {
-        rgb t;
-        out->value =
-            sanitize_rgb(coat_factor(d, k, o->w, s->wi, &t) ? rgb_mul(s->f, t) : s->f);
+        rgb t, f = s->f;
+        if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
+        if (d->lobes[k].layered) f = rgb_mul(f, layer_product(d, &d->lobes[k], o, &ti));
+        out->value = sanitize_rgb(f);
         out->pdf = sanitize_nonneg(o->P[k] * s->pdf);
         out->pdf_reverse = sanitize_nonneg(ti.P[k] * s->pdf_rev);
         return;

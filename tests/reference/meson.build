@@ -27,3 +27,9 @@ test('ref-mix',
   executable('ref_mix', 'test_ref_mix.c',
     include_directories : inc_tests, dependencies : [mtl_reference_dep]),
   suite : 'statistical', timeout : 300)
+
+layering_exe = executable('test_layering', 'test_layering.c',
+  include_directories : inc_tests, dependencies : [mtl_reference_dep])
+foreach part : ['white', 'recip', 'stack']
+  test('layering-' + part, layering_exe, args : [part], suite : 'statistical', timeout : 300)
+endforeach

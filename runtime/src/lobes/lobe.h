@@ -243,6 +243,8 @@ typedef struct energy_slice {
 typedef enum specular_energy_model {
     SPECULAR_ENERGY_DELTA,     /* mirror: F(mu) exactly */
     SPECULAR_ENERGY_TABLE,     /* physical dielectric: the tabulated coat R(mu) */
+    SPECULAR_ENERGY_ARTISTIC,  /* artistic: face E(mu) + (edge - face) G(mu) from the
+                                  coat R table at IOR 1.5 (specular_energy) */
     SPECULAR_ENERGY_FRESNEL_E  /* any other Fresnel: F(mu) E(mu) at the macro cosine */
 } specular_energy_model;
 
@@ -269,7 +271,7 @@ typedef struct specular_state {
      * specular and roughSpecular: specularEnergyCompensation). */
     float atten;       /* strength in [0, 1]; 0: the lobes beneath are left alone */
     int energy_model;  /* specular_energy_model */
-    energy_slice R;    /* SPECULAR_ENERGY_TABLE: coat R(mu) at alpha and IOR */
+    energy_slice R;    /* _TABLE: coat R(mu) at alpha and IOR; _ARTISTIC: at IOR 1.5 */
     rgb energy_avg;    /* 2 int specular_energy(mu) mu dmu (set when atten > 0) */
     int uses_fits;     /* ms or atten on: the selection weight uses the fits */
 } specular_state;
@@ -353,14 +355,19 @@ rgb specular_energy(const specular_state *s, float mu);
  * layer's directional albedo (specular_energy) and c its strength, a lobe
  * beneath is multiplied per channel by 1 - c + c a(wo, wi), where, with both
  * directions above the surface,
- *   diffuse-like lobes:  a = (1 - E(mu_o)) (1 - E(mu_i)) / (1 - Eavg)
- *                        (Kelemen et al. 2001: exact for a Lambertian,
- *                        whose albedo beneath becomes rho (1 - E(mu_o)));
- *   glossy lobes:        a = sqrt((1 - E(mu_o)) (1 - E(mu_i)))
- *                        (exact for a mirror, where mu_i = mu_o);
- * with one direction above and one below (transmission): a = 1 - E(mu)
- * of the one above; with both below: a = 1. Every form is symmetric in wo
- * and wi, so the BSDF stays reciprocal. */
+ *   a = (1 - E(mu_o)) (1 - E(mu_i)) / sqrt(T(mu_o) T(mu_i)),
+ *   T(mu) = (1 - beta) (1 - E(mu)) + beta (1 - Eavg):
+ * T is the mean of 1 - E over the directions the lobe beneath scatters mu
+ * into, so that the lobe keeps (1 - E(mu_o)) of its energy. beta is how
+ * widely it scatters: 1 for diffuse-like lobes (T = 1 - Eavg, the Kelemen
+ * et al. 2001 form, exact for a Lambertian), 0 for a mirror (a =
+ * sqrt((1 - E(mu_o))(1 - E(mu_i))), exact as mu_i = mu_o), and in between
+ * for glossy lobes by their roughness and the cosine (layer_beta: alpha /
+ * sqrt(mu), a fitted law; tests/reference/test_layering.c measures its
+ * error). With one direction
+ * above and one below (transmission): a = 1 - E(mu) of the one above; with
+ * both below: a = 1. Every form is symmetric in wo and wi, so the BSDF
+ * stays reciprocal. */
 
 typedef enum layer_form {
     LAYER_FORM_NONE,    /* not beneath the layer */
@@ -379,13 +386,17 @@ layer_form layer_form_of(int layer, int lobe);
 typedef struct layer_energies {
     rgb out_o, out_i; /* 1 - E(|mu|) per channel; 1 for a direction below */
     int o_top, i_top; /* whether wo, wi are above the surface */
+    float mu_o, mu_i; /* |cos| of wo and wi */
 } layer_energies;
 
 /* The energies of layer s (a specular state with atten > 0) for (wo, wi). */
 void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e);
-/* The factor 1 - c + c a of a lobe of form `form` beneath s, per channel in
- * [0, 1 / (1 - Eavg)]; 1 for LAYER_FORM_NONE. Finite and >= 0. */
-rgb layer_factor(const specular_state *s, const layer_energies *e, layer_form form);
+/* The factor 1 - c + c a of a lobe of spread beta in [0, 1] beneath s, per
+ * channel, finite and >= 0; 1 for a negative beta (not beneath). */
+rgb layer_factor(const specular_state *s, const layer_energies *e, float beta);
+/* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
+ * forms use 1). */
+float layer_beta(float alpha);
 /* The selection weight factor of a lobe beneath s for a direction of cosine
  * mu: 1 - c lum(E(mu)) above the surface, 1 below; in [0, 1]. */
 float layer_weight_factor(const specular_state *s, float mu);

@@ -156,6 +156,44 @@ static rgb fresnel_e_average(const specular_state *s, float eavg)
 
 static rgb rgb_unit_clamp(rgb c) { return rgb_clamp_nan(c, 0, 1, 0); }
 
+/* The dielectric the artistic energy model borrows its Fresnel spread from:
+ * IOR 1.5, whose Fresnel is Schlick's face 0.04, edge 1, shape 5 to within
+ * about 0.01. */
+#define ARTISTIC_REF_ETA 1.5f
+#define ARTISTIC_REF_F0 0.04f
+
+/* The mean of (1 - wo.m)^p over the single-scattering lobe at mu, times
+ * E(mu): G(mu) = E g5^(p / 5), g5 = (R - F0 E) / ((1 - F0) E) the Schlick
+ * part of the IOR 1.5 coat's reflection (the facet-averaged (1 - wo.m)^5),
+ * raised to p / 5 (exact for p = 5 and for a smooth lobe). */
+static float artistic_edge_energy(const specular_state *s, float e, float mu)
+{
+    float r = energy_slice_eval(&s->R, mu);
+    float g5 = e > 0 ? clampf((r - ARTISTIC_REF_F0 * e) / ((1 - ARTISTIC_REF_F0) * e), 0, 1) : 0;
+    float g = s->shape == 5 ? g5 : (g5 > 0 ? powf(g5, s->shape / 5) : (s->shape == 0));
+    return e * g;
+}
+
+/* 2 int (face E + (edge - face) G) mu dmu: exact from the tables for p = 5
+ * (G's average is (Ravg - F0 Eavg) / (1 - F0)), else by four-point
+ * Gauss-Legendre (tests/fits measures both). */
+static rgb artistic_average(const specular_state *s, float alpha, float eavg)
+{
+    float gavg;
+    if (s->shape == 5) {
+        float ravg = energy_coat_reflected_avg(s->mf.ndf, alpha, ARTISTIC_REF_ETA);
+        gavg = clampf((ravg - ARTISTIC_REF_F0 * eavg) / (1 - ARTISTIC_REF_F0), 0, 1);
+    } else {
+        static const float gx[4] = {0.0694318442f, 0.3300094782f, 0.6699905218f, 0.9305681558f};
+        static const float gw[4] = {0.1739274226f, 0.3260725774f, 0.3260725774f, 0.1739274226f};
+        gavg = 0;
+        for (int i = 0; i < 4; i++)
+            gavg += 2 * gw[i] * gx[i] * artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]), gx[i]);
+    }
+    rgb d = rgb_make(s->edge.r - s->face.r, s->edge.g - s->face.g, s->edge.b - s->face.b);
+    return rgb_add(rgb_scale(s->face, eavg), rgb_scale(d, gavg));
+}
+
 /*
  * Energy compensation (issue 5, REFERENCES.md sec. 4 and 5). The Kulla-Conty
  * lobe of strength specularEnergyCompensation (every family): colour Fms =
@@ -201,6 +239,10 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
     float n = table_eta(s);
     if (s->is_delta) {
         s->energy_avg = rgb_unit_clamp(favg);
+    } else if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
+        s->energy_model = SPECULAR_ENERGY_ARTISTIC;
+        s->R = energy_slice_coat_reflected(s->mf.ndf, alpha, ARTISTIC_REF_ETA);
+        s->energy_avg = rgb_unit_clamp(rgb_add(artistic_average(s, alpha, eavg), ms_avg));
     } else if (n > 0) {
         s->energy_model = SPECULAR_ENERGY_TABLE;
         s->R = energy_slice_coat_reflected(s->mf.ndf, alpha, n);
@@ -433,9 +475,17 @@ rgb specular_energy(const specular_state *s, float mu)
     if (s->energy_model == SPECULAR_ENERGY_DELTA || !s->uses_fits)
         return rgb_unit_clamp(specular_fresnel(s, c));
     float e = energy_slice_eval(&s->E, c);
-    rgb ss = s->energy_model == SPECULAR_ENERGY_TABLE
-                 ? rgb_scale(s->face, energy_slice_eval(&s->R, c))
-                 : rgb_scale(specular_fresnel(s, c), e);
+    rgb ss;
+    if (s->energy_model == SPECULAR_ENERGY_TABLE) {
+        ss = rgb_scale(s->face, energy_slice_eval(&s->R, c));
+    } else if (s->energy_model == SPECULAR_ENERGY_ARTISTIC) {
+        float g = artistic_edge_energy(s, e, c);
+        ss = rgb_make(s->face.r * e + (s->edge.r - s->face.r) * g,
+                      s->face.g * e + (s->edge.g - s->face.g) * g,
+                      s->face.b * e + (s->edge.b - s->face.b) * g);
+    } else {
+        ss = rgb_scale(specular_fresnel(s, c), e);
+    }
     rgb ms = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - e : 0);
     return rgb_unit_clamp(rgb_add(ss, ms));
 }

@@ -1,0 +1,102 @@
+/*
+ * layering.c - the layer attenuation of the energy compensation (lobe.h,
+ * "layer attenuation"; course notes sec. 3.3; REFERENCES.md sec. 4).
+ *
+ * The energies come from the fitted tables through specular_energy; the
+ * forms are reciprocal by construction. What the attenuation gets right and
+ * where it falls short is measured against the position-free Monte Carlo
+ * stack of tests/reference (tests/fits and tools/study chart 2).
+ */
+#include "energy.h"
+
+static float layer_beta_mu(float beta, float mu);
+
+layer_form layer_form_of(int layer, int lobe)
+{
+    if (lobe == layer)
+        return LAYER_FORM_NONE;
+    switch (lobe) {
+    case MTL_LOBE_DIFFUSE:
+    case MTL_LOBE_BACK_DIFFUSE:
+    case MTL_LOBE_FUZZ:
+    case MTL_LOBE_SUBSURFACE:
+    case MTL_LOBE_SINGLE_SCATTER:
+        return LAYER_FORM_DIFFUSE;
+    case MTL_LOBE_GLASS:
+        return LAYER_FORM_GLOSSY;
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_IRIDESCENCE:
+        return layer == MTL_LOBE_CLEARCOAT ? LAYER_FORM_GLOSSY : LAYER_FORM_NONE;
+    default:
+        return LAYER_FORM_NONE;
+    }
+}
+
+static rgb one_minus(rgb c) { return rgb_make(1 - c.r, 1 - c.g, 1 - c.b); }
+
+void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e)
+{
+    e->o_top = wo.z > 0;
+    e->i_top = wi.z > 0;
+    e->mu_o = fabsf(wo.z), e->mu_i = fabsf(wi.z);
+    e->out_o = e->o_top ? one_minus(specular_energy(s, wo.z)) : rgb_gray(1);
+    e->out_i = e->i_top ? one_minus(specular_energy(s, wi.z)) : rgb_gray(1);
+}
+
+/* (1 - E_o)(1 - E_i) / sqrt(T(mu_o) T(mu_i)) for one channel, with
+ * T = (1 - beta)(1 - E) + beta (1 - Eavg); 0 when T is below
+ * ENERGY_MIN_ONE_MINUS_EAVG (the layer reflects everything). */
+static float spread(float out_o, float out_i, float eavg, float beta_o, float beta_i)
+{
+    float t_o = (1 - beta_o) * out_o + beta_o * (1 - eavg);
+    float t_i = (1 - beta_i) * out_i + beta_i * (1 - eavg);
+    float t2 = t_o * t_i;
+    return t2 >= ENERGY_MIN_ONE_MINUS_EAVG * ENERGY_MIN_ONE_MINUS_EAVG ? out_o * out_i / sqrtf(t2)
+                                                                       : 0;
+}
+
+rgb layer_factor(const specular_state *s, const layer_energies *e, float beta)
+{
+    if (!(beta >= 0))
+        return rgb_gray(1);
+    float bo = layer_beta_mu(beta, e->mu_o), bi = layer_beta_mu(beta, e->mu_i);
+    rgb a;
+    if (e->o_top && e->i_top) {
+        a = rgb_make(spread(e->out_o.r, e->out_i.r, s->energy_avg.r, bo, bi),
+                     spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi),
+                     spread(e->out_o.b, e->out_i.b, s->energy_avg.b, bo, bi));
+    } else {
+        a = rgb_mul(e->out_o, e->out_i); /* the one above; 1 for the other */
+    }
+    float c = s->atten;
+    return rgb_make(sanitize_nonneg(1 - c + c * a.r), sanitize_nonneg(1 - c + c * a.g),
+                    sanitize_nonneg(1 - c + c * a.b));
+}
+
+float layer_weight_factor(const specular_state *s, float mu)
+{
+    if (!(mu > 0))
+        return 1;
+    float e = rgb_luminance(specular_energy(s, mu));
+    return clampf(1 - s->atten * e, 0, 1);
+}
+
+float layer_beta(float alpha)
+{
+    return clampf_nan(alpha, 0, 1, 1);
+}
+
+/* The spread at a direction of cosine mu: beta / sqrt(mu), at most 1. A
+ * glossy lobe seen from near grazing scatters over a wider range of
+ * cosines (part of it is shadowed or leaves toward the normal), so it
+ * averages 1 - E more widely there. This law (alpha / sqrt(mu)) is the
+ * best of the power laws alpha^p mu^-q measured against white coats over
+ * white conductors (tests/reference/test_layering.c "white"); it is a fit,
+ * not exact, and its error there is what that test bounds. */
+static float layer_beta_mu(float beta, float mu)
+{
+    if (beta >= 1) return 1;
+    float b = beta / sqrtf(fmaxf(mu, 1e-4f));
+    return b < 1 ? b : 1;
+}
