@@ -81,7 +81,10 @@ typedef struct bsdf_lobe {
     int has_density;      /* can be non-zero in eval/pdf: not a pure delta lobe */
     float fixed_weight;   /* selection weight of the wo-independent modes */
     int layered;          /* beneath at least one attenuating layer */
+    int layer_index;      /* its j in bsdf_impl.layer when it is a layer, else -1 */
     float beta;           /* its spread for the layer factors (layer_beta; 1 diffuse) */
+    int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
+    rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb) */
     unsigned char form[MAX_LAYERS]; /* layer_form beneath bsdf_impl.layer[j] */
     lobe_state_any state;
 } bsdf_lobe;
@@ -371,7 +374,13 @@ static void select_among_several(const bsdf_impl *d, const dir_terms *t,
                           0, 1);
     for (int k = 0; k < d->count; k++) {
         const bsdf_lobe *l = &d->lobes[k];
-        float wk = fresnel ? lobe_weight_call(l, t->w, t->deficit) : l->fixed_weight;
+        float wk;
+        if (!fresnel)
+            wk = l->fixed_weight;
+        else if (l->layer_index >= 0) /* specular_weight: lum(specular_energy(w)) */
+            wk = t->w.z > 0 ? 1 - rgb_luminance(t->layer_out[l->layer_index]) : 0;
+        else
+            wk = lobe_weight_call(l, t->w, t->deficit);
         for (int j = 0; fresnel && l->layered && j < d->layer_count; j++)
             if (l->form[j] != LAYER_FORM_NONE) wk *= below[j];
         wk = sanitize_nonneg(wk);
@@ -517,6 +526,20 @@ static float lobe_beta(const bsdf_lobe *l)
     return delta ? 0 : layer_beta(sqrtf(m->alpha_x * m->alpha_y));
 }
 
+/* A lobe's average albedo per channel for the coat darkening: the diffuse
+ * colour; for a specular lobe its average Fresnel (specular_energy's
+ * average where it has one). Returns 0 for the other lobes (no darkening). */
+static int lobe_albedo_rgb(const bsdf_lobe *l, rgb *out)
+{
+    switch (l->kind) {
+    case MTL_LOBE_DIFFUSE: *out = l->state.diffuse.albedo; return 1;
+    case MTL_LOBE_SUBSURFACE: *out = l->state.subsurface.albedo; return 1;
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR: *out = specular_average_fresnel(&l->state.specular); return 1;
+    default: return 0;
+    }
+}
+
 /* The attenuating layers (a clearcoat or specular with atten > 0, top
  * first) and, for every lobe, its form beneath each (layering.c). */
 static void find_layers(bsdf_impl *d)
@@ -527,10 +550,13 @@ static void find_layers(bsdf_impl *d)
         for (int k = 0; k < d->count; k++)
             if (d->lobes[k].kind == order[r] && d->lobes[k].state.specular.atten > 0)
                 d->layer[d->layer_count++] = k;
+    for (int k = 0; k < d->count; k++) d->lobes[k].layer_index = -1;
+    for (int j = 0; j < d->layer_count; j++) d->lobes[d->layer[j]].layer_index = j;
     for (int k = 0; k < d->count; k++) {
         bsdf_lobe *l = &d->lobes[k];
         l->layered = 0;
         l->beta = lobe_beta(l);
+        l->has_albedo = lobe_albedo_rgb(l, &l->albedo);
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->form[j] = LAYER_FORM_NONE;
             if (j < d->layer_count)
@@ -604,7 +630,8 @@ static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms
         if (l->form[j] == LAYER_FORM_NONE) continue;
         layer_energies e = {o->layer_out[j], i->layer_out[j], o->w.z > 0, i->w.z > 0,
                             fabsf(o->w.z), fabsf(i->w.z)};
-        a = rgb_mul(a, layer_factor(&d->lobes[d->layer[j]].state.specular, &e, l->beta));
+        a = rgb_mul(a, layer_factor(&d->lobes[d->layer[j]].state.specular, &e, l->beta,
+                                    l->has_albedo ? &l->albedo : NULL));
     }
     return a;
 }

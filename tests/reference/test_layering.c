@@ -21,9 +21,10 @@
  *            near-white rough conductor) against the physical stack of
  *            ref_stack.c: the mean absolute directional-albedo error over
  *            mu_o with compensation on is below the error with it off. The
- *            issue's 2 % is NOT met (measured 0.095 and 0.066: the fast
- *            model has no coat darkening, the light the coat's underside
- *            sends back to the base, and no refraction of the base lobe;
+ *            issue's 2 % is NOT met (measured 0.064 and 0.056: the fast
+ *            model's coat darkening, the light the coat's underside sends
+ *            back to the base, underestimates the trapping by total internal
+ *            reflection at grazing, and the base lobe is not refracted;
  *            README); STACK_BOUND keeps the present model from getting
  *            worse unnoticed. MTL_LAYERING_VERBOSE=1 prints every mu.
  * Every case prints one PASS/FAIL line with its figures.
@@ -38,8 +39,8 @@
 /* The present model's bound over white conductors (measured worst 0.030). */
 #define GLOSSY_BOUND 0.035
 #define RECIP_TOL 1e-4
-/* The present model's bound (measured 0.095; the target is 0.02). */
-#define STACK_BOUND 0.11
+/* The present model's bound (measured 0.064; the target is 0.02). */
+#define STACK_BOUND 0.075
 
 static const double mus[] = {1.0, 0.7, 0.4, 0.2, 0.1};
 #define N_MU (sizeof mus / sizeof mus[0])

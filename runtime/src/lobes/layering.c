@@ -56,16 +56,45 @@ static float spread(float out_o, float out_i, float eavg, float beta_o, float be
                                                                        : 0;
 }
 
-rgb layer_factor(const specular_state *s, const layer_energies *e, float beta)
+static int is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
+
+/* (1 - K) / (1 - rho K), in (0, 1] for rho in [0, 1). */
+static float darkening(float k, float rho)
+{
+    float d = 1 - clampf(rho, 0, 1) * k;
+    return d > 0 ? (1 - k) / d : 1;
+}
+
+rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
+                 const rgb *albedo)
 {
     if (!(beta >= 0))
         return rgb_gray(1);
     float bo = layer_beta_mu(beta, e->mu_o), bi = layer_beta_mu(beta, e->mu_i);
     rgb a;
-    if (e->o_top && e->i_top) {
+    if (e->o_top && e->i_top && is_gray(e->out_o) && is_gray(e->out_i) &&
+        is_gray(s->energy_avg)) {
+        /* a grey coat (the common case): the spread once */
+        float g = spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi);
+        a = rgb_gray(g);
+        if (albedo && s->k_rough > 0) {
+            float ko = (1 - bo) * (1 - e->out_o.g) + bo * s->k_rough;
+            float ki = (1 - bi) * (1 - e->out_i.g) + bi * s->k_rough;
+            float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
+            a = rgb_make(g * darkening(k, albedo->r), g * darkening(k, albedo->g),
+                         g * darkening(k, albedo->b));
+        }
+    } else if (e->o_top && e->i_top) {
         a = rgb_make(spread(e->out_o.r, e->out_i.r, s->energy_avg.r, bo, bi),
                      spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi),
                      spread(e->out_o.b, e->out_i.b, s->energy_avg.b, bo, bi));
+        if (albedo && s->k_rough > 0) {
+            float ko = (1 - bo) * (1 - rgb_luminance(e->out_o)) + bo * s->k_rough;
+            float ki = (1 - bi) * (1 - rgb_luminance(e->out_i)) + bi * s->k_rough;
+            float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
+            a = rgb_make(a.r * darkening(k, albedo->r), a.g * darkening(k, albedo->g),
+                         a.b * darkening(k, albedo->b));
+        }
     } else {
         a = rgb_mul(e->out_o, e->out_i); /* the one above; 1 for the other */
     }

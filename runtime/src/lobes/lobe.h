@@ -273,6 +273,8 @@ typedef struct specular_state {
     int energy_model;  /* specular_energy_model */
     energy_slice R;    /* _TABLE: coat R(mu) at alpha and IOR; _ARTISTIC: at IOR 1.5 */
     rgb energy_avg;    /* 2 int specular_energy(mu) mu dmu (set when atten > 0) */
+    float k_rough;     /* clearcoat: the internal reflectance of the coat's underside
+                          for diffuse light, 1 - (1 - Favg) / eta^2; 0: no darkening */
     int uses_fits;     /* ms or atten on: the selection weight uses the fits */
 } specular_state;
 
@@ -346,6 +348,8 @@ rgb specular_coat_transmittance(const specular_state *s, vec3 wo, vec3 wi);
  * energy fits estimate it, Kulla-Conty term included: what it takes from the
  * lobes beneath. Per channel in [0, 1]. */
 rgb specular_energy(const specular_state *s, float mu);
+/* The lobe's average Fresnel Favg = 2 int F mu dmu per channel (energy.h). */
+rgb specular_average_fresnel(const specular_state *s);
 
 /* ------------------------------------------------ layer attenuation -- */
 /* layering.c: the Fresnel energy compensation of the course notes (sec.
@@ -392,8 +396,15 @@ typedef struct layer_energies {
 /* The energies of layer s (a specular state with atten > 0) for (wo, wi). */
 void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e);
 /* The factor 1 - c + c a of a lobe of spread beta in [0, 1] beneath s, per
- * channel, finite and >= 0; 1 for a negative beta (not beneath). */
-rgb layer_factor(const specular_state *s, const layer_energies *e, float beta);
+ * channel, finite and >= 0; 1 for a negative beta (not beneath). With
+ * `albedo` (the lobe's average albedo per channel; NULL: none) and a layer
+ * with k_rough > 0 (the clearcoat), a also carries the coat darkening
+ * (1 - K) / (1 - albedo K): the light the coat's underside reflects back to
+ * the lobe, which a coloured lobe partly absorbs (OpenPBR's "darkening"),
+ * K = sqrt(K(mu_o) K(mu_i)), K(mu) = (1 - beta) E(mu) + beta k_rough.
+ * A white lobe (albedo 1) is not darkened. */
+rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
+                 const rgb *albedo);
 /* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
  * forms use 1). */
 float layer_beta(float alpha);

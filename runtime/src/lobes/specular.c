@@ -154,7 +154,30 @@ static rgb fresnel_e_average(const specular_state *s, float eavg)
     return sum;
 }
 
-static rgb rgb_unit_clamp(rgb c) { return rgb_clamp_nan(c, 0, 1, 0); }
+/* c clamped to [0, 1] per channel; c finite (no NaN test needed). */
+static rgb rgb_unit_clamp(rgb c)
+{
+    return rgb_make(clampf(c.r, 0, 1), clampf(c.g, 0, 1), clampf(c.b, 0, 1));
+}
+
+/* The coat's internal reflectance for diffuse light from below, 1 -
+ * (1 - Favg) / eta^2 (what leaves through a dielectric from the dense side
+ * is its outside transmittance 1 - Favg scaled by 1 / eta^2, Kulla & Conty
+ * 2017), with eta the mean physical IOR, or for the artistic Fresnel the
+ * IOR whose normal reflectance is the face colour's luminance. */
+static float coat_internal_reflectance(const specular_state *s, rgb favg)
+{
+    float eta;
+    if (s->fresnel_mode == MTL_FRESNEL_PHYSICAL) {
+        eta = (s->eta.r + s->eta.g + s->eta.b) / 3;
+    } else {
+        float r0 = sqrtf(clampf(rgb_luminance(s->face), 0, 0.81f));
+        eta = (1 + r0) / (1 - r0);
+    }
+    if (!(eta > 1))
+        return 0;
+    return clampf(1 - (1 - rgb_luminance(favg)) / (eta * eta), 0, 1);
+}
 
 /* The dielectric the artistic energy model borrows its Fresnel spread from:
  * IOR 1.5, whose Fresnel is Schlick's face 0.04, edge 1, shape 5 to within
@@ -169,6 +192,8 @@ static rgb rgb_unit_clamp(rgb c) { return rgb_clamp_nan(c, 0, 1, 0); }
 static float artistic_edge_energy(const specular_state *s, float e, float mu)
 {
     float r = energy_slice_eval(&s->R, mu);
+    if (s->shape == 5) /* E g5, without the division */
+        return clampf((r - ARTISTIC_REF_F0 * e) * (1 / (1 - ARTISTIC_REF_F0)), 0, e);
     float g5 = e > 0 ? clampf((r - ARTISTIC_REF_F0 * e) / ((1 - ARTISTIC_REF_F0) * e), 0, 1) : 0;
     float g = s->shape == 5 ? g5 : (g5 > 0 ? powf(g5, s->shape / 5) : (s->shape == 0));
     return e * g;
@@ -237,6 +262,7 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
         return;
     rgb ms_avg = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - eavg : 0);
     float n = table_eta(s);
+    s->k_rough = family == SPECULAR_CLEARCOAT ? coat_internal_reflectance(s, favg) : 0;
     if (s->is_delta) {
         s->energy_avg = rgb_unit_clamp(favg);
     } else if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
@@ -467,6 +493,8 @@ float specular_weight(const specular_state *s, vec3 wo)
         return sanitize_nonneg(rgb_luminance(specular_energy(s, wo.z)));
     return sanitize_nonneg(rgb_luminance(specular_fresnel(s, fminf(wo.z, 1))));
 }
+
+rgb specular_average_fresnel(const specular_state *s) { return specular_favg(s); }
 
 /* The lobe's directional albedo at mu as the fits estimate it (lobe.h). */
 rgb specular_energy(const specular_state *s, float mu)
