@@ -376,9 +376,56 @@ static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lob
     out->pdf_rev = d / ((1 + li) * 4 * wi.z);
 }
 
-/* Probability of drawing the cosine-distributed multiple-scattering part
- * rather than a visible normal, from the albedo E at the cosine of the
- * direction sampled from: its share ms (1 - E) / (ss E + ms (1 - E)) of the
+/* F(t) = a t^4 / 2 + 2 b t^5 / 5: the integral of 2 t^3 (a + b t), the
+ * density in t = sqrt(mu) of (1 - E) mu dmu where 1 - E = a + b t. */
+static float ms_cell_integral(float a, float b, float t)
+{
+    float t4 = (t * t) * (t * t);
+    return t4 * (0.5f * a + 0.4f * b * t);
+}
+
+/* A direction with density (1 - E(mu)) mu / (pi (1 - Eavg)) over the upper
+ * hemisphere, exactly, for the slice's E (linear in t = sqrt(mu) between
+ * the ENERGY_N_MU nodes, as its average Eavg assumes): the cell by its
+ * exact mass, then t inside it by Newton's method on the quintic CDF,
+ * safeguarded by bisection; the azimuth from u1. */
+static vec3 sample_ms(const energy_slice *E, float u0, float u1)
+{
+    const int n = ENERGY_N_MU;
+    const float h = 1.0f / (float)(n - 1);
+    float node[ENERGY_N_MU], mass[ENERGY_N_MU - 1], total = 0;
+    const float *rows[4] = {E->lo, E->lo + n, E->hi, E->hi + n};
+    for (int i = 0; i < n; i++) {
+        float v = 0;
+        for (int r = 0; r < 4; r++) v += E->w[r] * rows[r][i];
+        node[i] = 1 - clampf(v, 0, 1); /* 1 - E at t_i */
+    }
+    for (int j = 0; j < n - 1; j++) {
+        float t0 = (float)j * h, t1 = t0 + h, b = (node[j + 1] - node[j]) / h;
+        float a = node[j] - b * t0;
+        mass[j] = fmaxf(ms_cell_integral(a, b, t1) - ms_cell_integral(a, b, t0), 0);
+        total += mass[j];
+    }
+    float target = u0 * total;
+    int j = 0;
+    while (j < n - 2 && target >= mass[j]) target -= mass[j++];
+    float t0 = (float)j * h, t1 = t0 + h, b = (node[j + 1] - node[j]) / h, a = node[j] - b * t0;
+    float lo = t0, hi = t1, t = 0.5f * (t0 + t1), base = ms_cell_integral(a, b, t0);
+    target = clampf(target, 0, mass[j]);
+    for (int it = 0; it < 8; it++) {
+        float f = ms_cell_integral(a, b, t) - base - target;
+        if (f > 0) hi = t; else lo = t;
+        float d = 2 * t * t * t * (a + b * t);
+        float next = d > 0 ? t - f / d : 0.5f * (lo + hi);
+        t = (next > lo && next < hi) ? next : 0.5f * (lo + hi);
+    }
+    float mu = clampf(t * t, 0, 1), sin_t = safe_sqrtf(1 - mu * mu), sp, cp;
+    sincos_turn(u1, &sp, &cp);
+    return v3(sin_t * cp, sin_t * sp, mu);
+}
+
+/* Probability of drawing the multiple-scattering part rather than a visible
+ * normal, from the albedo E at the cosine of the direction sampled from: its share ms (1 - E) / (ss E + ms (1 - E)) of the
  * lobe's energy, with the luminances of Favg and of the ms colour. */
 static float ms_share(const specular_state *s, float E)
 {
@@ -388,15 +435,16 @@ static float ms_share(const specular_state *s, float E)
 
 /* The Kulla-Conty lobe ms_color (1 - E_o)(1 - E_i) / (pi (1 - Eavg)) added
  * to the single-scattering record, and the pdfs turned into those of the
- * sampler's mixture (visible normals, or a cosine lobe with ms_share). */
+ * sampler's mixture: visible normals, or with probability ms_share the
+ * lobe's own shape (1 - E(mu_i)) mu_i / (pi (1 - Eavg)) (sample_ms). */
 static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
 {
     float eo = energy_slice_eval(&s->E, wo.z), ei = energy_slice_eval(&s->E, wi.z);
     float k = (1 - eo) * (1 - ei) * s->ms_norm;
     out->f = rgb_add(out->f, rgb_scale(s->ms_color, k));
     float qo = ms_share(s, eo), qi = ms_share(s, ei);
-    out->pdf = (1 - qo) * out->pdf + qo * wi.z * MTL_INV_PI;
-    out->pdf_rev = (1 - qi) * out->pdf_rev + qi * wo.z * MTL_INV_PI;
+    out->pdf = (1 - qo) * out->pdf + qo * (1 - ei) * wi.z * s->ms_norm;
+    out->pdf_rev = (1 - qi) * out->pdf_rev + qi * (1 - eo) * wo.z * s->ms_norm;
 }
 
 /*
@@ -456,7 +504,7 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
         return specular_sample_delta(s, wo, out);
     vec3 wi;
     if (s->ms_norm > 0 && u[2] < ms_share(s, energy_slice_eval(&s->E, wo.z))) {
-        wi = sample_cosine_hemisphere(u[0], u[1]);
+        wi = sample_ms(&s->E, u[0], u[1]);
     } else {
         vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
         wi = v3_normalize(reflect_dir(wo, m));
