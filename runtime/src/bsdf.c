@@ -28,6 +28,7 @@
 #include <string.h>
 
 #include "lobes/lobe.h"
+#include "lobes/energy.h"
 #include "mtl/bsdf.h"
 
 /* Smallest selection probability of a lobe that can be non-zero, before the
@@ -73,6 +74,11 @@ typedef union lobe_state_any {
 
 /* Most attenuating layers: the clearcoat, the specular, the rough specular. */
 #define MAX_LAYERS 3
+/* Transfer nodes per layer (energy.h ENERGY_N_TRANSFER; checked at setup). */
+#define ENERGY_N_TRANSFER_NODES 8
+/* Glossy lobes beneath a layer: the clearcoat over specular, rough specular
+ * and iridescence (the speculars cover no glossy lobe with a transfer). */
+#define MAX_SCALINGS 3
 
 /* One set-up lobe of the compact list. */
 typedef struct bsdf_lobe {
@@ -83,6 +89,9 @@ typedef struct bsdf_lobe {
     int layered;          /* beneath at least one attenuating layer */
     int layer_index;      /* its j in bsdf_impl.layer when it is a layer, else -1 */
     float beta;           /* its spread for the layer factors (layer_beta; 1 diffuse) */
+    int has_transfer;     /* a glossy lobe with a transfer slice (layer_solve_scaling) */
+    transfer_slice transfer;
+    signed char g_slot[MAX_LAYERS]; /* its row of bsdf_impl.scaling beneath layer j, or -1 */
     int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
     rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb) */
     unsigned char form[MAX_LAYERS]; /* layer_form beneath bsdf_impl.layer[j] */
@@ -120,11 +129,17 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int lambert;                     /* the only lobe is a Lambert diffuse */
     int layer_count;                 /* attenuating layers (specular atten > 0) */
     int layer[MAX_LAYERS];           /* their lobe indices, clearcoat first */
+    rgb layer_nodes[MAX_LAYERS][ENERGY_N_TRANSFER_NODES]; /* 1 - E of each layer at the
+                                        transfer nodes (layer_transfer_node_mu) */
+    int scaling_count;               /* rows of scaling in use */
+    rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
+                                        layer (layer_solve_scaling) */
     rgb lambert_value;               /* its value, sanitised */
     wo_cache cache;
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
 } bsdf_impl;
 
+_Static_assert(ENERGY_N_TRANSFER_NODES == ENERGY_N_TRANSFER, "transfer nodes");
 _Static_assert(sizeof(bsdf_impl) <= MTL_BSDF_STORAGE, "raise MTL_BSDF_STORAGE in mtl/bsdf.h");
 _Static_assert(_Alignof(bsdf_impl) <= _Alignof(mtl_bsdf), "mtl_bsdf is under-aligned");
 
@@ -526,6 +541,29 @@ static float lobe_beta(const bsdf_lobe *l)
     return delta ? 0 : layer_beta(sqrtf(m->alpha_x * m->alpha_y));
 }
 
+/* The transfer slice of a glossy reflection lobe beneath a layer (the
+ * specular family and iridescence, not delta); 0 for the others, which use
+ * the beta law (1 for diffuse-like lobes: Kelemen's form). */
+static int lobe_transfer(const bsdf_lobe *l, transfer_slice *out)
+{
+    const microfacet *m;
+    switch (l->kind) {
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT:
+        if (l->state.specular.is_delta) return 0;
+        m = &l->state.specular.mf;
+        break;
+    case MTL_LOBE_IRIDESCENCE:
+        if (l->state.iridescence.is_delta) return 0;
+        m = &l->state.iridescence.mf;
+        break;
+    default: return 0;
+    }
+    *out = layer_transfer_slice(m->ndf, sqrtf(m->alpha_x * m->alpha_y));
+    return 1;
+}
+
 /* A lobe's average albedo per channel for the coat darkening: the diffuse
  * colour; for a specular lobe its average Fresnel (specular_energy's
  * average where it has one). Returns 0 for the other lobes (no darkening). */
@@ -546,22 +584,46 @@ static void find_layers(bsdf_impl *d)
 {
     static const int order[MAX_LAYERS] = {MTL_LOBE_CLEARCOAT, MTL_LOBE_SPECULAR,
                                           MTL_LOBE_ROUGH_SPECULAR};
+    for (int k = 0; k < d->count; k++) d->lobes[k].layered = 0, d->lobes[k].layer_index = -1;
     for (int r = 0; r < MAX_LAYERS; r++)
         for (int k = 0; k < d->count; k++)
             if (d->lobes[k].kind == order[r] && d->lobes[k].state.specular.atten > 0)
                 d->layer[d->layer_count++] = k;
-    for (int k = 0; k < d->count; k++) d->lobes[k].layer_index = -1;
-    for (int j = 0; j < d->layer_count; j++) d->lobes[d->layer[j]].layer_index = j;
+    if (d->layer_count == 0) return; /* compensation off: nothing below costs anything */
+    int needs_nodes[MAX_LAYERS] = {0, 0, 0};
     for (int k = 0; k < d->count; k++) {
         bsdf_lobe *l = &d->lobes[k];
-        l->layered = 0;
-        l->beta = lobe_beta(l);
-        l->has_albedo = lobe_albedo_rgb(l, &l->albedo);
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->form[j] = LAYER_FORM_NONE;
             if (j < d->layer_count)
                 l->form[j] = (unsigned char)layer_form_of(d->lobes[d->layer[j]].kind, l->kind);
             l->layered |= l->form[j] != LAYER_FORM_NONE;
+        }
+        if (!l->layered) continue;
+        l->beta = lobe_beta(l);
+        l->has_transfer = lobe_transfer(l, &l->transfer);
+        l->has_albedo = lobe_albedo_rgb(l, &l->albedo);
+        for (int j = 0; j < d->layer_count; j++)
+            needs_nodes[j] |= l->has_transfer && l->form[j] != LAYER_FORM_NONE;
+    }
+    for (int j = 0; j < d->layer_count; j++) {
+        d->lobes[d->layer[j]].layer_index = j;
+        const specular_state *s = &d->lobes[d->layer[j]].state.specular;
+        for (int n = 0; needs_nodes[j] && n < ENERGY_N_TRANSFER_NODES; n++) {
+            rgb e = specular_energy(s, layer_transfer_node_mu(n));
+            d->layer_nodes[j][n] = rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
+        }
+    }
+    d->scaling_count = 0;
+    for (int k = 0; k < d->count; k++) {
+        bsdf_lobe *l = &d->lobes[k];
+        for (int j = 0; j < MAX_LAYERS; j++) {
+            l->g_slot[j] = -1;
+            if (!l->layered || !l->has_transfer || j >= d->layer_count ||
+                l->form[j] == LAYER_FORM_NONE || d->scaling_count >= MAX_SCALINGS)
+                continue;
+            l->g_slot[j] = (signed char)d->scaling_count;
+            layer_solve_scaling(&l->transfer, d->layer_nodes[j], d->scaling[d->scaling_count++]);
         }
     }
 }
@@ -630,8 +692,15 @@ static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms
         if (l->form[j] == LAYER_FORM_NONE) continue;
         layer_energies e = {o->layer_out[j], i->layer_out[j], o->w.z > 0, i->w.z > 0,
                             fabsf(o->w.z), fabsf(i->w.z)};
+        rgb g_o, g_i;
+        int own = l->g_slot[j] >= 0 && e.o_top && e.i_top;
+        if (own) {
+            g_o = layer_scaling_at(d->scaling[l->g_slot[j]], e.mu_o);
+            g_i = layer_scaling_at(d->scaling[l->g_slot[j]], e.mu_i);
+        }
         a = rgb_mul(a, layer_factor(&d->lobes[d->layer[j]].state.specular, &e, l->beta,
-                                    l->has_albedo ? &l->albedo : NULL));
+                                    l->has_albedo ? &l->albedo : NULL, own ? &g_o : NULL,
+                                    own ? &g_i : NULL));
     }
     return a;
 }

@@ -2,8 +2,9 @@
  * tests/fits/test_fits.c - the committed energy tables (runtime/src/lobes/
  * energy.h) against a fresh, small run of mtl_fit's independent simulation
  * (tools/fit/fit_sim.c), plus the properties of the lookups: finite and in
- * range for any input, the Kulla-Conty lobe's white furnace, and the Favg
- * helpers against dense quadrature.
+ * range for any input, the Kulla-Conty lobe's white furnace, the layer
+ * transfer table's sum over its basis, the Schlick edge tables' smooth
+ * limit, and the Favg helpers against dense quadrature.
  *
  * Tolerances are not chosen by hand: a table may differ from a fresh
  * simulation by the worst error mtl_fit measured for it in the point's
@@ -95,7 +96,7 @@ typedef struct point { int ndf; float mu, alpha, eta; } point;
 
 static fit_result simulate(int ndf, double mu, double alpha, double eta, int average)
 {
-    fit_case c = {ndf, FIT_PROPOSAL_VNDF, mu, alpha, eta, average};
+    fit_case c = {ndf, FIT_PROPOSAL_VNDF, mu, alpha, eta, average, 0, 0};
     fit_result r;
     fit_simulate(&c, sim_log2n(), SIM_REPLICATES, 0x5eed + (uint64_t)(1e6 * mu + 1e3 * alpha),
                  &r);
@@ -155,6 +156,182 @@ static void test_dielectric_tables(void)
     compare("coat_Ravg_ggx", 1, 1.5f, energy_coat_reflected_avg(FIT_GGX, 0.3f, 1.5f), &a.R);
     compare("dielectric_Eavg_outside", 1, 1.5f, energy_dielectric_Eavg(0.3f, 1.5f), &a.E);
     compare("dielectric_Eavg_inside", 1, 1 / 1.5f, energy_dielectric_Eavg(0.5f, 1 / 1.5f), &b.E);
+}
+
+/* The transfer table at (mu, alpha), bilinear in the grid coordinates for
+ * each basis function (the interpolation mtl_fit measured). */
+static void transfer_lookup(int ndf, float mu, float alpha, float *out)
+{
+    int i, j;
+    float tx = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i);
+    float ty = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    const float *r0 = energy_transfer_table[ndf][j][i], *r1 = energy_transfer_table[ndf][j + 1][i];
+    for (int k = 0; k < ENERGY_N_TRANSFER; k++) {
+        float a = r0[k] + tx * (r0[k + ENERGY_N_TRANSFER] - r0[k]);
+        float b = r1[k] + tx * (r1[k + ENERGY_N_TRANSFER] - r1[k]);
+        out[k] = a + ty * (b - a);
+    }
+}
+
+/* 2 pi int energy_ms_lobe(mu_o, mu) phi_k(mu) mu dmu, the runtime's own
+ * Kulla-Conty lobe, by the midpoint rule in s = sqrt(mu) as ms_albedo
+ * (the hats' kinks leave it an O(1e-7) error). */
+static void ms_transfer(int ndf, float mu_o, float alpha, double *out)
+{
+    const int n = 4096;
+    for (int k = 0; k < ENERGY_N_TRANSFER; k++)
+        out[k] = 0;
+    for (int i = 0; i < n; i++) {
+        double s = (i + 0.5) / n, mu = s * s;
+        double f = energy_ms_lobe(ndf, mu_o, (float)mu, alpha) * mu * 2 * s;
+        for (int k = 0; k < ENERGY_N_TRANSFER; k++)
+            out[k] += 2 * 3.14159265358979323846 * f * fit_transfer_basis(k, mu) / n;
+    }
+}
+
+/* The layer transfer table: each Phi_k against a fresh simulation of the
+ * single scattering (Beckmann through the Newton VNDF, which the table did
+ * not use) plus the runtime's Kulla-Conty lobe, and sum_k Phi_k = 1 within
+ * the ms E table's error (the compensated lobe's albedo is 1 - E + E). */
+static void test_transfer_table(void)
+{
+    static const point pts[] = {
+        {FIT_GGX, 0.5f, 0.3f, 0},       {FIT_GGX, 0.05f, 0.8f, 0},  {FIT_GGX, 0.95f, 0.04f, 0},
+        {FIT_BECKMANN, 0.3f, 0.3f, 0},  {FIT_BECKMANN, 0.12f, 0.6f, 0},
+        {FIT_BECKMANN, 0.8f, 0.02f, 0},
+    };
+    double worst = 0, worst_sum = 0;
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        const point *p = &pts[i];
+        int ggx = p->ndf == FIT_GGX;
+        fit_case c = {p->ndf, FIT_PROPOSAL_VNDF, p->mu, p->alpha, 0, 0, 1, 0};
+        fit_result r;
+        uint64_t seed = 0x7a5f + (uint64_t)(1e6 * p->mu + 1e3 * p->alpha);
+        fit_simulate(&c, sim_log2n(), SIM_REPLICATES, seed, &r);
+        float table[ENERGY_N_TRANSFER];
+        double kc[ENERGY_N_TRANSFER], sum = 0;
+        transfer_lookup(p->ndf, p->mu, p->alpha, table);
+        ms_transfer(p->ndf, p->mu, p->alpha, kc);
+        for (int k = 0; k < ENERGY_N_TRANSFER; k++) {
+            fit_value v = {r.bin[k].mean + kc[k], r.bin[k].se};
+            compare(ggx ? "transfer_ggx" : "transfer_beckmann", p->mu, 0, table[k], &v);
+            worst = fmax(worst, fabs(table[k] - v.mean));
+            sum += table[k];
+        }
+        worst_sum = fmax(worst_sum, fabs(sum - 1));
+        const energy_fit_stat *e = stat_named(ggx ? "ms_E_ggx" : "ms_E_beckmann");
+        const energy_fit_stat *t = stat_named(ggx ? "transfer_ggx" : "transfer_beckmann");
+        if (!e || !t)
+            continue;
+        double tol = (p->mu >= 0.1f ? e->worst_mu01 : e->worst) +
+                     Z_LIMIT * (e->sim_stderr + t->sim_stderr);
+        CHECK_MSG(fabs(sum - 1) <= tol, "transfer ndf %d mu %g alpha %g: sum %.6f (tol %.2e)",
+                  p->ndf, p->mu, p->alpha, sum, tol);
+    }
+    printf("INFO transfer table at %zu points: largest |Phi_k - simulation| %.2e, "
+           "|sum_k Phi_k - 1| %.2e\n", sizeof pts / sizeof pts[0], worst, worst_sum);
+}
+
+/* The Schlick edge table at (mu, alpha), bilinear as energy_ms_E. */
+static float schlick_lookup(int ndf, float mu, float alpha)
+{
+    return energy_lerp2(&energy_schlick_E_table[ndf][0][0], ENERGY_N_MU, ENERGY_N_ALPHA,
+                        energy_mu_coord(mu), energy_alpha_coord(alpha));
+}
+
+static float schlick_avg_lookup(int ndf, float alpha)
+{
+    return energy_lerp1(energy_schlick_Eavg_table[ndf], ENERGY_N_ALPHA,
+                        energy_alpha_coord(alpha));
+}
+
+/* A fresh simulation of the Schlick edge albedo, F = (1 - wo.m)^5. */
+static fit_result simulate_schlick(int ndf, double mu, double alpha, int average)
+{
+    fit_case c = {ndf, FIT_PROPOSAL_VNDF, mu, alpha, 0, average, 0, 1};
+    fit_result r;
+    fit_simulate(&c, sim_log2n(), SIM_REPLICATES, 0x5c41 + (uint64_t)(1e6 * mu + 1e3 * alpha),
+                 &r);
+    return r;
+}
+
+/* (1 - mu)^5, the mirror's Schlick edge albedo. */
+static double schlick_mirror(double mu)
+{
+    double x = 1 - mu;
+    return x * x * x * x * x;
+}
+
+/* Rounding of the written tables (5 decimals) plus float representation. */
+#define WRITTEN_TOL 6e-6
+/* At alpha = 1e-6 facets tilt by ~1e-6 rad: wo.m moves by < 1e-6 and
+ * (1 - wo.m)^5 by < 5e-6, G2 by O(alpha^2 / mu^2). */
+#define SMOOTH_ALPHA 1e-6
+#define SMOOTH_TOL 1e-5
+
+/* The Schlick edge tables: points against a fresh simulation (Beckmann
+ * through the Newton VNDF, which the tables did not use) and the averages
+ * by the rule of compare(); each average is 2 int E mu dmu of its own
+ * interpolated row; and the smooth limit: the alpha = 0 row is (1 - mu)^5
+ * to the written precision, which a fresh simulation at alpha = 1e-6
+ * reproduces, and the table at alpha -> 0 tends to it. */
+static void test_schlick_tables(void)
+{
+    static const point pts[] = {
+        {FIT_GGX, 0.5f, 0.3f, 0},      {FIT_GGX, 0.05f, 0.8f, 0},      {FIT_GGX, 0.9f, 0.04f, 0},
+        {FIT_GGX, 0.2f, 0.0015f, 0},   {FIT_GGX, 0.002f, 0.5f, 0},     {FIT_BECKMANN, 0.3f, 0.3f, 0},
+        {FIT_BECKMANN, 0.12f, 0.6f, 0}, {FIT_BECKMANN, 0.8f, 0.02f, 0}, {FIT_BECKMANN, 1, 1, 0},
+    };
+    double worst = 0;
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        const point *p = &pts[i];
+        fit_result r = simulate_schlick(p->ndf, p->mu, p->alpha, 0);
+        float v = schlick_lookup(p->ndf, p->mu, p->alpha);
+        compare(p->ndf == FIT_GGX ? "schlick_E_ggx" : "schlick_E_beckmann", p->mu, 0, v, &r.E);
+        worst = fmax(worst, fabs(v - r.E.mean));
+    }
+    fit_result g = simulate_schlick(FIT_GGX, 0, 0.6, 1), b = simulate_schlick(FIT_BECKMANN, 0, 0.15, 1);
+    compare("schlick_Eavg_ggx", 1, 0, schlick_avg_lookup(FIT_GGX, 0.6f), &g.E);
+    compare("schlick_Eavg_beckmann", 1, 0, schlick_avg_lookup(FIT_BECKMANN, 0.15f), &b.E);
+    /* Eavg of a node row against the midpoint rule in s = sqrt(mu) over the
+     * interpolated row (its own error O(1e-8)). */
+    for (int ndf = 0; ndf < 2; ndf++)
+        for (int j = 0; j < ENERGY_N_ALPHA; j += 5) {
+            const int n = 4096;
+            float a = (float)energy_alpha_node(j);
+            double sum = 0;
+            for (int i = 0; i < n; i++) {
+                double s = (i + 0.5) / n;
+                sum += 4 * schlick_lookup(ndf, (float)(s * s), a) * s * s * s / n;
+            }
+            CHECK_NEAR(energy_schlick_Eavg_table[ndf][j], sum, WRITTEN_TOL);
+        }
+    double worst_row = 0, worst_sim = 0;
+    for (int ndf = 0; ndf < 2; ndf++) {
+        for (int i = 0; i < ENERGY_N_MU; i++) {
+            double mu = energy_mu_node(i), d = fabs(energy_schlick_E_table[ndf][0][i] -
+                                                    schlick_mirror(mu));
+            CHECK_MSG(d <= WRITTEN_TOL, "ndf %d alpha 0 mu %g: %.6f, (1 - mu)^5 %.6f", ndf, mu,
+                      energy_schlick_E_table[ndf][0][i], schlick_mirror(mu));
+            worst_row = fmax(worst_row, d);
+            /* The lookup as alpha -> 0 (r = 1e-7: the next row weighs
+             * 3e-6) at the node's float cosine. */
+            CHECK_NEAR(schlick_lookup(ndf, (float)mu, 1e-14f), schlick_mirror(mu),
+                       WRITTEN_TOL + 1e-6);
+        }
+        const float mus[] = {0.05f, 0.3f, 0.7f, 1};
+        for (int m = 0; m < 4; m++) {
+            fit_result r = simulate_schlick(ndf, mus[m], SMOOTH_ALPHA, 0);
+            double d = fabs(r.E.mean - schlick_mirror(mus[m]));
+            CHECK_MSG(d <= SMOOTH_TOL + Z_LIMIT * r.E.se,
+                      "ndf %d alpha %g mu %g: simulation %.7f +- %.1e, (1 - mu)^5 %.7f", ndf,
+                      SMOOTH_ALPHA, mus[m], r.E.mean, r.E.se, schlick_mirror(mus[m]));
+            worst_sim = fmax(worst_sim, d);
+        }
+    }
+    printf("INFO schlick tables: largest |E - simulation| %.2e at %zu points; alpha = 0 row "
+           "|E - (1 - mu)^5| %.1e; simulation at alpha %g %.1e\n",
+           worst, sizeof pts / sizeof pts[0], worst_row, SMOOTH_ALPHA, worst_sim);
 }
 
 /* Whether x is finite and in [lo, hi]. */
@@ -392,6 +569,8 @@ int main(void)
     report_speed();
     test_ms_tables();
     test_dielectric_tables();
+    test_transfer_table();
+    test_schlick_tables();
     test_hostile_inputs();
     test_kulla_conty_furnace();
     test_favg();

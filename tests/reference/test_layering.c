@@ -7,10 +7,10 @@
  *            white Lambert is within the issue's 0.5 % (the Kelemen form is
  *            exact for a Lambertian; what is left is the fit error of the
  *            tables); over a white rough conductor, where the attenuation
- *            uses the fitted spread law of layering.c, the issue's 0.5 % is
- *            NOT met: the test bounds the present model's error by
- *            GLOSSY_BOUND (measured worst 3.0 %, README) so that it cannot
- *            get worse unnoticed. In every case the compensated albedo is
+ *            is the scaling solved on the 8 nodes of the transfer table
+ *            (layering.c), the issue's 0.5 % is NOT met: the test bounds
+ *            the present model's error by GLOSSY_BOUND (measured worst
+ *            1.14 %, README) so that it cannot get worse unnoticed. In every case the compensated albedo is
  *            closer to 1 than the uncompensated one (which counts the
  *            coat's energy twice) at every mu.
  *   recip    with compensation on, f(wo, wi) = f(wi, wo) to 1e-4 relative
@@ -21,7 +21,7 @@
  *            near-white rough conductor) against the physical stack of
  *            ref_stack.c: the mean absolute directional-albedo error over
  *            mu_o with compensation on is below the error with it off. The
- *            issue's 2 % is NOT met (measured 0.064 and 0.056: the fast
+ *            issue's 2 % is NOT met (measured 0.063 and 0.055: the fast
  *            model's coat darkening, the light the coat's underside sends
  *            back to the base, underestimates the trapping by total internal
  *            reflection at grazing, and the base lobe is not refracted;
@@ -36,10 +36,10 @@
 #define SIGMAS 3.0
 /* The target for white stacks. */
 #define WHITE_TOL 0.005
-/* The present model's bound over white conductors (measured worst 0.030). */
-#define GLOSSY_BOUND 0.035
+/* The present model's bound over white conductors (measured worst 0.0114). */
+#define GLOSSY_BOUND 0.015
 #define RECIP_TOL 1e-4
-/* The present model's bound (measured 0.064; the target is 0.02). */
+/* The present model's bound (measured 0.063; the target is 0.02). */
 #define STACK_BOUND 0.075
 
 static const double mus[] = {1.0, 0.7, 0.4, 0.2, 0.1};

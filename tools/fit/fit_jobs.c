@@ -20,9 +20,14 @@ static const struct {
     {"coat_beckmann", FIT_BECKMANN, FAMILY_OUTSIDE},
     {"coat_ggx", FIT_GGX, FAMILY_OUTSIDE},
     {"inside_ggx", FIT_GGX, FAMILY_INSIDE},
+    {"transfer_beckmann", FIT_BECKMANN, FAMILY_TRANSFER},
+    {"transfer_ggx", FIT_GGX, FAMILY_TRANSFER},
+    {"schlick_beckmann", FIT_BECKMANN, FAMILY_SCHLICK},
+    {"schlick_ggx", FIT_GGX, FAMILY_SCHLICK},
 };
 
-/* The families, in the order above (ms and coat indexed by ndf). */
+/* The families, in the order above (ms, coat, transfer and schlick indexed
+ * by ndf). */
 void fit_families_init(family *f)
 {
     for (int i = 0; i < FIT_N_FAMILIES; i++) {
@@ -30,7 +35,10 @@ void fit_families_init(family *f)
         f[i].name = family_list[i].name;
         f[i].ndf = family_list[i].ndf;
         f[i].kind = family_list[i].kind;
-        f[i].n_eta = f[i].kind == FAMILY_MS ? 1 : ENERGY_N_ETA;
+        f[i].n_eta = f[i].kind == FAMILY_MS || f[i].kind == FAMILY_TRANSFER ||
+                             f[i].kind == FAMILY_SCHLICK
+                         ? 1
+                         : ENERGY_N_ETA;
     }
 }
 
@@ -41,7 +49,8 @@ static fit_case family_case(const family *f, double mu, double alpha, double eta
      * finite variance and costs a sixth of the Newton-inverted Beckmann
      * VNDF (which the self-check compares it with). */
     int proposal = f->ndf == FIT_GGX ? FIT_PROPOSAL_VNDF : FIT_PROPOSAL_NDF;
-    fit_case c = {f->ndf, proposal, mu, alpha, 0, avg};
+    fit_case c = {f->ndf, proposal, mu, alpha, 0, avg, f->kind == FAMILY_TRANSFER,
+                  f->kind == FAMILY_SCHLICK};
     if (f->kind == FAMILY_OUTSIDE)
         c.eta = eta;
     else if (f->kind == FAMILY_INSIDE)
@@ -94,7 +103,8 @@ static void node_jobs(const family *f, int fi, const fit_budget *b, uint64_t see
 }
 
 /* Cell centres in (mu, alpha, eta) for E; for the averages, alpha at the
- * nodes and centres and eta at the nodes and centres. */
+ * nodes and centres and eta at the nodes and centres. The transfer tables
+ * have no averages. */
 static void check_jobs(const family *f, int fi, const fit_budget *b, uint64_t seed, job *jobs,
                        long *n)
 {
@@ -105,6 +115,8 @@ static void check_jobs(const family *f, int fi, const fit_budget *b, uint64_t se
                 add_job(jobs, n, f, fi, JOB_CHECK, -1, mu_at(i + 0.5), alpha_at(j + 0.5),
                         f->n_eta > 1 ? eta_at(k + 0.5) : 1, b->check_log2_n, b->replicates,
                         seed);
+    if (f->kind == FAMILY_TRANSFER)
+        return;
     int ne2 = f->n_eta > 1 ? 2 * f->n_eta - 1 : 1;
     for (int k = 0; k < ne2; k++)
         for (int j = 1; j < 2 * ENERGY_N_ALPHA - 1; j++)
@@ -115,9 +127,17 @@ static void check_jobs(const family *f, int fi, const fit_budget *b, uint64_t se
 long fit_make_jobs(const family *f, const fit_budget *b, uint64_t seed, job *jobs)
 {
     long n = 0;
-    for (int i = 0; i < FIT_N_FAMILIES; i++)
+    for (int i = 0; i < FIT_FIRST_TRANSFER; i++)
         node_jobs(&f[i], i, b, seed, jobs, &n);
-    for (int i = 0; i < FIT_N_FAMILIES; i++)
+    for (int i = 0; i < FIT_FIRST_TRANSFER; i++)
+        check_jobs(&f[i], i, b, seed, jobs, &n);
+    for (int i = FIT_FIRST_TRANSFER; i < FIT_FIRST_SCHLICK; i++)
+        node_jobs(&f[i], i, b, seed, jobs, &n);
+    for (int i = FIT_FIRST_TRANSFER; i < FIT_FIRST_SCHLICK; i++)
+        check_jobs(&f[i], i, b, seed, jobs, &n);
+    for (int i = FIT_FIRST_SCHLICK; i < FIT_N_FAMILIES; i++)
+        node_jobs(&f[i], i, b, seed, jobs, &n);
+    for (int i = FIT_FIRST_SCHLICK; i < FIT_N_FAMILIES; i++)
         check_jobs(&f[i], i, b, seed, jobs, &n);
     return n;
 }

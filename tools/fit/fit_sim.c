@@ -10,7 +10,11 @@
  * over facets with wo.m > 0. T is in energy (importance) units: no 1/eta'^2.
  * With the visible-normal density p = G1(wo) (wo.m) D / mu_o (Heitz 2014)
  * the weight is G2 / G1(wo) <= 1; with p = D(m) m.z it is
- * (wo.m) G2 / (mu_o m.z).
+ * (wo.m) G2 / (mu_o m.z). A transfer case also splits each sample's
+ * reflected weight over the two hats of fit_transfer_basis that overlap at
+ * the reflected cosine: bin k estimates int f_r phi_k(mu_i) mu_i dw_i.
+ * A Schlick case (no interface) reflects with F = (1 - wo.m)^5 instead of
+ * F = 1, under the same proposals and weights.
  *
  * Points: the first three dimensions of Sobol's sequence (Joe & Kuo 2008
  * direction numbers) with a random digital shift per replicate (Owen 2003,
@@ -199,14 +203,24 @@ static sim_dir make_dir(const fit_case *c, double mu)
     return d;
 }
 
-/* The reflected and transmitted weights G2 F and G2 (1 - F) of facet m
- * (wo.m = cos_om > 0), before the proposal's factor. */
-static void facet_energy(const fit_case *c, const sim_dir *d, vec m, double cos_om,
-                         double *r, double *t)
+/* (1 - c)^5 with c clamped to [0, 1]: the edge term of Schlick's Fresnel. */
+static double schlick_edge(double c)
 {
-    double F = c->eta > 0 ? fit_fresnel(fmin(cos_om, 1), c->eta) : 1;
+    double x = 1 - fmin(fmax(c, 0), 1), x2 = x * x;
+    return x2 * x2 * x;
+}
+
+/* The reflected and transmitted weights G2 F and G2 (1 - F) of facet m
+ * (wo.m = cos_om > 0), before the proposal's factor, and the cosine mu_r
+ * of the reflected direction. */
+static void facet_energy(const fit_case *c, const sim_dir *d, vec m, double cos_om,
+                         double *r, double *t, double *mu_r)
+{
+    double F = c->schlick ? schlick_edge(cos_om)
+                          : c->eta > 0 ? fit_fresnel(fmin(cos_om, 1), c->eta) : 1;
     vec wr = vadd(vscale(m, 2 * cos_om), vscale(d->wo, -1));
     *r = *t = 0;
+    *mu_r = wr.z;
     if (wr.z > 0 && F > 0)
         *r = F / (1 + d->lambda_o + lambda(c->ndf, c->alpha, wr.z));
     if (c->eta > 0 && F < 1) { /* wt = -wo/eta + (cos/eta - cos_t) m (pbrt-v4 Refract) */
@@ -217,48 +231,70 @@ static void facet_energy(const fit_case *c, const sim_dir *d, vec m, double cos_
     }
 }
 
-/* One sample (u1, u2) of R and T for direction d. */
+/* One sample (u1, u2) of R and T for direction d, and the cosine mu_r
+ * of the reflected direction (meaningful when r > 0). */
 static void sample_energy(const fit_case *c, const sim_dir *d, double u1, double u2,
-                          double *r, double *t)
+                          double *r, double *t, double *mu_r)
 {
     int vndf = c->proposal == FIT_PROPOSAL_VNDF;
     vec m = !vndf ? ndf_normal(c->ndf, c->alpha, u1, u2)
                   : c->ndf == FIT_GGX ? ggx_visible_normal(c->alpha, d->wo, u1, u2)
                                       : beckmann_visible_normal(c->alpha, d->wo, u1, u2);
     double cos_om = vdot(d->wo, m);
-    *r = *t = 0;
+    *r = *t = *mu_r = 0;
     if (!(cos_om > 0) || !(m.z > 0))
         return;
-    facet_energy(c, d, m, cos_om, r, t);
+    facet_energy(c, d, m, cos_om, r, t, mu_r);
     double w = vndf ? 1 / d->g1_o : cos_om / (d->wo.z * m.z);
     *r *= w;
     *t *= w;
 }
 
-/* One replicate: the means of R and T over n shifted points. */
+double fit_transfer_basis(int k, double mu)
+{
+    double x = (FIT_N_TRANSFER - 1) * sqrt(fmin(fmax(mu, 0), 1));
+    return fmax(0, 1 - fabs(x - k));
+}
+
+/* Split weight w of reflected cosine mu over the two hats that overlap
+ * there (the others are 0 at mu). */
+static void add_to_bins(double *bin, double w, double mu)
+{
+    double x = (FIT_N_TRANSFER - 1) * sqrt(fmin(fmax(mu, 0), 1));
+    int k = (int)x > FIT_N_TRANSFER - 2 ? FIT_N_TRANSFER - 2 : (int)x;
+    bin[k] += w * (1 - (x - k));
+    bin[k + 1] += w * (x - k);
+}
+
+/* One replicate: the means of R and T over n shifted points, and of the
+ * transfer bins (FIT_N_TRANSFER of them) for a transfer case. */
 static void replicate(const fit_case *c, const uint32_t v[SOBOL_DIMS][SOBOL_BITS],
-                      uint32_t n, uint64_t seed, double *mr, double *mt)
+                      uint32_t n, uint64_t seed, double *mr, double *mt, double *mbin)
 {
     uint64_t h = fit_hash(seed);
     uint32_t shift[SOBOL_DIMS] = {(uint32_t)h, (uint32_t)(h >> 32), (uint32_t)fit_hash(h)};
     sim_dir fixed = make_dir(c, c->mu);
-    double sr = 0, st = 0;
+    double sr = 0, st = 0, sbin[FIT_N_TRANSFER] = {0};
     uint32_t x[SOBOL_DIMS] = {shift[0], shift[1], shift[2]}; /* point 0, shifted */
     for (uint32_t i = 0; i < n; i++) {
-        double r, t;
+        double r, t, mu_r;
         if (c->average) { /* mu with density 2 mu: sqrt of a uniform number */
             sim_dir d = make_dir(c, sqrt(unit(x[2])));
-            sample_energy(c, &d, unit(x[0]), unit(x[1]), &r, &t);
+            sample_energy(c, &d, unit(x[0]), unit(x[1]), &r, &t, &mu_r);
         } else {
-            sample_energy(c, &fixed, unit(x[0]), unit(x[1]), &r, &t);
+            sample_energy(c, &fixed, unit(x[0]), unit(x[1]), &r, &t, &mu_r);
         }
         sr += r;
         st += t;
+        if (c->transfer && r > 0)
+            add_to_bins(sbin, r, mu_r);
         for (int d = 0; d < SOBOL_DIMS; d++)
             x[d] = sobol_next(v[d], x[d], i);
     }
     *mr = sr / n;
     *mt = st / n;
+    for (int k = 0; k < FIT_N_TRANSFER; k++)
+        mbin[k] = sbin[k] / n;
 }
 
 static fit_value mean_se(const double *x, int n)
@@ -280,16 +316,21 @@ void fit_simulate(const fit_case *c, int log2_n, int replicates, uint64_t seed,
 {
     uint32_t v[SOBOL_DIMS][SOBOL_BITS];
     double r[FIT_MAX_REPLICATES], t[FIT_MAX_REPLICATES], e[FIT_MAX_REPLICATES];
+    double bin[FIT_N_TRANSFER][FIT_MAX_REPLICATES], one[FIT_N_TRANSFER];
     int reps = replicates < 2 ? 2 : (replicates > FIT_MAX_REPLICATES ? FIT_MAX_REPLICATES
                                                                      : replicates);
     uint32_t n = 1u << (log2_n < 1 ? 1 : (log2_n > 30 ? 30 : log2_n));
     sobol_directions(v);
     for (int k = 0; k < reps; k++) {
         replicate(c, (const uint32_t(*)[SOBOL_BITS])v, n, fit_hash(seed + (uint64_t)k), &r[k],
-                  &t[k]);
+                  &t[k], one);
         e[k] = r[k] + t[k];
+        for (int b = 0; b < FIT_N_TRANSFER; b++)
+            bin[b][k] = one[b];
     }
     out->R = mean_se(r, reps);
     out->T = mean_se(t, reps);
     out->E = mean_se(e, reps);
+    for (int b = 0; b < FIT_N_TRANSFER; b++)
+        out->bin[b] = mean_se(bin[b], reps);
 }

@@ -30,7 +30,16 @@ typedef struct fit_case {
     double eta;       /* IOR beyond the interface over this side's; 0: no
                        * interface, reflection with F = 1 (the ms model) */
     int average;      /* 1: the cosine-weighted average 2 int E mu dmu */
+    int transfer;     /* 1: also split R over the hat basis of the reflected
+                       * cosine (fit_result.bin); directional cases only */
+    int schlick;      /* 1 (with eta 0): the Schlick edge term, F = (1 - wo.m)^5
+                       * (wo.m clamped to [0, 1]) instead of F = 1 */
 } fit_case;
+
+/* Basis functions of the layer transfer table (energy_transfer_table in
+ * energy.h; ENERGY_N_TRANSFER there): hats in t = sqrt(mu) at t_k =
+ * k / (FIT_N_TRANSFER - 1), which sum to 1 on [0, 1]. */
+#define FIT_N_TRANSFER 8
 
 typedef struct fit_value {
     double mean;      /* estimate */
@@ -41,6 +50,9 @@ typedef struct fit_result {
     fit_value R;      /* reflected energy */
     fit_value T;      /* transmitted energy (0 for the ms model) */
     fit_value E;      /* R + T */
+    fit_value bin[FIT_N_TRANSFER]; /* transfer cases: int f_r phi_k(mu_i) mu_i
+                       * dw_i, the reflected energy landing in basis
+                       * function k; the bins sum to R. 0 otherwise */
 } fit_result;
 
 /* Smallest cosine simulated: a node at mu = 0 is simulated here (the limit;
@@ -52,6 +64,10 @@ typedef struct fit_result {
  * (c, log2_n, replicates, seed). */
 void fit_simulate(const fit_case *c, int log2_n, int replicates, uint64_t seed,
                   fit_result *out);
+
+/* The transfer basis function k in [0, FIT_N_TRANSFER) at cosine mu
+ * (clamped to [0, 1]): max(0, 1 - |(FIT_N_TRANSFER - 1) sqrt(mu) - k|). */
+double fit_transfer_basis(int k, double mu);
 
 /* Exact unpolarised dielectric reflectance at cosine c in [0, 1] on this
  * side, eta = far IOR over near IOR (1 under TIR). */

@@ -67,6 +67,29 @@ static void write_header(FILE *fp, const char *command)
                 " * tools/fit/README.md.\n */\n#include \"energy.h\"\n", command);
 }
 
+/* The transfer tables (families FIT_FIRST_TRANSFER.., by ndf), written
+ * after the others so that the earlier part of the file is unchanged. */
+static void write_transfer(FILE *fp, const family *f)
+{
+    const float *tr[2] = {f[FIT_FIRST_TRANSFER].transfer, f[FIT_FIRST_TRANSFER + 1].transfer};
+    int d_tr[4] = {2, ENERGY_N_ALPHA, ENERGY_N_MU, ENERGY_N_TRANSFER};
+    write_table(fp, "energy_transfer_table[2][ENERGY_N_ALPHA][ENERGY_N_MU][ENERGY_N_TRANSFER]",
+                tr, 2, FIT_TRANSFER_SIZE, d_tr, 4);
+}
+
+/* The Schlick edge tables (families FIT_FIRST_SCHLICK.., by ndf), written
+ * after the transfer tables for the same reason. */
+static void write_schlick(FILE *fp, const family *f)
+{
+    const float *e[2] = {f[FIT_FIRST_SCHLICK].R, f[FIT_FIRST_SCHLICK + 1].R};
+    const float *a[2] = {f[FIT_FIRST_SCHLICK].Ravg, f[FIT_FIRST_SCHLICK + 1].Ravg};
+    int d_e[3] = {2, ENERGY_N_ALPHA, ENERGY_N_MU}, d_a[2] = {2, ENERGY_N_ALPHA};
+    write_table(fp, "energy_schlick_E_table[2][ENERGY_N_ALPHA][ENERGY_N_MU]", e, 2,
+                ENERGY_N_ALPHA * ENERGY_N_MU, d_e, 3);
+    write_table(fp, "energy_schlick_Eavg_table[2][ENERGY_N_ALPHA]", a, 2, ENERGY_N_ALPHA, d_a,
+                2);
+}
+
 int fit_write_tables(const char *path, const char *command, const family *f,
                      const energy_fit_stat *stats, int n_stats)
 {
@@ -96,6 +119,8 @@ int fit_write_tables(const char *path, const char *command, const family *f,
                 e3, d_c + 1, 3);
     write_table(fp, "energy_inside_Eavg_table[ENERGY_N_ETA][ENERGY_N_ALPHA]", ina, 1,
                 FIT_AVG_SIZE, d_ca + 1, 2);
+    write_transfer(fp, f);
+    write_schlick(fp, f);
     write_stats(fp, stats, n_stats);
     return fclose(fp) == 0 ? 0 : -1;
 }

@@ -5,16 +5,18 @@
  * (examples/mcqueen.mtl, surface McQueen) against a high-sample reference,
  * against render time (the course notes' Figure 6 study).
  *
- * mtl_preview_options has no field for the BSDF options (the preview sets
- * its BSDFs up with NULL options), so this chart renders with its own small
- * ball renderer through the public mtl_bsdf API: a pinhole camera, the unit
- * ball, no ground, and an analytic environment (a sky gradient and two bright
- * soft boxes). The ball is convex and alone, so one scattering event is all
- * the light there is; every camera sample takes one BSDF sample and looks the
- * environment up in its direction. BSDF sampling alone is the estimator whose
- * variance lobe selection and MIS decide (with light sampling and MIS
- * against it, as in the preview, the differences would be smaller).
- * Single-threaded, so that times compare.
+ * Every image is rendered by the real preview, mtl_preview_render: the ball
+ * scene (the ball on the checker ground), the built-in studio environment,
+ * the preview's path tracer (BSDF sampling and environment light sampling
+ * combined by MIS, Russian roulette, depth 8), with the strategy under test
+ * passed as mtl_preview_options.bsdf. One worker thread and fixed seeds, so
+ * that the run is deterministic and the times compare: time is the process
+ * CPU time of the mtl_preview_render call (the least of TIMING_REPEATS
+ * identical renders), less the preview's setup (the studio map), measured
+ * once as the least cost of a few 1 x 1, 1-spp renders.
+ *
+ * The error is taken over the ball's pixels only (those whose every reference
+ * sample first scatters on the ball: a mask AOV of value 1 is the coverage).
  */
 #include <math.h>
 #include <stdio.h>
@@ -24,7 +26,7 @@
 
 #include "chart.h"
 #include "mtl/compiler.h"
-#include "ref.h"
+#include "mtl/preview.h"
 #include "study.h"
 
 #ifndef MTL_SOURCE_DIR
@@ -35,12 +37,15 @@
 #define IMG_H 64
 #define REF_SPP 4096
 #define MIN_REF_SPP 64
-/* Camera: on +z looking at the ball at the origin; vertical field of view
- * wide enough for the unit ball with a margin at 3:2. */
-#define CAMERA_Z 3.4
-#define FOV_Y_DEG 40.0
+#define REF_SEED 999
 #define STRATEGY_COUNT 6
 #define LEVEL_COUNT 4
+/* Renders of each timed image (the same seed: the same image); the smallest
+ * CPU time is kept, which filters out most of the other load's effect on
+ * caches and clocks. */
+#define TIMING_REPEATS 2
+/* Renders of the setup-cost probe; the smallest time is kept. */
+#define SETUP_PROBES 5
 
 static const unsigned spp_levels[LEVEL_COUNT] = {4, 16, 64, 256};
 
@@ -56,144 +61,109 @@ static const strategy strategies[STRATEGY_COUNT] = {
     {"uniform + MIS", MTL_SELECT_UNIFORM, 0}, {"uniform, no MIS", MTL_SELECT_UNIFORM, 1},
 };
 
-/* A soft box: a cap of directions of constant radiance. */
-typedef struct soft_box {
-    ref_vec dir;
-    double cos_radius, radiance;
-} soft_box;
-
-static ref_vec unit(double x, double y, double z)
+static double cpu_seconds(void)
 {
-    double l = sqrt(x * x + y * y + z * z);
-    return (ref_vec){x / l, y / l, z / l};
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static double dot3(ref_vec a, ref_vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-
-/* Environment radiance (world space, +y up): a sky gradient plus a key box
- * (10 degrees) upper left-front and a rim box (15 degrees) behind right. */
-static void environment(ref_vec w, double L[3])
+/* Render blk with strategy st at w x h, spp samples, seed; *cpu gets the
+ * process CPU seconds of the call. With `reference`, the variance and a
+ * coverage mask AOV ("mask.ball") are asked for too. Returns 0, or -1 after
+ * a message. */
+static int render(const mtl_block *blk, const strategy *st, uint32_t w, uint32_t h,
+                  uint32_t spp, uint64_t seed, int reference, mtl_preview_image *img,
+                  double *cpu)
 {
-    static const double cos10 = 0.98480775, cos15 = 0.96592583;
-    soft_box boxes[2] = {{unit(-0.5, 0.6, 0.6), cos10, 12.0}, {unit(0.7, 0.3, -0.6), cos15, 5.0}};
-    double t = 0.5 * (w.y + 1.0);
-    L[0] = 0.15 + 0.25 * t;
-    L[1] = 0.17 + 0.30 * t;
-    L[2] = 0.20 + 0.40 * t;
-    for (int k = 0; k < 2; k++)
-        if (dot3(w, boxes[k].dir) > boxes[k].cos_radius)
-            for (int c = 0; c < 3; c++) L[c] += boxes[k].radiance;
-}
-
-/* The camera ray through image position (px, py) in pixels. */
-static ref_vec camera_ray(double px, double py)
-{
-    double tan_half = tan(FOV_Y_DEG * REF_PI / 360.0), aspect = (double)IMG_W / IMG_H;
-    double sx = (2.0 * px / IMG_W - 1.0) * tan_half * aspect;
-    double sy = (1.0 - 2.0 * py / IMG_H) * tan_half;
-    return unit(sx, sy, -1.0);
-}
-
-/* Hit point of the ray from the camera with the unit ball; 0 on a miss. */
-static int hit_ball(ref_vec d, ref_vec *p)
-{
-    ref_vec o = {0, 0, CAMERA_Z};
-    double b = dot3(o, d), c = dot3(o, o) - 1.0, disc = b * b - c;
-    if (disc <= 0) return 0;
-    double t = -b - sqrt(disc);
-    if (t <= 0) return 0;
-    *p = (ref_vec){o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
-    return 1;
-}
-
-/* One camera sample's radiance: one BSDF sample, the environment in its
- * direction (0 below the surface: the inside of the ball). */
-static void shade(const mtl_block *blk, const mtl_bsdf_options *opt, ref_vec d, ref_rng *rng,
-                  double L[3])
-{
-    ref_vec p;
-    L[0] = L[1] = L[2] = 0;
-    if (!hit_ball(d, &p)) {
-        environment(d, L);
-        return;
+    static const mtl_preview_mask ball_mask = {"ball", 1.0f};
+    mtl_preview_options opt = {
+        .width = w,
+        .height = h,
+        .spp = spp,
+        .threads = 1,
+        .seed = seed,
+        .env = MTL_PREVIEW_ENV_STUDIO,
+        .scene = MTL_PREVIEW_SCENE_BALL,
+        .bsdf = {.selection = st->selection, .no_mis = st->no_mis},
+    };
+    if (reference) {
+        opt.want_variance = 1;
+        opt.masks = &ball_mask;
+        opt.mask_count = 1;
     }
-    double tl = sqrt(p.z * p.z + p.x * p.x);
-    mtl_shading_point sp = {.normal = ref_to_mtl(p),
-                            .tangent = tl > 1e-9 ? (mtl_vec3){(float)(p.z / tl), 0,
-                                                             (float)(-p.x / tl)}
-                                                 : (mtl_vec3){1, 0, 0}};
-    mtl_bsdf b;
-    if (!mtl_bsdf_setup(&b, blk, &sp, opt)) return;
-    float u[3];
-    for (int k = 0; k < 3; k++) u[k] = fminf((float)ref_rng_next(rng), 0.99999994f);
-    mtl_bsdf_sample_result s;
-    ref_vec wo = {-d.x, -d.y, -d.z};
-    if (!mtl_bsdf_sample(&b, ref_to_mtl(wo), u, &s) || !(s.pdf > 0)) return;
-    ref_vec wi = ref_from_mtl(s.wi);
-    double cosi = dot3(wi, p);
-    if (cosi <= 0) return;
-    double Le[3], k = cosi / s.pdf;
-    environment(wi, Le);
-    L[0] = s.value.r * k * Le[0];
-    L[1] = s.value.g * k * Le[1];
-    L[2] = s.value.b * k * Le[2];
+    mtl_error err = {0};
+    const mtl_block *blocks[1] = {blk};
+    double t0 = cpu_seconds();
+    int rc = mtl_preview_render(blocks, 1, &opt, img, &err);
+    *cpu = cpu_seconds() - t0;
+    if (rc != 0) {
+        fprintf(stderr, "mtl_study: chart 4: preview render failed: %s\n",
+                rc == -1 ? err.message : "cancelled");
+        return -1;
+    }
+    if (img->invalid_samples)
+        printf("  warning: %s, %u spp: %llu invalid samples counted as black\n", st->name, spp,
+               (unsigned long long)img->invalid_samples);
+    return 0;
 }
 
-/* Render spp samples per pixel into img (IMG_W * IMG_H * 3) and, when var
- * is not NULL, the variance of each pixel's mean into var; returns the
- * process CPU seconds (one thread: immune to other load on the machine). */
-static double render(const mtl_block *blk, const strategy *st, unsigned spp, uint64_t seed,
-                     double *img, double *var)
+/* The preview's fixed cost per call (options, environment map, image
+ * allocation): the least CPU time of a few 1 x 1, 1-spp renders. */
+static int setup_cost(const mtl_block *blk, double *out)
 {
-    mtl_bsdf_options opt = {.selection = st->selection, .no_mis = st->no_mis};
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t0);
-    for (int y = 0; y < IMG_H; y++)
-        for (int x = 0; x < IMG_W; x++) {
-            ref_rng rng;
-            double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, L[3];
-            long px = 3L * (y * IMG_W + x);
-            ref_rng_seed(&rng, seed, (uint64_t)(y * IMG_W + x));
-            for (unsigned s = 0; s < spp; s++) {
-                double jx = ref_rng_next(&rng), jy = ref_rng_next(&rng);
-                shade(blk, &opt, camera_ray(x + jx, y + jy), &rng, L);
-                for (int c = 0; c < 3; c++) sum[c] += L[c], sum2[c] += L[c] * L[c];
-            }
-            for (int c = 0; c < 3; c++) {
-                double m = sum[c] / spp;
-                img[px + c] = m;
-                if (var) var[px + c] = spp > 1 ? fmax(0.0, sum2[c] / spp - m * m) / (spp - 1) : 0;
-            }
-        }
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t1);
-    return (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    *out = INFINITY;
+    for (int i = 0; i < SETUP_PROBES; i++) {
+        mtl_preview_image img;
+        double t;
+        if (render(blk, &strategies[0], 1, 1, 1, 1, 0, &img, &t)) return -1;
+        mtl_preview_image_free(&img);
+        if (t < *out) *out = t;
+    }
+    return 0;
 }
 
-/* The reference image and the variance of its pixels' means. */
+/* The reference: its image, the variance of its pixels' means, and which
+ * pixels are all ball. */
 typedef struct reference {
-    double *img, *var;
+    mtl_preview_image img;
+    unsigned char *ball; /* IMG_W * IMG_H flags */
+    long ball_pixels;
 } reference;
 
-/* RMSE over the pixels whose centre sees the ball, relative to the mean
- * reference radiance there. The reference's own noise adds its variance to
- * the mean squared error (the two images are independent), so the mean of
- * its per-pixel variance is taken off: E[(x - r)^2] = MSE(x) + Var(r). */
-static double relative_rmse(const double *img, const reference *ref)
+static int find_ball(reference *ref)
+{
+    const float *cov = NULL;
+    for (uint32_t i = 0; i < ref->img.aov_count; i++)
+        if (ref->img.aovs[i].kind == MTL_PREVIEW_AOV_MASK) cov = ref->img.aovs[i].pixels;
+    ref->ball = calloc((size_t)IMG_W * IMG_H, 1);
+    if (!cov || !ref->img.variance || !ref->ball) {
+        fprintf(stderr, "mtl_study: chart 4: the reference has no coverage or variance\n");
+        return -1;
+    }
+    ref->ball_pixels = 0;
+    for (long p = 0; p < (long)IMG_W * IMG_H; p++)
+        if (cov[3 * p] >= 1.0f - 1e-6f) ref->ball[p] = 1, ref->ball_pixels++;
+    return ref->ball_pixels ? 0 : -1;
+}
+
+/* RMSE over the ball pixels, relative to the mean reference radiance there.
+ * The reference's own noise adds its variance to the mean squared error (the
+ * two images are independent), so the mean of its per-pixel variance is
+ * taken off: E[(x - r)^2] = MSE(x) + Var(r). */
+static double relative_rmse(const float *img, const reference *ref)
 {
     double d2 = 0, v = 0, sum = 0;
     long n = 0;
-    for (int y = 0; y < IMG_H; y++)
-        for (int x = 0; x < IMG_W; x++) {
-            ref_vec p;
-            if (!hit_ball(camera_ray(x + 0.5, y + 0.5), &p)) continue;
-            for (int c = 0; c < 3; c++) {
-                long k = 3L * (y * IMG_W + x) + c;
-                d2 += (img[k] - ref->img[k]) * (img[k] - ref->img[k]);
-                v += ref->var[k];
-                sum += ref->img[k];
-                n++;
-            }
+    for (long p = 0; p < (long)IMG_W * IMG_H; p++) {
+        if (!ref->ball[p]) continue;
+        for (int c = 0; c < 3; c++, n++) {
+            double r = ref->img.beauty[3 * p + c], d = img[3 * p + c] - r;
+            d2 += d * d;
+            v += ref->img.variance[3 * p + c];
+            sum += r;
         }
+    }
     return n && sum > 0 ? sqrt(fmax(0.0, d2 - v) / n) / (sum / n) : 0;
 }
 
@@ -203,15 +173,13 @@ static double reference_noise(const reference *ref)
 {
     double v = 0, sum = 0;
     long n = 0;
-    for (int y = 0; y < IMG_H; y++)
-        for (int x = 0; x < IMG_W; x++) {
-            ref_vec p;
-            if (!hit_ball(camera_ray(x + 0.5, y + 0.5), &p)) continue;
-            for (int c = 0; c < 3; c++, n++) {
-                v += ref->var[3L * (y * IMG_W + x) + c];
-                sum += ref->img[3L * (y * IMG_W + x) + c];
-            }
+    for (long p = 0; p < (long)IMG_W * IMG_H; p++) {
+        if (!ref->ball[p]) continue;
+        for (int c = 0; c < 3; c++, n++) {
+            v += ref->img.variance[3 * p + c];
+            sum += ref->img.beauty[3 * p + c];
         }
+    }
     return n && sum > 0 ? sqrt(v / n) / (sum / n) : 0;
 }
 
@@ -229,35 +197,85 @@ static int compile_mcqueen(mtl_block *out)
     return rc;
 }
 
-/* Per strategy: its curve, and the inverse efficiency RMSE^2 * time at its
- * largest sample count (lower is better at equal time). */
-static void run_strategies(const mtl_block *blk, const reference *ref, double effort,
-                           chart_panel *panel, double cost[STRATEGY_COUNT], double *img)
+/* What each selection strategy gives McQueen's lobes at a few mu_o (the
+ * chart's "why"): the active lobes' selection probabilities. */
+static void print_selection(const mtl_block *blk)
 {
-    for (int i = 0; i < STRATEGY_COUNT; i++) {
-        chart_series *s = chart_add_series(panel, strategies[i].name);
-        for (int l = 0; l < LEVEL_COUNT; l++) {
-            unsigned spp = (unsigned)fmax(1.0, spp_levels[l] * effort);
-            double t = render(blk, &strategies[i], spp, 1 + l, img, NULL);
-            double e = relative_rmse(img, ref);
-            chart_add_point(s, t, e);
-            printf("  %-16s spp %4u  %7.3f s  relative RMSE %.4f\n", strategies[i].name, spp, t,
-                   e);
-            cost[i] = e * e * t;
+    static const float mus[3] = {1.0f, 0.5f, 0.15f};
+    static const int sel[3] = {0, 2, 4}; /* one strategy of each selection */
+    mtl_shading_point sp = {.normal = {0, 0, 1}, .tangent = {1, 0, 0}};
+    printf("  selection probabilities of the active lobes at mu_o = 1 / 0.5 / 0.15:\n");
+    for (int k = 0; k < 3; k++) {
+        const strategy *st = &strategies[sel[k]];
+        mtl_bsdf_options bo = {.selection = st->selection};
+        float prob[3][MTL_LOBE_REAL_COUNT];
+        mtl_bsdf b;
+        for (int m = 0; m < 3; m++) {
+            memset(prob[m], 0, sizeof prob[m]);
+            if (!mtl_bsdf_setup(&b, blk, &sp, &bo)) continue;
+            mtl_vec3 wo = {sqrtf(1.0f - mus[m] * mus[m]), 0, mus[m]};
+            mtl_bsdf_lobe_probabilities(&b, wo, prob[m]);
         }
-        fflush(stdout);
+        printf("    %-8.*s", (int)strcspn(st->name, " ,"), st->name);
+        for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) {
+            if (!(prob[0][l] > 0 || prob[1][l] > 0 || prob[2][l] > 0)) continue;
+            printf("  %s %.3f/%.3f/%.3f", mtl_lobe_name((mtl_lobe)l), prob[0][l], prob[1][l],
+                   prob[2][l]);
+        }
+        printf("\n");
     }
 }
 
-static void report(const double cost[STRATEGY_COUNT])
+/* Per strategy: its curve, and at its largest sample count the relative RMSE,
+ * the CPU time and the inverse efficiency RMSE^2 * time (lower is better at
+ * equal time). */
+typedef struct outcome {
+    double rmse, seconds, cost;
+} outcome;
+
+static int run_strategies(const mtl_block *blk, const reference *ref, double effort,
+                          double setup, chart_panel *panel, outcome out[STRATEGY_COUNT])
+{
+    for (int i = 0; i < STRATEGY_COUNT; i++) {
+        chart_series *s = chart_add_series(panel, strategies[i].name);
+        uint32_t last = 0;
+        for (int l = 0; l < LEVEL_COUNT; l++) {
+            uint32_t spp = (uint32_t)fmax(1.0, spp_levels[l] * effort);
+            if (spp == last) continue; /* a small effort: the same count twice */
+            last = spp;
+            mtl_preview_image img;
+            double t = INFINITY;
+            for (int r = 0; r < TIMING_REPEATS; r++) {
+                double tr;
+                if (r) mtl_preview_image_free(&img);
+                if (render(blk, &strategies[i], IMG_W, IMG_H, spp, 1 + l, 0, &img, &tr))
+                    return -1;
+                if (tr < t) t = tr;
+            }
+            t = fmax(t - setup, 1e-6);
+            double e = relative_rmse(img.beauty, ref);
+            mtl_preview_image_free(&img);
+            chart_add_point(s, t, e);
+            printf("  %-16s spp %4u  %7.3f s  relative RMSE %.4f\n", strategies[i].name, spp, t,
+                   e);
+            out[i] = (outcome){e, t, e * e * t};
+        }
+        fflush(stdout);
+    }
+    return 0;
+}
+
+static void report(const outcome out[STRATEGY_COUNT])
 {
     int best = 0;
     for (int i = 1; i < STRATEGY_COUNT; i++)
-        if (cost[i] < cost[best]) best = i;
-    printf("  inverse efficiency RMSE^2 x seconds at the largest spp (lower is better):\n");
+        if (out[i].cost < out[best].cost) best = i;
+    printf("  at the largest spp (RMSE^2 x s: inverse efficiency, lower is better):\n");
+    printf("    %-16s  %13s  %7s  %18s\n", "strategy", "relative RMSE", "CPU s",
+           "RMSE^2 x s vs best");
     for (int i = 0; i < STRATEGY_COUNT; i++)
-        printf("    %-16s %.3g  (%.2f x the best)\n", strategies[i].name, cost[i],
-               cost[i] / cost[best]);
+        printf("    %-16s  %13.4f  %7.3f  %18.2f\n", strategies[i].name, out[i].rmse,
+               out[i].seconds, out[i].cost / out[best].cost);
     printf("  at equal time the best is: %s; fresnel + MIS %s\n", strategies[best].name,
            best == 0 ? "wins" : "does not win");
 }
@@ -267,33 +285,35 @@ int study_chart4(const study_options *o)
     static chart_panel panel;
     mtl_block blk;
     if (compile_mcqueen(&blk)) return -1;
-    size_t bytes = sizeof(double) * 3 * IMG_W * IMG_H;
-    reference ref = {malloc(bytes), malloc(bytes)};
-    double *img = malloc(bytes);
-    int rc = -1;
-    if (ref.img && ref.var && img) {
-        unsigned ref_spp = (unsigned)fmax(MIN_REF_SPP, REF_SPP * o->effort);
-        printf("  note: mtl_preview_options exposes no lobe selection or MIS option; rendered"
-               " with\n  the study's own BSDF-sampling ball renderer (%dx%d, one thread, CPU"
-               " time)\n", IMG_W, IMG_H);
-        double tr = render(&blk, &strategies[0], ref_spp, 999, ref.img, ref.var);
-        printf("  reference: %s, %u spp, %.2f s, own relative noise %.4f (taken off the MSE)\n",
-               strategies[0].name, ref_spp, tr, reference_noise(&ref));
-        memset(&panel, 0, sizeof panel);
-        snprintf(panel.title, sizeof panel.title, "McQueen ball %dx%d, reference %u spp", IMG_W,
-                 IMG_H, ref_spp);
-        snprintf(panel.xlabel, sizeof panel.xlabel, "render time, CPU seconds (one thread)");
-        snprintf(panel.ylabel, sizeof panel.ylabel, "relative RMSE");
-        panel.logx = panel.logy = 1;
-        double cost[STRATEGY_COUNT];
-        run_strategies(&blk, &ref, o->effort, &panel, cost, img);
-        report(cost);
-        rc = 0;
+    double setup;
+    if (setup_cost(&blk, &setup)) return -1;
+    reference ref = {0};
+    uint32_t ref_spp = (uint32_t)fmax(MIN_REF_SPP, REF_SPP * o->effort);
+    double tr;
+    if (render(&blk, &strategies[0], IMG_W, IMG_H, ref_spp, REF_SEED, 1, &ref.img, &tr) ||
+        find_ball(&ref)) {
+        mtl_preview_image_free(&ref.img);
+        free(ref.ball);
+        return -1;
     }
-    free(ref.img);
-    free(ref.var);
-    free(img);
+    printf("  mtl_preview_render, ball scene, studio, %dx%d, one thread; CPU time less the"
+           " setup (%.1f ms a call)\n", IMG_W, IMG_H, 1e3 * setup);
+    printf("  reference: %s, %u spp, %.2f s, %ld ball pixels, own relative noise %.4f"
+           " (taken off the MSE)\n", strategies[0].name, ref_spp, tr - setup, ref.ball_pixels,
+           reference_noise(&ref));
+    print_selection(&blk);
+    memset(&panel, 0, sizeof panel);
+    snprintf(panel.title, sizeof panel.title, "McQueen ball (preview) %dx%d, reference %u spp",
+             IMG_W, IMG_H, ref_spp);
+    snprintf(panel.xlabel, sizeof panel.xlabel, "render time, CPU seconds (one thread)");
+    snprintf(panel.ylabel, sizeof panel.ylabel, "relative RMSE over the ball");
+    panel.logx = panel.logy = 1;
+    outcome out[STRATEGY_COUNT];
+    int rc = run_strategies(&blk, &ref, o->effort, setup, &panel, out);
+    mtl_preview_image_free(&ref.img);
+    free(ref.ball);
     if (rc) return -1;
+    report(out);
     char path[4096];
     study_path(o, "chart4.svg", path, sizeof path);
     rc = chart_write_svg(path, "Chart 4: lobe selection and one-sample MIS, error vs time",

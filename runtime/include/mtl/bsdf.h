@@ -73,7 +73,7 @@ typedef struct mtl_shading_point {
 } mtl_shading_point;
 
 /* Bytes of storage of a set-up BSDF. */
-#define MTL_BSDF_STORAGE 3072
+#define MTL_BSDF_STORAGE 4096
 
 /* A BSDF set up at one shading point. Plain storage: put it on the stack. */
 typedef struct mtl_bsdf {

@@ -206,6 +206,23 @@ energy_slice energy_slice_ms(int ndf, float alpha, float *eavg)
     return s;
 }
 
+energy_slice energy_slice_schlick(int ndf, float alpha, float *avg)
+{
+    int j, first;
+    float t = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    energy_slice s;
+    alpha_weights(j, t, &first, s.w);
+    const float *base = energy_schlick_E_table[ndf_index(ndf)][first];
+    s.lo = base;
+    s.hi = s.w[2] != 0 || s.w[3] != 0 ? base + 2 * ENERGY_N_MU : base;
+    const float *a = &energy_schlick_Eavg_table[ndf_index(ndf)][first];
+    float v = s.w[0] * a[0] + s.w[1] * a[1];
+    if (s.hi != s.lo)
+        v += s.w[2] * a[2] + s.w[3] * a[3];
+    *avg = unit_clamp(v);
+    return s;
+}
+
 energy_slice energy_slice_coat_reflected(int ndf, float alpha, float eta)
 {
     int j, k;

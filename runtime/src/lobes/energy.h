@@ -66,6 +66,25 @@ extern const float energy_coat_Tavg_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA];
 /* GGX dielectric seen from the dense side (relative IOR 1 / eta). */
 extern const float energy_inside_E_table[ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
 extern const float energy_inside_Eavg_table[ENERGY_N_ETA][ENERGY_N_ALPHA];
+/* Layer transfer of the F = 1 lobe with full Kulla-Conty compensation,
+ * f_comp = D G2 / (4 mu_o mu_i) + (1 - E(mu_o)) (1 - E(mu_i)) / (pi (1 - Eavg))
+ * (E, Eavg: energy_ms_E_table and energy_ms_Eavg_table of the same ndf and
+ * alpha), projected on ENERGY_N_TRANSFER hats in t = sqrt(mu),
+ * phi_k(mu) = max(0, 1 - |7 sqrt(mu) - k|), k = 0 .. 7, which sum to 1:
+ *   [ndf][alpha][mu_o][k] = int f_comp(wo, wi) phi_k(mu_i) mu_i dw_i,
+ * the energy leaving towards cosines near t_k = k / 7. Sums to 1 over k
+ * within the E table's error; alpha and mu_o on the grids above. */
+#define ENERGY_N_TRANSFER 8
+extern const float energy_transfer_table[2][ENERGY_N_ALPHA][ENERGY_N_MU][ENERGY_N_TRANSFER];
+/* Schlick edge albedo: [ndf][alpha][mu] = directional albedo of
+ * f = (1 - wo.m)^5 D G2 / (4 mu_o mu_i) (m the half vector, wo.m clamped to
+ * [0, 1]; single scattering): an artistic Fresnel face + (edge - face)
+ * (1 - c)^5 has albedo face E_ms + (edge - face) schlick_E (exact by
+ * linearity in F). The alpha = 0 row is the mirror's (1 - mu)^5. Eavg =
+ * 2 int schlick_E mu dmu of the interpolated row, as energy_ms_Eavg_table.
+ * Grids as above. */
+extern const float energy_schlick_E_table[2][ENERGY_N_ALPHA][ENERGY_N_MU];
+extern const float energy_schlick_Eavg_table[2][ENERGY_N_ALPHA];
 
 /* The lowest IOR of real coats and glasses (water 1.33, fluoride glasses
  * ~1.4): the "typical" error figure leaves out the cells between 1 and
@@ -203,6 +222,10 @@ float energy_coat_transmitted_avg(int ndf, float alpha, float eta);
  * Kulla-Conty lobe built on the slice integrates to 1 - E(mu_o) exactly
  * against it. Closer to the simulation than energy_ms_E (tests/fits). */
 energy_slice energy_slice_ms(int ndf, float alpha, float *eavg);
+/* The Schlick edge albedo G5(mu) at alpha (energy_schlick_E_table), with the
+ * same Catmull-Rom weights across alpha as energy_slice_ms, and *avg its
+ * average with those weights. */
+energy_slice energy_slice_schlick(int ndf, float alpha, float *avg);
 /* The coat's reflected energy R(mu) at alpha and eta (as energy_coat_reflected). */
 energy_slice energy_slice_coat_reflected(int ndf, float alpha, float eta);
 

@@ -56,6 +56,11 @@ static float spread(float out_o, float out_i, float eavg, float beta_o, float be
                                                                        : 0;
 }
 
+/* Iterations of the scaling solve and the largest g kept (g ~ sqrt(1 - E)
+ * <= 1, above 1 only where the lobe sends energy towards grazing). */
+#define LAYER_SCALING_ITERATIONS 24
+#define LAYER_SCALING_MAX 4.0f
+
 static int is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 
 /* (1 - K) / (1 - rho K), in (0, 1] for rho in [0, 1). */
@@ -66,14 +71,23 @@ static float darkening(float k, float rho)
 }
 
 rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
-                 const rgb *albedo)
+                 const rgb *albedo, const rgb *G_o, const rgb *G_i)
 {
     if (!(beta >= 0))
         return rgb_gray(1);
     float bo = layer_beta_mu(beta, e->mu_o), bi = layer_beta_mu(beta, e->mu_i);
     rgb a;
-    if (e->o_top && e->i_top && is_gray(e->out_o) && is_gray(e->out_i) &&
-        is_gray(s->energy_avg)) {
+    if (e->o_top && e->i_top && G_o && G_i) {
+        a = rgb_mul(*G_o, *G_i); /* the solved scaling g(mu_o) g(mu_i) */
+        if (albedo && s->k_rough > 0) {
+            float ko = (1 - bo) * (1 - rgb_luminance(e->out_o)) + bo * s->k_rough;
+            float ki = (1 - bi) * (1 - rgb_luminance(e->out_i)) + bi * s->k_rough;
+            float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
+            a = rgb_make(a.r * darkening(k, albedo->r), a.g * darkening(k, albedo->g),
+                         a.b * darkening(k, albedo->b));
+        }
+    } else if (e->o_top && e->i_top && is_gray(e->out_o) && is_gray(e->out_i) &&
+               is_gray(s->energy_avg)) {
         /* a grey coat (the common case): the spread once */
         float g = spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi);
         a = rgb_gray(g);
@@ -128,4 +142,87 @@ static float layer_beta_mu(float beta, float mu)
     if (beta >= 1) return 1;
     float b = beta / sqrtf(fmaxf(mu, 1e-4f));
     return b < 1 ? b : 1;
+}
+
+/* ---------------------------------------------------------- transfer -- */
+
+transfer_slice layer_transfer_slice(int ndf, float alpha)
+{
+    int j;
+    float t = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    int n = ndf == MTL_NDF_BECKMANN ? MTL_NDF_BECKMANN : MTL_NDF_GGX;
+    transfer_slice ts = {&energy_transfer_table[n][j][0][0], &energy_transfer_table[n][j + 1][0][0],
+                         t};
+    return ts;
+}
+
+int layer_transfer_nodes(void) { return ENERGY_N_TRANSFER; }
+
+float layer_transfer_node_mu(int k)
+{
+    float t = (float)k / (ENERGY_N_TRANSFER - 1);
+    return t * t;
+}
+
+/* Phi_k(mu) of the slice for k = 0 .. K - 1 (bilinear in alpha and mu). */
+static void transfer_at(const transfer_slice *ts, float mu, float phi[ENERGY_N_TRANSFER])
+{
+    int i;
+    float tm = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i);
+    const int K = ENERGY_N_TRANSFER;
+    const float *a0 = ts->lo + i * K, *a1 = a0 + K, *b0 = ts->hi + i * K, *b1 = b0 + K;
+    float w00 = (1 - ts->t) * (1 - tm), w01 = (1 - ts->t) * tm, w10 = ts->t * (1 - tm),
+          w11 = ts->t * tm;
+    for (int k = 0; k < K; k++) {
+        float v = w00 * a0[k] + w01 * a1[k] + w10 * b0[k] + w11 * b1[k];
+        phi[k] = v > 0 ? v : 0;
+    }
+}
+
+/* One channel of layer_solve_scaling: g_n (P g)_n = c_n by the symmetric
+ * scaling iteration g <- sqrt(g c / (P g)) from g = sqrt(c). */
+static void solve_channel(const float P[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER], const float *c,
+                          float *g)
+{
+    const int K = ENERGY_N_TRANSFER;
+    for (int n = 0; n < K; n++) g[n] = sqrtf(clampf(c[n], 0, 1));
+    for (int it = 0; it < LAYER_SCALING_ITERATIONS; it++) {
+        float next[ENERGY_N_TRANSFER];
+        for (int n = 0; n < K; n++) {
+            float pg = 0;
+            for (int k = 0; k < K; k++) pg += P[n][k] * g[k];
+            next[n] = pg > 0 ? sqrtf(g[n] * clampf(c[n], 0, 1) / pg) : g[n];
+        }
+        for (int n = 0; n < K; n++) g[n] = clampf(next[n], 0, LAYER_SCALING_MAX);
+    }
+}
+
+void layer_solve_scaling(const transfer_slice *ts, const rgb *c, rgb *g)
+{
+    const int K = ENERGY_N_TRANSFER;
+    float P[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER], cr[ENERGY_N_TRANSFER], gr[ENERGY_N_TRANSFER];
+    int gray = 1;
+    for (int n = 0; n < K; n++) {
+        transfer_at(ts, layer_transfer_node_mu(n), P[n]);
+        gray &= c[n].r == c[n].g && c[n].g == c[n].b;
+    }
+    for (int ch = 0; ch < (gray ? 1 : 3); ch++) {
+        for (int n = 0; n < K; n++) cr[n] = ch == 0 ? c[n].r : (ch == 1 ? c[n].g : c[n].b);
+        solve_channel(P, cr, gr);
+        for (int n = 0; n < K; n++) {
+            if (gray) g[n] = rgb_gray(gr[n]);
+            else if (ch == 0) g[n].r = gr[n];
+            else if (ch == 1) g[n].g = gr[n];
+            else g[n].b = gr[n];
+        }
+    }
+}
+
+rgb layer_scaling_at(const rgb *g, float mu)
+{
+    float x = sqrtf(clampf_nan(mu, 0, 1, 0)) * (ENERGY_N_TRANSFER - 1);
+    int j = (int)x;
+    j = j > ENERGY_N_TRANSFER - 2 ? ENERGY_N_TRANSFER - 2 : j;
+    float t = x - (float)j;
+    return rgb_add(rgb_scale(g[j], 1 - t), rgb_scale(g[j + 1], t));
 }

@@ -243,8 +243,8 @@ typedef struct energy_slice {
 typedef enum specular_energy_model {
     SPECULAR_ENERGY_DELTA,     /* mirror: F(mu) exactly */
     SPECULAR_ENERGY_TABLE,     /* physical dielectric: the tabulated coat R(mu) */
-    SPECULAR_ENERGY_ARTISTIC,  /* artistic: face E(mu) + (edge - face) G(mu) from the
-                                  coat R table at IOR 1.5 (specular_energy) */
+    SPECULAR_ENERGY_ARTISTIC,  /* artistic: face E(mu) + (edge - face) G(mu), G the
+                                  tabulated Schlick edge albedo (specular_energy) */
     SPECULAR_ENERGY_FRESNEL_E  /* any other Fresnel: F(mu) E(mu) at the macro cosine */
 } specular_energy_model;
 
@@ -271,7 +271,7 @@ typedef struct specular_state {
      * specular and roughSpecular: specularEnergyCompensation). */
     float atten;       /* strength in [0, 1]; 0: the lobes beneath are left alone */
     int energy_model;  /* specular_energy_model */
-    energy_slice R;    /* _TABLE: coat R(mu) at alpha and IOR; _ARTISTIC: at IOR 1.5 */
+    energy_slice R;    /* _TABLE: coat R(mu) at alpha and IOR; _ARTISTIC: Schlick G5(mu) */
     rgb energy_avg;    /* 2 int specular_energy(mu) mu dmu (set when atten > 0) */
     float k_rough;     /* clearcoat: the internal reflectance of the coat's underside
                           for diffuse light, 1 - (1 - Favg) / eta^2; 0: no darkening */
@@ -357,18 +357,20 @@ rgb specular_average_fresnel(const specular_state *s);
  * lobe (clearcoatEnergyCompensation); the specular and rough specular take
  * theirs from the base lobes (specularEnergyCompensation). With E(mu) the
  * layer's directional albedo (specular_energy) and c its strength, a lobe
- * beneath is multiplied per channel by 1 - c + c a(wo, wi), where, with both
- * directions above the surface,
- *   a = (1 - E(mu_o)) (1 - E(mu_i)) / sqrt(T(mu_o) T(mu_i)),
- *   T(mu) = (1 - beta) (1 - E(mu)) + beta (1 - Eavg):
- * T is the mean of 1 - E over the directions the lobe beneath scatters mu
- * into, so that the lobe keeps (1 - E(mu_o)) of its energy. beta is how
- * widely it scatters: 1 for diffuse-like lobes (T = 1 - Eavg, the Kelemen
- * et al. 2001 form, exact for a Lambertian), 0 for a mirror (a =
- * sqrt((1 - E(mu_o))(1 - E(mu_i))), exact as mu_i = mu_o), and in between
- * for glossy lobes by their roughness and the cosine (layer_beta: alpha /
- * sqrt(mu), a fitted law; tests/reference/test_layering.c measures its
- * error). With one direction
+ * beneath is multiplied per channel by 1 - c + c a(wo, wi). With both
+ * directions above the surface a is separable, a = g(mu_o) g(mu_i), and g
+ * is what makes the lobe keep 1 - E(mu_o) of its energy:
+ *   g(mu_o) int f(wo, wi) g(mu_i) mu_i dw_i = 1 - E(mu_o).
+ * For diffuse-like lobes g = (1 - E) / sqrt(1 - Eavg) (Kelemen et al. 2001,
+ * exact for a Lambertian). For the glossy microfacet lobes g is solved at
+ * setup on ENERGY_N_TRANSFER nodes with the lobe's tabulated transfer
+ * (layer_solve_scaling; exact at the nodes for the compensated white lobe
+ * the table describes). Otherwise (delta lobes, glass) the form is
+ * (1 - E(mu_o)) (1 - E(mu_i)) / sqrt(T(mu_o) T(mu_i)), T(mu) = (1 - beta)
+ * (1 - E(mu)) + beta (1 - Eavg), beta = alpha / sqrt(mu) at most 1 (a
+ * fitted law; beta 0, a mirror, gives sqrt((1 - E(mu_o))(1 - E(mu_i))),
+ * exact as mu_i = mu_o). tests/reference/test_layering.c measures the
+ * errors. With one direction
  * above and one below (transmission): a = 1 - E(mu) of the one above; with
  * both below: a = 1. Every form is symmetric in wo and wi, so the BSDF
  * stays reciprocal. */
@@ -395,6 +397,31 @@ typedef struct layer_energies {
 
 /* The energies of layer s (a specular state with atten > 0) for (wo, wi). */
 void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e);
+/* A glossy lobe's layer transfer (energy.h, energy_transfer_table) at its
+ * fixed width: two alpha rows of [mu][k] values and the weight of the upper
+ * one. With it, T is the lobe's own mean of 1 - E over where it scatters,
+ * not the beta law. */
+typedef struct transfer_slice {
+    const float *lo, *hi; /* [ENERGY_N_MU][ENERGY_N_TRANSFER] each */
+    float t;              /* weight of hi */
+} transfer_slice;
+
+/* The transfer slice of ndf at width alpha (clamped). */
+transfer_slice layer_transfer_slice(int ndf, float alpha);
+/* Number of transfer nodes (ENERGY_N_TRANSFER) and the cosine of node k:
+ * (k / (n - 1))^2. */
+int layer_transfer_nodes(void);
+float layer_transfer_node_mu(int k);
+
+/* The separable reciprocal attenuation g(mu_o) g(mu_i) that makes a lobe
+ * with this transfer keep exactly 1 - E(mu_o) of its energy at the nodes:
+ * solves g_n sum_k Phi_k(mu_n) g_k = c_n (c_n = 1 - E at node n) for
+ * g > 0 per channel, by symmetric scaling iterations. g (the nodes' values,
+ * hat-interpolated in sqrt(mu) by layer_scaling_at) replaces
+ * (1 - E)/sqrt(T) for glossy lobes. */
+void layer_solve_scaling(const transfer_slice *ts, const rgb *c, rgb *g);
+rgb layer_scaling_at(const rgb *g, float mu);
+
 /* The factor 1 - c + c a of a lobe of spread beta in [0, 1] beneath s, per
  * channel, finite and >= 0; 1 for a negative beta (not beneath). With
  * `albedo` (the lobe's average albedo per channel; NULL: none) and a layer
@@ -402,9 +429,11 @@ void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energi
  * (1 - K) / (1 - albedo K): the light the coat's underside reflects back to
  * the lobe, which a coloured lobe partly absorbs (OpenPBR's "darkening"),
  * K = sqrt(K(mu_o) K(mu_i)), K(mu) = (1 - beta) E(mu) + beta k_rough.
- * A white lobe (albedo 1) is not darkened. */
+ * A white lobe (albedo 1) is not darkened. G_o, G_i (both or neither;
+ * NULL: the form with T from the beta law) are the lobe's solved scaling
+ * at mu_o and mu_i (layer_scaling_at), and then a = G_o G_i. */
 rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
-                 const rgb *albedo);
+                 const rgb *albedo, const rgb *G_o, const rgb *G_i);
 /* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
  * forms use 1). */
 float layer_beta(float alpha);

@@ -179,45 +179,36 @@ static float coat_internal_reflectance(const specular_state *s, rgb favg)
     return clampf(1 - (1 - rgb_luminance(favg)) / (eta * eta), 0, 1);
 }
 
-/* The dielectric the artistic energy model borrows its Fresnel spread from:
- * IOR 1.5, whose Fresnel is Schlick's face 0.04, edge 1, shape 5 to within
- * about 0.01. */
-#define ARTISTIC_REF_ETA 1.5f
-#define ARTISTIC_REF_F0 0.04f
-
-/* The mean of (1 - wo.m)^p over the single-scattering lobe at mu, times
- * E(mu): G(mu) = E g5^(p / 5), g5 = (R - F0 E) / ((1 - F0) E) the Schlick
- * part of the IOR 1.5 coat's reflection (the facet-averaged (1 - wo.m)^5),
- * raised to p / 5 (exact for p = 5 and for a smooth lobe). */
+/* The albedo of the lobe with the Fresnel (1 - wo.m)^p alone: for p = 5 the
+ * tabulated Schlick edge albedo G5 (energy_slice_schlick, exact up to the
+ * fit); for another p, E (G5 / E)^(p / 5), exact for a smooth lobe and for
+ * p = 5, an approximation in between (tests/fits measures it). */
 static float artistic_edge_energy(const specular_state *s, float e, float mu)
 {
-    float r = energy_slice_eval(&s->R, mu);
-    if (s->shape == 5) /* E g5, without the division */
-        return clampf((r - ARTISTIC_REF_F0 * e) * (1 / (1 - ARTISTIC_REF_F0)), 0, e);
-    float g5 = e > 0 ? clampf((r - ARTISTIC_REF_F0 * e) / ((1 - ARTISTIC_REF_F0) * e), 0, 1) : 0;
-    float g = s->shape == 5 ? g5 : (g5 > 0 ? powf(g5, s->shape / 5) : (s->shape == 0));
-    return e * g;
+    float g5 = energy_slice_eval(&s->R, mu);
+    if (s->shape == 5)
+        return clampf(g5, 0, e);
+    float r = e > 0 ? clampf(g5 / e, 0, 1) : 0;
+    return e * (r > 0 ? powf(r, s->shape / 5) : (s->shape == 0));
 }
 
-/* 2 int (face E + (edge - face) G) mu dmu: exact from the tables for p = 5
- * (G's average is (Ravg - F0 Eavg) / (1 - F0)), else by four-point
- * Gauss-Legendre (tests/fits measures both). */
-static rgb artistic_average(const specular_state *s, float alpha, float eavg)
+/* 2 int (face E + (edge - face) G) mu dmu: from the tables' averages for
+ * p = 5, else by four-point Gauss-Legendre of artistic_edge_energy. */
+static rgb artistic_average(const specular_state *s, float eavg, float g5avg)
 {
-    float gavg;
-    if (s->shape == 5) {
-        float ravg = energy_coat_reflected_avg(s->mf.ndf, alpha, ARTISTIC_REF_ETA);
-        gavg = clampf((ravg - ARTISTIC_REF_F0 * eavg) / (1 - ARTISTIC_REF_F0), 0, 1);
-    } else {
+    float gavg = g5avg;
+    if (s->shape != 5) {
         static const float gx[4] = {0.0694318442f, 0.3300094782f, 0.6699905218f, 0.9305681558f};
         static const float gw[4] = {0.1739274226f, 0.3260725774f, 0.3260725774f, 0.1739274226f};
         gavg = 0;
         for (int i = 0; i < 4; i++)
-            gavg += 2 * gw[i] * gx[i] * artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]), gx[i]);
+            gavg += 2 * gw[i] * gx[i] *
+                    artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]), gx[i]);
     }
     rgb d = rgb_make(s->edge.r - s->face.r, s->edge.g - s->face.g, s->edge.b - s->face.b);
     return rgb_add(rgb_scale(s->face, eavg), rgb_scale(d, gavg));
 }
+
 
 /*
  * Energy compensation (issue 5, REFERENCES.md sec. 4 and 5). The Kulla-Conty
@@ -267,8 +258,9 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
         s->energy_avg = rgb_unit_clamp(favg);
     } else if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
         s->energy_model = SPECULAR_ENERGY_ARTISTIC;
-        s->R = energy_slice_coat_reflected(s->mf.ndf, alpha, ARTISTIC_REF_ETA);
-        s->energy_avg = rgb_unit_clamp(rgb_add(artistic_average(s, alpha, eavg), ms_avg));
+        float g5avg;
+        s->R = energy_slice_schlick(s->mf.ndf, alpha, &g5avg);
+        s->energy_avg = rgb_unit_clamp(rgb_add(artistic_average(s, eavg, g5avg), ms_avg));
     } else if (n > 0) {
         s->energy_model = SPECULAR_ENERGY_TABLE;
         s->R = energy_slice_coat_reflected(s->mf.ndf, alpha, n);
