@@ -554,15 +554,21 @@ static void find_layers(bsdf_impl *d)
     for (int j = 0; j < d->layer_count; j++) d->lobes[d->layer[j]].layer_index = j;
     for (int k = 0; k < d->count; k++) {
         bsdf_lobe *l = &d->lobes[k];
+        int darkened = 0;
         l->layered = 0;
-        l->beta = lobe_beta(l);
-        l->has_albedo = lobe_albedo_rgb(l, &l->albedo);
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->form[j] = LAYER_FORM_NONE;
             if (j < d->layer_count)
                 l->form[j] = (unsigned char)layer_form_of(d->lobes[d->layer[j]].kind, l->kind);
-            l->layered |= l->form[j] != LAYER_FORM_NONE;
+            if (l->form[j] == LAYER_FORM_NONE) continue;
+            l->layered = 1;
+            darkened |= d->lobes[d->layer[j]].state.specular.k_rough > 0;
         }
+        /* Only a lobe beneath a layer uses its spread, and only one beneath a
+         * darkening layer (k_rough > 0) its albedo: a conductor's average
+         * Fresnel is a 16-point quadrature, most of a Metal's setup. */
+        l->beta = l->layered ? lobe_beta(l) : 1;
+        l->has_albedo = darkened && lobe_albedo_rgb(l, &l->albedo);
     }
 }
 
