@@ -72,8 +72,9 @@ typedef struct mtl_shading_point {
     float footprint;  /* pixel footprint in scene units (reserved; 0: none) */
 } mtl_shading_point;
 
-/* Bytes of storage of a set-up BSDF. */
-#define MTL_BSDF_STORAGE 3072
+/* Bytes of storage of a set-up BSDF (sizeof of the runtime's state, checked
+ * when the runtime is built). */
+#define MTL_BSDF_STORAGE 4096
 
 /* A BSDF set up at one shading point. Plain storage: put it on the stack. */
 typedef struct mtl_bsdf {

@@ -75,11 +75,11 @@ float fresnel_dielectric(float cos_i, float eta)
  * no SSE2 and as the reference the SSE path must match (GCC does not
  * vectorise this loop itself). The error against the complex equations in
  * double is measured in tests/runtime. */
-void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4], float F[4])
+static void conductor_lanes_plain(float c, const float nk_[4], const float t0_base[4], float F[4])
 {
     float c2 = c * c, s2 = 1 - c2;
     for (int i = 0; i < 4; i++) {
-        float nk = n[i] * k[i], t0 = (n[i] - 1) * (n[i] + 1) - k[i] * k[i] + c2;
+        float nk = nk_[i], t0 = t0_base[i] + c2;
         float a2b2 = sqrtf(t0 * t0 + 4 * nk * nk);
         int pos = t0 >= 0;
         float h = 0.5f * (pos ? a2b2 + t0 : a2b2 - t0);
@@ -96,6 +96,22 @@ void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4],
     }
 }
 
+/* The cosine-free terms of lane i: n k and (n - 1)(n + 1) - k^2. */
+static void conductor_terms(const float n[4], const float k[4], float nk[4], float t0_base[4])
+{
+    for (int i = 0; i < 4; i++) {
+        nk[i] = n[i] * k[i];
+        t0_base[i] = (n[i] - 1) * (n[i] + 1) - k[i] * k[i];
+    }
+}
+
+void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4], float F[4])
+{
+    float nk[4], t0_base[4];
+    conductor_terms(n, k, nk, t0_base);
+    conductor_lanes_plain(c, nk, t0_base, F);
+}
+
 #if defined(__SSE2__)
 /* fresnel_conductor_lanes_scalar with the four lanes in one SSE register:
  * the same operations in the same order (IEEE sqrt and division are exact in
@@ -107,13 +123,11 @@ static inline __m128 select_ps(__m128 mask, __m128 a, __m128 b)
     return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b));
 }
 
-static inline __m128 conductor_lanes_sse(float c, __m128 vn, __m128 vk)
+static inline __m128 conductor_lanes_sse(float c, __m128 nk, __m128 t0_base)
 {
     const __m128 one = _mm_set1_ps(1), half = _mm_set1_ps(0.5f), zero = _mm_setzero_ps();
     __m128 c2 = _mm_set1_ps(c * c), s2 = _mm_set1_ps(1 - c * c), vc = _mm_set1_ps(c);
-    __m128 nk = _mm_mul_ps(vn, vk);
-    __m128 t0 = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(_mm_sub_ps(vn, one), _mm_add_ps(vn, one)),
-                                      _mm_mul_ps(vk, vk)), c2);
+    __m128 t0 = _mm_add_ps(t0_base, c2);
     __m128 a2b2 = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(t0, t0),
                                          _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(4), nk), nk)));
     __m128 pos = _mm_cmpge_ps(t0, zero);
@@ -133,23 +147,55 @@ static inline __m128 conductor_lanes_sse(float c, __m128 vn, __m128 vk)
     return _mm_min_ps(_mm_max_ps(f, zero), one);
 }
 
-/* The lanes from registers, not through memory: four scalar stores read back
- * as one vector load stall store forwarding. */
-static void conductor_lanes(float c, const float n[4], const float k[4], float F[4])
+/* The lanes from the prepared terms (loaded from the state, written long
+ * before, so no store-forwarding stall), out through registers. */
+static void conductor_lanes(float c, const conductor_ior *ior, float F[4])
 {
-    __m128 f = conductor_lanes_sse(c, _mm_setr_ps(n[0], n[1], n[2], n[3]),
-                                   _mm_setr_ps(k[0], k[1], k[2], k[3]));
+    __m128 f = conductor_lanes_sse(c, _mm_loadu_ps(ior->nk), _mm_loadu_ps(ior->t0_base));
     F[0] = _mm_cvtss_f32(f);
     F[1] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 1));
     F[2] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 2));
     F[3] = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 3));
 }
 #else
-static void conductor_lanes(float c, const float n[4], const float k[4], float F[4])
+static void conductor_lanes(float c, const conductor_ior *ior, float F[4])
 {
-    fresnel_conductor_lanes_scalar(c, n, k, F);
+    conductor_lanes_plain(c, ior->nk, ior->t0_base, F);
 }
 #endif
+
+/* Clamp n and k as fresnel_conductor does (NaN: n = 1, k = 0) and work out
+ * the cosine-free terms of the core, in the order the scalar lanes compute
+ * them (so the results keep their bits). */
+void conductor_ior_make(rgb n, rgb k, conductor_ior *out)
+{
+    const float nn[4] = {clampf_nan(n.r, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1),
+                         clampf_nan(n.g, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1),
+                         clampf_nan(n.b, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1), 1};
+    const float kk[4] = {clampf_nan(k.r, 0, FRESNEL_MAX_ETA, 0),
+                         clampf_nan(k.g, 0, FRESNEL_MAX_ETA, 0),
+                         clampf_nan(k.b, 0, FRESNEL_MAX_ETA, 0), 0};
+    conductor_terms(nn, kk, out->nk, out->t0_base);
+    out->dielectric = 0;
+    for (int i = 0; i < 3; i++) {
+        out->n[i] = nn[i];
+        if (kk[i] == 0) out->dielectric |= 1 << i;
+    }
+}
+
+/* fresnel_conductor for a prepared IOR (conductor_ior_make); the same bits. */
+rgb fresnel_conductor_prepared(float cos_i, const conductor_ior *ior)
+{
+    float c = clampf_nan(cos_i, 0, 1, 0);
+    float F[4];
+    conductor_lanes(c, ior, F);
+    /* A channel without absorption is a dielectric: its exact double-precision
+     * form keeps n near 1 and the critical angle of n < 1 accurate. */
+    if (ior->dielectric)
+        for (int i = 0; i < 3; i++)
+            if (ior->dielectric & (1 << i)) F[i] = fresnel_dielectric(c, ior->n[i]);
+    return rgb_make(F[0], F[1], F[2]);
+}
 
 /*
  * Conductor reflectance per channel for the complex IOR n + ik (relative to
@@ -160,19 +206,9 @@ static void conductor_lanes(float c, const float n[4], const float k[4], float F
  */
 rgb fresnel_conductor(float cos_i, rgb n, rgb k)
 {
-    float c = clampf_nan(cos_i, 0, 1, 0);
-    float nn[4] = {clampf_nan(n.r, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1),
-                   clampf_nan(n.g, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1),
-                   clampf_nan(n.b, FRESNEL_MIN_ETA, FRESNEL_MAX_ETA, 1), 1};
-    float kk[4] = {clampf_nan(k.r, 0, FRESNEL_MAX_ETA, 0), clampf_nan(k.g, 0, FRESNEL_MAX_ETA, 0),
-                   clampf_nan(k.b, 0, FRESNEL_MAX_ETA, 0), 0};
-    float F[4];
-    conductor_lanes(c, nn, kk, F);
-    /* A channel without absorption is a dielectric: its exact double-precision
-     * form keeps n near 1 and the critical angle of n < 1 accurate. */
-    for (int i = 0; i < 3; i++)
-        if (kk[i] == 0) F[i] = fresnel_dielectric(c, nn[i]);
-    return rgb_make(F[0], F[1], F[2]);
+    conductor_ior ior;
+    conductor_ior_make(n, k, &ior);
+    return fresnel_conductor_prepared(cos_i, &ior);
 }
 
 /*

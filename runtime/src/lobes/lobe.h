@@ -173,6 +173,18 @@ typedef struct lobe_sample {
 float fresnel_dielectric(float cos_i, float eta);
 /* Conductor reflectance per channel for complex IOR n + ik, cos_i in [0, 1]. */
 rgb fresnel_conductor(float cos_i, rgb n, rgb k);
+/* A complex IOR n + ik prepared once (conductor_ior_make: clamped, with the
+ * cosine-free terms of the conductor core per lane; lane 3 is padding), so
+ * that a lobe's every evaluation does not redo them. */
+typedef struct conductor_ior {
+    float nk[4];       /* n k, n and k clamped as fresnel_conductor clamps them */
+    float t0_base[4];  /* (n - 1)(n + 1) - k^2 */
+    float n[3];        /* n, for the channels without absorption */
+    int dielectric;    /* bit i set: channel i has k = 0 (fresnel_dielectric) */
+} conductor_ior;
+void conductor_ior_make(rgb n, rgb k, conductor_ior *out);
+/* fresnel_conductor(cos_i, n, k) for ior = conductor_ior_make(n, k), bit for bit. */
+rgb fresnel_conductor_prepared(float cos_i, const conductor_ior *ior);
 /* The four-lane conductor core of fresnel_conductor in plain C (n, k already
  * clamped; c in [0, 1]), which the SSE path must match bit for bit. */
 void fresnel_conductor_lanes_scalar(float c, const float n[4], const float k[4], float F[4]);
@@ -258,6 +270,7 @@ typedef struct specular_state {
     float shape;
     rgb eta, k;        /* physical: complex IOR */
     int is_conductor;  /* physical with any k > 0 */
+    conductor_ior ior; /* is_conductor: eta + i k prepared for the Fresnel */
     rgb absorption;    /* clearcoat: absorption coefficient * thickness; 0 otherwise */
     float coat_eta;    /* clearcoat: real IOR used to refract into the coat */
     /* Multiple-scattering compensation (Kulla-Conty, issue 5): the added

@@ -298,6 +298,8 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
     s->eta = rgb_clamp_nan(q.ior, SPECULAR_MIN_IOR, SPECULAR_MAX_IOR, 1.5f);
     s->k = rgb_clamp_nan(q.k, 0, SPECULAR_MAX_IOR, 0);
     s->is_conductor = rgb_any_positive(s->k);
+    if (s->is_conductor)
+        conductor_ior_make(s->eta, s->k, &s->ior);
     setup_coat(s, p, family);
     setup_compensation(s, p, family);
     int lit = rgb_any_positive(s->face) ||
@@ -312,7 +314,7 @@ static rgb specular_fresnel(const specular_state *s, float c)
 {
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
         return fresnel_artistic(c, s->face, s->edge, s->shape);
-    rgb F = s->is_conductor ? fresnel_conductor(c, s->eta, s->k)
+    rgb F = s->is_conductor ? fresnel_conductor_prepared(c, &s->ior)
                             : rgb_make(fresnel_dielectric(c, s->eta.r),
                                        fresnel_dielectric(c, s->eta.g),
                                        fresnel_dielectric(c, s->eta.b));
