@@ -715,33 +715,34 @@ static inline void lambert_eval(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
     if (lobe_value) lobe_value[MTL_LOBE_DIFFUSE] = out->value;
 }
 
-/* The whole evaluation; lobe_value (or NULL) gets each lobe's share. */
-static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
-                             mtl_bsdf_eval_result *out, rgb *lobe_value)
+/* A lone lobe: its selection probability is 1 both ways, so the sums are
+ * the lobe itself. */
+static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
+                        rgb *lobe_value)
 {
-    if (d->lambert) {
-        lambert_eval(d, wo, wi, out, lobe_value);
-        return;
-    }
     vec3 lo, li;
-    if (d->count == 1) { /* a lone lobe: its selection probability is 1 both ways */
-        if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) {
-            zero_eval_result(out);
-            return;
-        }
-        float d_o = 0.0f, d_i = 0.0f;
-        if (d->eon >= 0) {
-            d_o = diffuse_deficit(&d->lobes[0].state.diffuse, lo.z);
-            d_i = diffuse_deficit(&d->lobes[0].state.diffuse, li.z);
-        }
-        lobe_eval e;
-        lobe_eval_call(&d->lobes[0], lo, li, d_o, d_i, d->opt.mode, &e);
-        out->value = sanitize_rgb(e.f);
-        if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
-        out->pdf = sanitize_nonneg(e.pdf);
-        out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
+    if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) {
+        zero_eval_result(out);
         return;
     }
+    float d_o = 0.0f, d_i = 0.0f;
+    if (d->eon >= 0) {
+        d_o = diffuse_deficit(&d->lobes[0].state.diffuse, lo.z);
+        d_i = diffuse_deficit(&d->lobes[0].state.diffuse, li.z);
+    }
+    lobe_eval e;
+    lobe_eval_call(&d->lobes[0], lo, li, d_o, d_i, d->opt.mode, &e);
+    out->value = sanitize_rgb(e.f);
+    if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
+    out->pdf = sanitize_nonneg(e.pdf);
+    out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
+}
+
+/* Several lobes: the mixture sums with the terms of both directions. */
+static void eval_mixture(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
+                         rgb *lobe_value)
+{
+    vec3 li;
     dir_terms own_o, ti;
     const dir_terms *o;
     if (d->density_count == 0 || !(o = wo_terms(d, wo, 1, &own_o)) || !to_local(d, wi, &li)) {
@@ -751,6 +752,20 @@ static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
     terms_of(d, li, -1.0f, 1, &ti);
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, lobe_value};
     mixture_sums(d, o, &ti, -1, NULL, &m);
+}
+
+/* The whole evaluation; lobe_value (or NULL) gets each lobe's share. The
+ * three cases are separate functions so that the lone Lambert lobe, inlined
+ * here, does not pay for the stack frame of the mixture. */
+static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
+                             mtl_bsdf_eval_result *out, rgb *lobe_value)
+{
+    if (d->lambert)
+        lambert_eval(d, wo, wi, out, lobe_value);
+    else if (d->count == 1)
+        eval_single(d, wo, wi, out, lobe_value);
+    else
+        eval_mixture(d, wo, wi, out, lobe_value);
 }
 
 /* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */
