@@ -188,10 +188,9 @@ static float coat_internal_reflectance(const specular_state *s, rgb favg)
 /* The mean of (1 - wo.m)^p over the single-scattering lobe at mu, times
  * E(mu): G(mu) = E g5^(p / 5), g5 = (R - F0 E) / ((1 - F0) E) the Schlick
  * part of the IOR 1.5 coat's reflection (the facet-averaged (1 - wo.m)^5),
- * raised to p / 5 (exact for p = 5 and for a smooth lobe). */
-static float artistic_edge_energy(const specular_state *s, float e, float mu)
+ * raised to p / 5 (exact for p = 5 and for a smooth lobe); r = R(mu). */
+static float artistic_edge_energy(const specular_state *s, float e, float r)
 {
-    float r = energy_slice_eval(&s->R, mu);
     if (s->shape == 5) /* E g5, without the division */
         return clampf((r - ARTISTIC_REF_F0 * e) * (1 / (1 - ARTISTIC_REF_F0)), 0, e);
     float g5 = e > 0 ? clampf((r - ARTISTIC_REF_F0 * e) / ((1 - ARTISTIC_REF_F0) * e), 0, 1) : 0;
@@ -213,7 +212,8 @@ static rgb artistic_average(const specular_state *s, float alpha, float eavg)
         static const float gw[4] = {0.1739274226f, 0.3260725774f, 0.3260725774f, 0.1739274226f};
         gavg = 0;
         for (int i = 0; i < 4; i++)
-            gavg += 2 * gw[i] * gx[i] * artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]), gx[i]);
+            gavg += 2 * gw[i] * gx[i] * artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]),
+                                                             energy_slice_eval(&s->R, gx[i]));
     }
     rgb d = rgb_make(s->edge.r - s->face.r, s->edge.g - s->face.g, s->edge.b - s->face.b);
     return rgb_add(rgb_scale(s->face, eavg), rgb_scale(d, gavg));
@@ -498,18 +498,34 @@ float specular_weight(const specular_state *s, vec3 wo)
 
 rgb specular_average_fresnel(const specular_state *s) { return specular_favg(s); }
 
-/* The lobe's directional albedo at mu as the fits estimate it (lobe.h). */
+/* energy_slice_eval(s, mu) for the cell (i, t) of mu, which the E and R
+ * slices of one lobe share: the same sum, so the same bits. */
+static float slice_at(const energy_slice *s, int i, float t)
+{
+    const float *rows[4] = {s->lo, s->lo + ENERGY_N_MU, s->hi, s->hi + ENERGY_N_MU};
+    float v = 0;
+    for (int r = 0; r < 4; r++) {
+        const float *row = rows[r];
+        v += s->w[r] * (row[i] + t * (row[i + 1] - row[i]));
+    }
+    return clampf_nan(v, 0, 1, 0);
+}
+
+/* The lobe's directional albedo at mu as the fits estimate it (lobe.h). The
+ * cell of mu (a square root) is found once for both slices. */
 rgb specular_energy(const specular_state *s, float mu)
 {
     float c = clampf_nan(mu, 0, 1, 0);
     if (s->energy_model == SPECULAR_ENERGY_DELTA || !s->uses_fits)
         return rgb_unit_clamp(specular_fresnel(s, c));
-    float e = energy_slice_eval(&s->E, c);
+    int i;
+    float t = energy_cell(energy_mu_coord(c), ENERGY_N_MU, &i);
+    float e = slice_at(&s->E, i, t);
     rgb ss;
     if (s->energy_model == SPECULAR_ENERGY_TABLE) {
-        ss = rgb_scale(s->face, energy_slice_eval(&s->R, c));
+        ss = rgb_scale(s->face, slice_at(&s->R, i, t));
     } else if (s->energy_model == SPECULAR_ENERGY_ARTISTIC) {
-        float g = artistic_edge_energy(s, e, c);
+        float g = artistic_edge_energy(s, e, slice_at(&s->R, i, t));
         ss = rgb_make(s->face.r * e + (s->edge.r - s->face.r) * g,
                       s->face.g * e + (s->edge.g - s->face.g) * g,
                       s->face.b * e + (s->edge.b - s->face.b) * g);
