@@ -81,8 +81,11 @@ rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
             float ko = (1 - bo) * (1 - e->out_o.g) + bo * s->k_rough;
             float ki = (1 - bi) * (1 - e->out_i.g) + bi * s->k_rough;
             float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
-            a = rgb_make(g * darkening(k, albedo->r), g * darkening(k, albedo->g),
-                         g * darkening(k, albedo->b));
+            if (is_gray(*albedo)) /* a grey lobe (a grey specular): one division */
+                a = rgb_gray(g * darkening(k, albedo->g));
+            else
+                a = rgb_make(g * darkening(k, albedo->r), g * darkening(k, albedo->g),
+                             g * darkening(k, albedo->b));
         }
     } else if (e->o_top && e->i_top) {
         a = rgb_make(spread(e->out_o.r, e->out_i.r, s->energy_avg.r, bo, bi),

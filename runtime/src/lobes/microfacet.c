@@ -66,7 +66,7 @@ microfacet microfacet_make(int ndf, float roughness, float anisotropy, int *is_d
     float r = clampf_nan(roughness, 0, 1, 0);
     float a = clampf_nan(anisotropy, -1, 1, 0);
     float alpha = r * r;
-    float aspect = sqrtf(1 - ANISO_ASPECT_SCALE * fabsf(a));
+    float aspect = a == 0 ? 1 : sqrtf(1 - ANISO_ASPECT_SCALE * fabsf(a)); /* sqrt(1) = 1 */
     float wide = alpha / aspect, narrow = alpha * aspect;
     d.ndf = ndf == MTL_NDF_BECKMANN ? MTL_NDF_BECKMANN : MTL_NDF_GGX;
     float ax = a >= 0 ? wide : narrow, ay = a >= 0 ? narrow : wide;

@@ -309,11 +309,24 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
     return MTL_BSDF_REFLECTION | (s->is_delta ? MTL_BSDF_SPECULAR : MTL_BSDF_GLOSSY);
 }
 
+/* fresnel_artistic(c, s->face, s->edge, s->shape) inline, for the colours
+ * and shape specular_setup has already clamped (fresnel_artistic's clamps of
+ * them are then the identity): the same arithmetic, so the same bits. */
+static inline rgb specular_artistic(const specular_state *s, float c)
+{
+    float x = 1 - clampf_nan(c, 0, 1, 0), x2 = x * x, p = s->shape;
+    float w = p == 5.0f ? x2 * x2 * x : powf(x, p);
+    rgb f = s->face, e = s->edge;
+    return rgb_make(clampf_nan(f.r + (e.r - f.r) * w, 0, 1, 0),
+                    clampf_nan(f.g + (e.g - f.g) * w, 0, 1, 0),
+                    clampf_nan(f.b + (e.b - f.b) * w, 0, 1, 0));
+}
+
 /* The lobe's Fresnel at the cosine c between wo and the facet normal. */
 static rgb specular_fresnel(const specular_state *s, float c)
 {
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
-        return fresnel_artistic(c, s->face, s->edge, s->shape);
+        return specular_artistic(s, c);
     rgb F = s->is_conductor ? fresnel_conductor_prepared(c, &s->ior)
                             : rgb_make(fresnel_dielectric(c, s->eta.r),
                                        fresnel_dielectric(c, s->eta.g),
