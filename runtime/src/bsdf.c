@@ -555,6 +555,12 @@ static void find_layers(bsdf_impl *d)
     for (int k = 0; k < d->count; k++) {
         bsdf_lobe *l = &d->lobes[k];
         int darkened = 0;
+        if (d->layer_count == 0) { /* compensation off: the common case */
+            l->layered = l->has_albedo = 0;
+            l->beta = 1;
+            memset(l->form, LAYER_FORM_NONE, sizeof l->form);
+            continue;
+        }
         l->layered = 0;
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->form[j] = LAYER_FORM_NONE;
@@ -588,7 +594,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
-    for (int kind = 0; kind < MTL_LOBE_REAL_COUNT; kind++)
+    for (int kind = 0; kind < MTL_LOBE_REAL_COUNT && (active >> kind) != 0; kind++)
         if (active & (1u << kind)) add_lobe(d, kind, &block->params);
     if (d->diffuse >= 0 && d->lobes[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
     find_layers(d);

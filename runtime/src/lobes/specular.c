@@ -62,7 +62,7 @@ static specular_params family_params(const mtl_params *p, specular_family family
     return q;
 }
 
-static rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
+static inline rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
 {
     return rgb_make(clampf_nan(c.r, lo, hi, fallback), clampf_nan(c.g, lo, hi, fallback),
                     clampf_nan(c.b, lo, hi, fallback));
