@@ -249,7 +249,7 @@ int refract_dir(vec3 w, vec3 m, float eta, vec3 *out)
         cos_i = -cos_i;
         m = v3_neg(m);
     }
-    cos_i = fminf(cos_i, 1);
+    cos_i = cos_i < 1 ? cos_i : 1; /* fminf (finite here) without the libm call */
     float sin2_t = (1 - cos_i * cos_i) / (e * e); /* Snell's law */
     if (sin2_t >= 1)
         return 0;

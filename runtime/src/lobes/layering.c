@@ -129,6 +129,6 @@ float layer_beta(float alpha)
 static float layer_beta_mu(float beta, float mu)
 {
     if (beta >= 1) return 1;
-    float b = beta / sqrtf(fmaxf(mu, 1e-4f));
+    float b = beta / sqrtf(mu > 1e-4f ? mu : 1e-4f); /* fmaxf, NaN -> 1e-4, without the libm call */
     return b < 1 ? b : 1;
 }

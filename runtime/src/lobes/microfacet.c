@@ -280,7 +280,8 @@ static vec3 beckmann_sample_visible(const microfacet *m, vec3 wo, float u0, floa
         sx = r * cosf(2 * MTL_PI * ub);
         sy = r * sinf(2 * MTL_PI * ub);
     } else {
-        sx = beckmann_slope_x(fmaxf(v.z, BECKMANN_MIN_COS), sin_t, ua);
+        float cos_t = v.z > BECKMANN_MIN_COS ? v.z : BECKMANN_MIN_COS; /* fmaxf, no libm call */
+        sx = beckmann_slope_x(cos_t, sin_t, ua);
         sy = erfinv(2 * ub - 1); /* the orthogonal slope is plain Gaussian */
         cos_phi = v.x / sin_t;
         sin_phi = v.y / sin_t;

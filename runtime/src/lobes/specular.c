@@ -506,7 +506,8 @@ float specular_weight(const specular_state *s, vec3 wo)
         return 0;
     if (s->uses_fits)
         return sanitize_nonneg(rgb_luminance(specular_energy(s, wo.z)));
-    return sanitize_nonneg(rgb_luminance(specular_fresnel(s, fminf(wo.z, 1))));
+    float c = wo.z < 1 ? wo.z : 1; /* fminf(wo.z, 1) without the libm call */
+    return sanitize_nonneg(rgb_luminance(specular_fresnel(s, c)));
 }
 
 rgb specular_average_fresnel(const specular_state *s) { return specular_favg(s); }
@@ -553,7 +554,8 @@ rgb specular_energy(const specular_state *s, float mu)
 static float coat_cosine(float mu, float eta)
 {
     float sin2 = (1 - mu * mu) / (eta * eta);
-    return fmaxf(safe_sqrtf(1 - sin2), COAT_MIN_COS);
+    float c = safe_sqrtf(1 - sin2); /* never NaN */
+    return c > COAT_MIN_COS ? c : COAT_MIN_COS; /* fmaxf without the libm call */
 }
 
 /*
