@@ -69,6 +69,7 @@ static inline rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
 }
 
 static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
+static int rgb_is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 static rgb specular_fresnel(const specular_state *s, float c);
 
 /* The clearcoat's absorption (coefficient x thickness, per channel) and the
@@ -92,8 +93,11 @@ static void setup_coat(specular_state *s, const mtl_params *p, specular_family f
  * with the same F the lobe evaluates. */
 static rgb specular_favg(const specular_state *s)
 {
-    if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
+    if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
+        if (rgb_is_gray(s->face) && rgb_is_gray(s->edge)) /* the same value three times */
+            return rgb_gray(energy_favg_artistic(s->face.r, s->edge.r, s->shape));
         return energy_favg_artistic_rgb(s->face, s->edge, s->shape);
+    }
     if (s->is_conductor)
         return rgb_mul(energy_favg_conductor(s->eta, s->k), s->face);
     float fr = energy_favg_dielectric(s->eta.r);
@@ -514,14 +518,19 @@ rgb specular_average_fresnel(const specular_state *s) { return specular_favg(s);
 
 /* energy_slice_eval(s, mu) for the cell (i, t) of mu, which the E and R
  * slices of one lobe share: the same sum, so the same bits. */
+static inline float row_at(const float *row, int i, float t)
+{
+    return row[i] + t * (row[i + 1] - row[i]);
+}
+
 static float slice_at(const energy_slice *s, int i, float t)
 {
-    const float *rows[4] = {s->lo, s->lo + ENERGY_N_MU, s->hi, s->hi + ENERGY_N_MU};
-    float v = 0;
-    for (int r = 0; r < 4; r++) {
-        const float *row = rows[r];
-        v += s->w[r] * (row[i] + t * (row[i + 1] - row[i]));
-    }
+    const float *a = s->lo, *b = s->hi;
+    float v = 0; /* the loop of energy_slice_eval unrolled, in its order */
+    v += s->w[0] * row_at(a, i, t);
+    v += s->w[1] * row_at(a + ENERGY_N_MU, i, t);
+    v += s->w[2] * row_at(b, i, t);
+    v += s->w[3] * row_at(b + ENERGY_N_MU, i, t);
     return clampf_nan(v, 0, 1, 0);
 }
 
