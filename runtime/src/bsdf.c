@@ -593,16 +593,21 @@ static void find_layers(bsdf_impl *d)
     int needs_nodes[MAX_LAYERS] = {0, 0, 0};
     for (int k = 0; k < d->count; k++) {
         bsdf_lobe *l = &d->lobes[k];
+        int darkened = 0;
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->form[j] = LAYER_FORM_NONE;
             if (j < d->layer_count)
                 l->form[j] = (unsigned char)layer_form_of(d->lobes[d->layer[j]].kind, l->kind);
-            l->layered |= l->form[j] != LAYER_FORM_NONE;
+            if (l->form[j] == LAYER_FORM_NONE) continue;
+            l->layered = 1;
+            darkened |= d->lobes[d->layer[j]].state.specular.k_rough > 0;
         }
         if (!l->layered) continue;
         l->beta = lobe_beta(l);
         l->has_transfer = lobe_transfer(l, &l->transfer);
-        l->has_albedo = lobe_albedo_rgb(l, &l->albedo);
+        /* only beneath a darkening layer (k_rough > 0) is the albedo used: a
+         * conductor's average Fresnel is a 16-point quadrature */
+        l->has_albedo = darkened && lobe_albedo_rgb(l, &l->albedo);
         for (int j = 0; j < d->layer_count; j++)
             needs_nodes[j] |= l->has_transfer && l->form[j] != LAYER_FORM_NONE;
     }
@@ -644,7 +649,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
-    for (int kind = 0; kind < MTL_LOBE_REAL_COUNT; kind++)
+    for (int kind = 0; kind < MTL_LOBE_REAL_COUNT && (active >> kind) != 0; kind++)
         if (active & (1u << kind)) add_lobe(d, kind, &block->params);
     if (d->diffuse >= 0 && d->lobes[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
     find_layers(d);
@@ -778,33 +783,34 @@ static inline void lambert_eval(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
     if (lobe_value) lobe_value[MTL_LOBE_DIFFUSE] = out->value;
 }
 
-/* The whole evaluation; lobe_value (or NULL) gets each lobe's share. */
-static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
-                             mtl_bsdf_eval_result *out, rgb *lobe_value)
+/* A lone lobe: its selection probability is 1 both ways, so the sums are
+ * the lobe itself. */
+static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
+                        rgb *lobe_value)
 {
-    if (d->lambert) {
-        lambert_eval(d, wo, wi, out, lobe_value);
-        return;
-    }
     vec3 lo, li;
-    if (d->count == 1) { /* a lone lobe: its selection probability is 1 both ways */
-        if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) {
-            zero_eval_result(out);
-            return;
-        }
-        float d_o = 0.0f, d_i = 0.0f;
-        if (d->eon >= 0) {
-            d_o = diffuse_deficit(&d->lobes[0].state.diffuse, lo.z);
-            d_i = diffuse_deficit(&d->lobes[0].state.diffuse, li.z);
-        }
-        lobe_eval e;
-        lobe_eval_call(&d->lobes[0], lo, li, d_o, d_i, d->opt.mode, &e);
-        out->value = sanitize_rgb(e.f);
-        if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
-        out->pdf = sanitize_nonneg(e.pdf);
-        out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
+    if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) {
+        zero_eval_result(out);
         return;
     }
+    float d_o = 0.0f, d_i = 0.0f;
+    if (d->eon >= 0) {
+        d_o = diffuse_deficit(&d->lobes[0].state.diffuse, lo.z);
+        d_i = diffuse_deficit(&d->lobes[0].state.diffuse, li.z);
+    }
+    lobe_eval e;
+    lobe_eval_call(&d->lobes[0], lo, li, d_o, d_i, d->opt.mode, &e);
+    out->value = sanitize_rgb(e.f);
+    if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
+    out->pdf = sanitize_nonneg(e.pdf);
+    out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
+}
+
+/* Several lobes: the mixture sums with the terms of both directions. */
+static void eval_mixture(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
+                         rgb *lobe_value)
+{
+    vec3 li;
     dir_terms own_o, ti;
     const dir_terms *o;
     if (d->density_count == 0 || !(o = wo_terms(d, wo, 1, &own_o)) || !to_local(d, wi, &li)) {
@@ -814,6 +820,20 @@ static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
     terms_of(d, li, -1.0f, 1, &ti);
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, lobe_value};
     mixture_sums(d, o, &ti, -1, NULL, &m);
+}
+
+/* The whole evaluation; lobe_value (or NULL) gets each lobe's share. The
+ * three cases are separate functions so that the lone Lambert lobe, inlined
+ * here, does not pay for the stack frame of the mixture. */
+static inline void eval_into(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
+                             mtl_bsdf_eval_result *out, rgb *lobe_value)
+{
+    if (d->lambert)
+        lambert_eval(d, wo, wi, out, lobe_value);
+    else if (d->count == 1)
+        eval_single(d, wo, wi, out, lobe_value);
+    else
+        eval_mixture(d, wo, wi, out, lobe_value);
 }
 
 /* Evaluate the BSDF for (wo, wi); see mtl/bsdf.h. */

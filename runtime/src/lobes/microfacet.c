@@ -66,7 +66,7 @@ microfacet microfacet_make(int ndf, float roughness, float anisotropy, int *is_d
     float r = clampf_nan(roughness, 0, 1, 0);
     float a = clampf_nan(anisotropy, -1, 1, 0);
     float alpha = r * r;
-    float aspect = sqrtf(1 - ANISO_ASPECT_SCALE * fabsf(a));
+    float aspect = a == 0 ? 1 : sqrtf(1 - ANISO_ASPECT_SCALE * fabsf(a)); /* sqrt(1) = 1 */
     float wide = alpha / aspect, narrow = alpha * aspect;
     d.ndf = ndf == MTL_NDF_BECKMANN ? MTL_NDF_BECKMANN : MTL_NDF_GGX;
     float ax = a >= 0 ? wide : narrow, ay = a >= 0 ? narrow : wide;
@@ -280,7 +280,8 @@ static vec3 beckmann_sample_visible(const microfacet *m, vec3 wo, float u0, floa
         sx = r * cosf(2 * MTL_PI * ub);
         sy = r * sinf(2 * MTL_PI * ub);
     } else {
-        sx = beckmann_slope_x(fmaxf(v.z, BECKMANN_MIN_COS), sin_t, ua);
+        float cos_t = v.z > BECKMANN_MIN_COS ? v.z : BECKMANN_MIN_COS; /* fmaxf, no libm call */
+        sx = beckmann_slope_x(cos_t, sin_t, ua);
         sy = erfinv(2 * ub - 1); /* the orthogonal slope is plain Gaussian */
         cos_phi = v.x / sin_t;
         sin_phi = v.y / sin_t;

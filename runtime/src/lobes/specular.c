@@ -62,13 +62,14 @@ static specular_params family_params(const mtl_params *p, specular_family family
     return q;
 }
 
-static rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
+static inline rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
 {
     return rgb_make(clampf_nan(c.r, lo, hi, fallback), clampf_nan(c.g, lo, hi, fallback),
                     clampf_nan(c.b, lo, hi, fallback));
 }
 
 static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
+static int rgb_is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 static rgb specular_fresnel(const specular_state *s, float c);
 
 /* The clearcoat's absorption (coefficient x thickness, per channel) and the
@@ -92,8 +93,11 @@ static void setup_coat(specular_state *s, const mtl_params *p, specular_family f
  * with the same F the lobe evaluates. */
 static rgb specular_favg(const specular_state *s)
 {
-    if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
+    if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
+        if (rgb_is_gray(s->face) && rgb_is_gray(s->edge)) /* the same value three times */
+            return rgb_gray(energy_favg_artistic(s->face.r, s->edge.r, s->shape));
         return energy_favg_artistic_rgb(s->face, s->edge, s->shape);
+    }
     if (s->is_conductor)
         return rgb_mul(energy_favg_conductor(s->eta, s->k), s->face);
     float fr = energy_favg_dielectric(s->eta.r);
@@ -179,13 +183,13 @@ static float coat_internal_reflectance(const specular_state *s, rgb favg)
     return clampf(1 - (1 - rgb_luminance(favg)) / (eta * eta), 0, 1);
 }
 
-/* The albedo of the lobe with the Fresnel (1 - wo.m)^p alone: for p = 5 the
- * tabulated Schlick edge albedo G5 (energy_slice_schlick, exact up to the
- * fit); for another p, E (G5 / E)^(p / 5), exact for a smooth lobe and for
- * p = 5, an approximation in between (tests/fits measures it). */
-static float artistic_edge_energy(const specular_state *s, float e, float mu)
+/* The albedo of the lobe with the Fresnel (1 - wo.m)^p alone, from e =
+ * E(mu) and g5 = G5(mu), the tabulated Schlick edge albedo (s->R,
+ * energy_slice_schlick): for p = 5 it is G5 (exact up to the fit); for
+ * another p, E (G5 / E)^(p / 5), exact for a smooth lobe and for p = 5, an
+ * approximation in between (tests/fits measures it). */
+static float artistic_edge_energy(const specular_state *s, float e, float g5)
 {
-    float g5 = energy_slice_eval(&s->R, mu);
     if (s->shape == 5)
         return clampf(g5, 0, e);
     float r = e > 0 ? clampf(g5 / e, 0, 1) : 0;
@@ -202,8 +206,8 @@ static rgb artistic_average(const specular_state *s, float eavg, float g5avg)
         static const float gw[4] = {0.1739274226f, 0.3260725774f, 0.3260725774f, 0.1739274226f};
         gavg = 0;
         for (int i = 0; i < 4; i++)
-            gavg += 2 * gw[i] * gx[i] *
-                    artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]), gx[i]);
+            gavg += 2 * gw[i] * gx[i] * artistic_edge_energy(s, energy_slice_eval(&s->E, gx[i]),
+                                                             energy_slice_eval(&s->R, gx[i]));
     }
     rgb d = rgb_make(s->edge.r - s->face.r, s->edge.g - s->face.g, s->edge.b - s->face.b);
     return rgb_add(rgb_scale(s->face, eavg), rgb_scale(d, gavg));
@@ -290,6 +294,8 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
     s->eta = rgb_clamp_nan(q.ior, SPECULAR_MIN_IOR, SPECULAR_MAX_IOR, 1.5f);
     s->k = rgb_clamp_nan(q.k, 0, SPECULAR_MAX_IOR, 0);
     s->is_conductor = rgb_any_positive(s->k);
+    if (s->is_conductor)
+        conductor_ior_make(s->eta, s->k, &s->ior);
     setup_coat(s, p, family);
     setup_compensation(s, p, family);
     int lit = rgb_any_positive(s->face) ||
@@ -299,12 +305,25 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
     return MTL_BSDF_REFLECTION | (s->is_delta ? MTL_BSDF_SPECULAR : MTL_BSDF_GLOSSY);
 }
 
+/* fresnel_artistic(c, s->face, s->edge, s->shape) inline, for the colours
+ * and shape specular_setup has already clamped (fresnel_artistic's clamps of
+ * them are then the identity): the same arithmetic, so the same bits. */
+static inline rgb specular_artistic(const specular_state *s, float c)
+{
+    float x = 1 - clampf_nan(c, 0, 1, 0), x2 = x * x, p = s->shape;
+    float w = p == 5.0f ? x2 * x2 * x : powf(x, p);
+    rgb f = s->face, e = s->edge;
+    return rgb_make(clampf_nan(f.r + (e.r - f.r) * w, 0, 1, 0),
+                    clampf_nan(f.g + (e.g - f.g) * w, 0, 1, 0),
+                    clampf_nan(f.b + (e.b - f.b) * w, 0, 1, 0));
+}
+
 /* The lobe's Fresnel at the cosine c between wo and the facet normal. */
 static rgb specular_fresnel(const specular_state *s, float c)
 {
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
-        return fresnel_artistic(c, s->face, s->edge, s->shape);
-    rgb F = s->is_conductor ? fresnel_conductor(c, s->eta, s->k)
+        return specular_artistic(s, c);
+    rgb F = s->is_conductor ? fresnel_conductor_prepared(c, &s->ior)
                             : rgb_make(fresnel_dielectric(c, s->eta.r),
                                        fresnel_dielectric(c, s->eta.g),
                                        fresnel_dielectric(c, s->eta.b));
@@ -531,23 +550,45 @@ float specular_weight(const specular_state *s, vec3 wo)
         return 0;
     if (s->uses_fits)
         return sanitize_nonneg(rgb_luminance(specular_energy(s, wo.z)));
-    return sanitize_nonneg(rgb_luminance(specular_fresnel(s, fminf(wo.z, 1))));
+    float c = wo.z < 1 ? wo.z : 1; /* fminf(wo.z, 1) without the libm call */
+    return sanitize_nonneg(rgb_luminance(specular_fresnel(s, c)));
 }
 
 rgb specular_average_fresnel(const specular_state *s) { return specular_favg(s); }
 
-/* The lobe's directional albedo at mu as the fits estimate it (lobe.h). */
+/* energy_slice_eval(s, mu) for the cell (i, t) of mu, which the E and R
+ * slices of one lobe share: the same sum, so the same bits. */
+static inline float row_at(const float *row, int i, float t)
+{
+    return row[i] + t * (row[i + 1] - row[i]);
+}
+
+static float slice_at(const energy_slice *s, int i, float t)
+{
+    const float *a = s->lo, *b = s->hi;
+    float v = 0; /* the loop of energy_slice_eval unrolled, in its order */
+    v += s->w[0] * row_at(a, i, t);
+    v += s->w[1] * row_at(a + ENERGY_N_MU, i, t);
+    v += s->w[2] * row_at(b, i, t);
+    v += s->w[3] * row_at(b + ENERGY_N_MU, i, t);
+    return clampf_nan(v, 0, 1, 0);
+}
+
+/* The lobe's directional albedo at mu as the fits estimate it (lobe.h). The
+ * cell of mu (a square root) is found once for both slices. */
 rgb specular_energy(const specular_state *s, float mu)
 {
     float c = clampf_nan(mu, 0, 1, 0);
     if (s->energy_model == SPECULAR_ENERGY_DELTA || !s->uses_fits)
         return rgb_unit_clamp(specular_fresnel(s, c));
-    float e = energy_slice_eval(&s->E, c);
+    int i;
+    float t = energy_cell(energy_mu_coord(c), ENERGY_N_MU, &i);
+    float e = slice_at(&s->E, i, t);
     rgb ss;
     if (s->energy_model == SPECULAR_ENERGY_TABLE) {
-        ss = rgb_scale(s->face, energy_slice_eval(&s->R, c));
+        ss = rgb_scale(s->face, slice_at(&s->R, i, t));
     } else if (s->energy_model == SPECULAR_ENERGY_ARTISTIC) {
-        float g = artistic_edge_energy(s, e, c);
+        float g = artistic_edge_energy(s, e, slice_at(&s->R, i, t));
         ss = rgb_make(s->face.r * e + (s->edge.r - s->face.r) * g,
                       s->face.g * e + (s->edge.g - s->face.g) * g,
                       s->face.b * e + (s->edge.b - s->face.b) * g);
@@ -562,7 +603,8 @@ rgb specular_energy(const specular_state *s, float mu)
 static float coat_cosine(float mu, float eta)
 {
     float sin2 = (1 - mu * mu) / (eta * eta);
-    return fmaxf(safe_sqrtf(1 - sin2), COAT_MIN_COS);
+    float c = safe_sqrtf(1 - sin2); /* never NaN */
+    return c > COAT_MIN_COS ? c : COAT_MIN_COS; /* fmaxf without the libm call */
 }
 
 /*
