@@ -429,7 +429,7 @@ float layer_transfer_node_mu(int k);
 /* The separable reciprocal attenuation g(mu_o) g(mu_i) that makes a lobe
  * with this transfer keep exactly 1 - E(mu_o) of its energy at the nodes:
  * solves g_n sum_k Phi_k(mu_n) g_k = c_n (c_n = 1 - E at node n) for
- * g > 0 per channel, by symmetric scaling iterations. g (the nodes' values,
+ * g > 0 per channel, by three damped fixed-point steps. g (the nodes' values,
  * hat-interpolated in sqrt(mu) by layer_scaling_at) replaces
  * (1 - E)/sqrt(T) for glossy lobes. */
 void layer_solve_scaling(const transfer_slice *ts, const rgb *c, rgb *g);
