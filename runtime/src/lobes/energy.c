@@ -189,38 +189,36 @@ static void alpha_weights(int j, float t, int *first, float w[4])
     w[3] = 0.5f * (-t2 + t3);
 }
 
-energy_slice energy_slice_ms(int ndf, float alpha, float *eavg)
+/* The Catmull-Rom slice of an [alpha][mu] table at alpha, and *avg the same
+ * weights applied to its [alpha] table of averages. */
+static energy_slice alpha_slice(const float (*table)[ENERGY_N_MU], const float *avg_table,
+                                float alpha, float *avg)
 {
     int j, first;
     float t = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
     energy_slice s;
     alpha_weights(j, t, &first, s.w);
-    const float *base = energy_ms_E_table[ndf_index(ndf)][first];
+    const float *base = table[first];
     s.lo = base;
     s.hi = s.w[2] != 0 || s.w[3] != 0 ? base + 2 * ENERGY_N_MU : base;
-    const float *avg = &energy_ms_Eavg_table[ndf_index(ndf)][first];
-    float a = s.w[0] * avg[0] + s.w[1] * avg[1];
-    if (s.hi != s.lo)
-        a += s.w[2] * avg[2] + s.w[3] * avg[3];
-    *eavg = unit_clamp(a);
-    return s;
-}
-
-energy_slice energy_slice_schlick(int ndf, float alpha, float *avg)
-{
-    int j, first;
-    float t = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
-    energy_slice s;
-    alpha_weights(j, t, &first, s.w);
-    const float *base = energy_schlick_E_table[ndf_index(ndf)][first];
-    s.lo = base;
-    s.hi = s.w[2] != 0 || s.w[3] != 0 ? base + 2 * ENERGY_N_MU : base;
-    const float *a = &energy_schlick_Eavg_table[ndf_index(ndf)][first];
+    const float *a = avg_table + first;
     float v = s.w[0] * a[0] + s.w[1] * a[1];
     if (s.hi != s.lo)
         v += s.w[2] * a[2] + s.w[3] * a[3];
     *avg = unit_clamp(v);
     return s;
+}
+
+energy_slice energy_slice_ms(int ndf, float alpha, float *eavg)
+{
+    int n = ndf_index(ndf);
+    return alpha_slice(energy_ms_E_table[n], energy_ms_Eavg_table[n], alpha, eavg);
+}
+
+energy_slice energy_slice_schlick(int ndf, float alpha, float *avg)
+{
+    int n = ndf_index(ndf);
+    return alpha_slice(energy_schlick_E_table[n], energy_schlick_Eavg_table[n], alpha, avg);
 }
 
 energy_slice energy_slice_coat_reflected(int ndf, float alpha, float eta)

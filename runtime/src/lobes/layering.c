@@ -71,6 +71,18 @@ static float darkening(float k, float rho)
     return d > 0 ? (1 - k) / d : 1;
 }
 
+/* The coat darkening per channel for spreads bo, bi (layer_factor). */
+static rgb darkening_rgb(const specular_state *s, const layer_energies *e, float bo, float bi,
+                         const rgb *albedo)
+{
+    float ko = (1 - bo) * (1 - rgb_luminance(e->out_o)) + bo * s->k_rough;
+    float ki = (1 - bi) * (1 - rgb_luminance(e->out_i)) + bi * s->k_rough;
+    float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
+    if (is_gray(*albedo)) /* a grey lobe (a grey specular): one division */
+        return rgb_gray(darkening(k, albedo->g));
+    return rgb_make(darkening(k, albedo->r), darkening(k, albedo->g), darkening(k, albedo->b));
+}
+
 rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
                  const rgb *albedo, const rgb *G_o, const rgb *G_i)
 {
@@ -80,39 +92,21 @@ rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
     rgb a;
     if (e->o_top && e->i_top && G_o && G_i) {
         a = rgb_mul(*G_o, *G_i); /* the solved scaling g(mu_o) g(mu_i) */
-        if (albedo && s->k_rough > 0) {
-            float ko = (1 - bo) * (1 - rgb_luminance(e->out_o)) + bo * s->k_rough;
-            float ki = (1 - bi) * (1 - rgb_luminance(e->out_i)) + bi * s->k_rough;
-            float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
-            a = rgb_make(a.r * darkening(k, albedo->r), a.g * darkening(k, albedo->g),
-                         a.b * darkening(k, albedo->b));
-        }
+        if (albedo && s->k_rough > 0)
+            a = rgb_mul(a, darkening_rgb(s, e, bo, bi, albedo));
     } else if (e->o_top && e->i_top && is_gray(e->out_o) && is_gray(e->out_i) &&
                is_gray(s->energy_avg)) {
         /* a grey coat (the common case): the spread once */
         float g = spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi);
         a = rgb_gray(g);
-        if (albedo && s->k_rough > 0) {
-            float ko = (1 - bo) * (1 - e->out_o.g) + bo * s->k_rough;
-            float ki = (1 - bi) * (1 - e->out_i.g) + bi * s->k_rough;
-            float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
-            if (is_gray(*albedo)) /* a grey lobe (a grey specular): one division */
-                a = rgb_gray(g * darkening(k, albedo->g));
-            else
-                a = rgb_make(g * darkening(k, albedo->r), g * darkening(k, albedo->g),
-                             g * darkening(k, albedo->b));
-        }
+        if (albedo && s->k_rough > 0)
+            a = rgb_scale(darkening_rgb(s, e, bo, bi, albedo), g);
     } else if (e->o_top && e->i_top) {
         a = rgb_make(spread(e->out_o.r, e->out_i.r, s->energy_avg.r, bo, bi),
                      spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi),
                      spread(e->out_o.b, e->out_i.b, s->energy_avg.b, bo, bi));
-        if (albedo && s->k_rough > 0) {
-            float ko = (1 - bo) * (1 - rgb_luminance(e->out_o)) + bo * s->k_rough;
-            float ki = (1 - bi) * (1 - rgb_luminance(e->out_i)) + bi * s->k_rough;
-            float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
-            a = rgb_make(a.r * darkening(k, albedo->r), a.g * darkening(k, albedo->g),
-                         a.b * darkening(k, albedo->b));
-        }
+        if (albedo && s->k_rough > 0)
+            a = rgb_mul(a, darkening_rgb(s, e, bo, bi, albedo));
     } else {
         a = rgb_mul(e->out_o, e->out_i); /* the one above; 1 for the other */
     }
