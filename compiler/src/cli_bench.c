@@ -8,7 +8,8 @@
  * paint of examples/mcqueen.mtl. For each case: setup, eval, sample and pdf,
  * and the work of one path vertex (setup + one sample + one eval), plainly
  * and with mtl_bsdf_set_wo first (vertex+wo), which lets the sample and the
- * eval share what depends on wo alone.
+ * eval share what depends on wo alone, and that with the set-up copied from a
+ * BSDF prepared once (vertex+from, mtl_bsdf_setup_from).
  *
  * Method: the inputs (shading frames, directions, uniform numbers) are drawn
  * once before any timing, so the random-number cost is not measured; each
@@ -52,11 +53,12 @@ typedef enum measure {
     MEASURE_PDF,
     MEASURE_VERTEX,
     MEASURE_VERTEX_WO,
+    MEASURE_VERTEX_FROM,
     MEASURE_COUNT
 } measure;
 
 static const char *const measure_names[MEASURE_COUNT] = {"setup", "eval", "sample", "pdf",
-                                                         "vertex", "vertex+wo"};
+                                                         "vertex", "vertex+wo", "vertex+from"};
 
 /* The inputs every case is timed with. eval, sample and pdf use the frame
  * normal +z, tangent +x with wo and wi; setup and the vertex use the random
@@ -332,6 +334,30 @@ static double run_vertex_wo(const mtl_block *blk, const bench_inputs *in, uint32
     return (t1 - t0) / calls;
 }
 
+/* run_vertex_wo with the set-up copied from `prepared` (mtl_bsdf_setup_from,
+ * a BSDF of the same block set up at the reference frame): the same results. */
+static double run_vertex_from(const mtl_bsdf *prepared, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf b;
+    mtl_bsdf_sample_result s;
+    mtl_bsdf_eval_result r;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        mtl_bsdf_setup_from(&b, prepared, &in->sp[j]);
+        mtl_bsdf_set_wo(&b, in->vwo[j]);
+        mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
+        mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
+        acc += s.pdf + r.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
 static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
                        const bench_inputs *in, uint32_t calls)
 {
@@ -342,6 +368,7 @@ static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
     case MEASURE_PDF: return run_pdf(b, in, calls);
     case MEASURE_VERTEX: return run_vertex(blk, in, calls);
     case MEASURE_VERTEX_WO: return run_vertex_wo(blk, in, calls);
+    case MEASURE_VERTEX_FROM: return run_vertex_from(b, in, calls);
     default: return 0;
     }
 }
@@ -524,7 +551,8 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
     print_command_line(args, 0);
     printf("\nns per call, single thread, median of %u runs of %u calls; wo, wi\n"
            "cosine-distributed over the upper hemisphere; vertex = setup + sample + eval;\n"
-           "vertex+wo = the same with mtl_bsdf_set_wo after the setup\n\n",
+           "vertex+wo = the same with mtl_bsdf_set_wo after the setup;\n"
+           "vertex+from = vertex+wo with mtl_bsdf_setup_from a BSDF prepared once\n\n",
            repeat, BENCH_CALLS);
     printf("%-9s %-34s %5s", "kind", "case", "lobes");
     for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);

@@ -660,6 +660,28 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     return d->count;
 }
 
+/* Set up b from a prepared BSDF; see mtl/bsdf.h. Only the used part is
+ * copied: everything before the lobe list, and the lobes in use. */
+int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp)
+{
+    if (!b) return 0;
+    bsdf_impl *d = impl(b);
+    if (!prepared || !sp || impl_const(prepared)->count <= 0) {
+        d->count = d->density_count = 0;
+        d->cache.valid = 0;
+        return 0;
+    }
+    const bsdf_impl *p = impl_const(prepared);
+    if (d != p)
+        memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
+    d->cache.valid = 0;
+    if (!build_frame(d, sp)) {
+        d->count = d->density_count = 0;
+        return 0;
+    }
+    return d->count;
+}
+
 /* Compute what depends on wo alone once; see mtl/bsdf.h. */
 void mtl_bsdf_set_wo(mtl_bsdf *b, mtl_vec3 wo)
 {

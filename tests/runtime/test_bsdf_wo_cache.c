@@ -6,6 +6,11 @@
  * lobe), random frames, directions on both sides and degenerate ones (zero,
  * NaN, not unit length). Also that set-up without set_wo forgets a cached wo,
  * and that every result stays finite and non-negative.
+ *
+ * mtl_bsdf_setup_from (the same file: the same comparison) gives the same
+ * bits as mtl_bsdf_setup at every point, from a BSDF prepared at another
+ * point, with compensation on as well; and 0 for an unusable normal or a
+ * prepared BSDF without lobes.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -123,6 +128,44 @@ static void test_block(const char *label, const char *const *sets, int no_mis)
               "finite and >= 0", label, no_mis, bad);
 }
 
+/* mtl_bsdf_setup_from against mtl_bsdf_setup at random points. */
+static void test_setup_from(const char *label, const char *const *sets, int no_mis)
+{
+    mtl_block blk;
+    set_all(&blk, sets);
+    mtl_bsdf_options opt;
+    memset(&opt, 0, sizeof opt);
+    opt.no_mis = no_mis;
+    int bad = 0;
+    for (int t = 0; t < TRIALS / 4; t++) {
+        opt.selection = (mtl_lobe_selection)(t % 3);
+        mtl_shading_point sp, other;
+        memset(&sp, 0, sizeof sp), memset(&other, 0, sizeof other);
+        sp.normal = sphere(), sp.tangent = sphere();
+        other.normal = sphere(), other.tangent = sphere();
+        mtl_bsdf prepared, plain, from;
+        int n0 = mtl_bsdf_setup(&prepared, &blk, &other, &opt);
+        int n1 = mtl_bsdf_setup(&plain, &blk, &sp, &opt);
+        mtl_bsdf_set_wo(&prepared, sphere()); /* not carried over */
+        int n2 = mtl_bsdf_setup_from(&from, &prepared, &sp);
+        bad += n0 != n1 || n1 != n2;
+        mtl_vec3 wo = direction(), wi = direction();
+        float u[3] = {rnd(), rnd(), rnd()};
+        bad += compare(&plain, &from, wo, wi, u);
+    }
+    mtl_shading_point zero, good;
+    memset(&zero, 0, sizeof zero), memset(&good, 0, sizeof good);
+    good.normal.z = 1;
+    mtl_bsdf prepared, b, failed;
+    mtl_bsdf_setup(&prepared, &blk, &good, &opt);
+    CHECK(mtl_bsdf_setup_from(&b, &prepared, &zero) == 0); /* unusable normal */
+    CHECK(mtl_bsdf_setup(&failed, &blk, &zero, &opt) == 0);
+    CHECK(mtl_bsdf_setup_from(&b, &failed, &good) == 0); /* nothing was prepared */
+    CHECK(mtl_bsdf_setup_from(&b, NULL, &good) == 0);
+    CHECK_MSG(bad == 0, "%s (no_mis %d): %d results differ between mtl_bsdf_setup_from and "
+              "mtl_bsdf_setup", label, no_mis, bad);
+}
+
 int main(void)
 {
     static const char *const lambert[] = {"diffuseColor=0.5", NULL};
@@ -144,6 +187,11 @@ int main(void)
         "clearcoatFaceColor=0.04", "clearcoatEdgeColor=1", "iridescenceFaceGain=0.5",
         "fuzzGain=0.5", "subsurfaceGain=0.5", "singlescatterGain=0.5", "reflectionGain=0.5",
         "refractionGain=0.5", NULL};
+    static const char *const compensated[] = {
+        "diffuseColor=0.6,0.1,0.05", "specularFaceColor=0.5,0.2,0.1", "specularEdgeColor=1",
+        "specularRoughness=0.4", "clearcoatFaceColor=0.04", "clearcoatEdgeColor=1",
+        "clearcoatRoughness=0.2", "specularEnergyCompensation=1",
+        "clearcoatEnergyCompensation=1", NULL};
     static const char *const smooth[] = {"diffuseColor=0.5", "specularFaceColor=0.04",
                                          "specularEdgeColor=1", "specularRoughness=0", NULL};
     for (int no_mis = 0; no_mis < 2; no_mis++) {
@@ -154,6 +202,10 @@ int main(void)
         test_block("conductor", conductor, no_mis);
         test_block("all ten lobes", all, no_mis);
         test_block("diffuse + delta specular", smooth, no_mis);
+        test_setup_from("plastic", plastic, no_mis);
+        test_setup_from("coat stack", stack, no_mis);
+        test_setup_from("all ten lobes", all, no_mis);
+        test_setup_from("compensated coat over metal and diffuse", compensated, no_mis);
     }
     return test_summary("test_bsdf_wo_cache");
 }

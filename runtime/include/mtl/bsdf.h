@@ -110,6 +110,19 @@ typedef struct mtl_bsdf_sample_result {
 int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
                    const mtl_bsdf_options *opt);
 
+/* Set up b at sp by copying `prepared`, a BSDF that mtl_bsdf_setup set up
+ * for the same block and options at any other (valid) shading point, and
+ * changing only the shading frame. The lobe set-up of a block depends on its
+ * parameters alone, so the result is identical, bit for bit, to
+ * mtl_bsdf_setup(b, block, sp, opt); it skips all the per-lobe work (clamps,
+ * tables, the energy compensation's solve), which for a coated material is
+ * most of the set-up. `prepared` is only read: one may serve every thread.
+ * Returns what mtl_bsdf_setup would: the active lobe count, or 0 when sp's
+ * normal is unusable or `prepared` has no lobes (including a prepared BSDF
+ * whose own set-up failed). Any wo given to mtl_bsdf_set_wo on `prepared` is
+ * not carried over. */
+int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp);
+
 /* Optional: compute, once, what depends on wo alone (the frame change of wo,
  * the selection probabilities P(wo), per-lobe terms such as EON's directional
  * albedo at wo) for the eval, sample, pdf and lobe_probabilities calls on b

@@ -68,8 +68,8 @@ typedef struct surface {
  * outward normal to tell entering from leaving); otherwise it is a thin
  * two-sided shell, whose shading normal faces the viewer, so that the inside
  * seen through a cut-out is shaded rather than black. */
-static void surface_setup(surface *s, hit *h, const mtl_block *block, vec3 wo,
-                          const mtl_bsdf_options *opt)
+static void surface_setup(surface *s, hit *h, const mtl_block *block, const mtl_bsdf *prepared,
+                          vec3 wo, const mtl_bsdf_options *opt)
 {
     scene_shading_frame(h);
     s->at = h;
@@ -82,7 +82,10 @@ static void surface_setup(surface *s, hit *h, const mtl_block *block, vec3 wo,
     int solid = (block->active_lobes & (1u << MTL_LOBE_GLASS)) != 0;
     if (!solid && vec3_dot(n, wo) < 0) n = vec3_scale(n, -1.0f);
     mtl_shading_point sp = {n, h->tangent, h->u, h->v, 0};
-    (void)mtl_bsdf_setup(&s->bsdf, block, &sp, opt);
+    if (prepared)
+        (void)mtl_bsdf_setup_from(&s->bsdf, prepared, &sp);
+    else
+        (void)mtl_bsdf_setup(&s->bsdf, block, &sp, opt);
 }
 
 /* f and pdf of the ground's Lambert: albedo / pi on the upper side only. */
@@ -221,7 +224,8 @@ static int roulette(rgb *beta, pcg32 *rng)
 }
 
 /* Radiance along camera ray r in the cell of `block`. */
-static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *rng, path_aov *aov)
+static rgb radiance(const integrator *it, const mtl_block *block, const mtl_bsdf *prepared, ray r,
+                    pcg32 *rng, path_aov *aov)
 {
     rgb sum = {0, 0, 0}, beta = {1, 1, 1};
     int after_delta = 1, passes = 0;
@@ -240,7 +244,7 @@ static rgb radiance(const integrator *it, const mtl_block *block, ray r, pcg32 *
         if (depth >= it->max_depth) break;
         surface s;
         vec3 wo = vec3_scale(r.dir, -1.0f);
-        surface_setup(&s, &h, block, wo, &it->bsdf);
+        surface_setup(&s, &h, block, prepared, wo, &it->bsdf);
         if (depth == 0) aov->on_ball = s.is_ball;
         int primary = depth == 0 && aov->lobes && s.is_ball;
         sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
@@ -333,6 +337,7 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
     int cell = scene_cell_of(&it->world->grid, x, y, &cx, &cy);
     if (cell < 0) return;
     const mtl_block *block = it->world->blocks[cell];
+    const mtl_bsdf *prepared = it->prepared ? &it->prepared[cell] : NULL;
     pcg32 rng;
     pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
     pixel_sums ps;
@@ -344,7 +349,8 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
         path_aov aov = {it->want_aovs ? lobes : NULL, 0, 0, {{0, 0, 0}}, {0, 0, 0}};
         if (aov.lobes) memset(lobes, 0, sizeof lobes);
         float jx = pcg32_float(&rng), jy = pcg32_float(&rng);
-        rgb l = radiance(it, block, scene_camera_ray(it->world, cx, cy, jx, jy), &rng, &aov);
+        rgb l = radiance(it, block, prepared, scene_camera_ray(it->world, cx, cy, jx, jy), &rng,
+                         &aov);
         add_sample(&ps, &aov, l);
     }
     finish_pixel(&ps, it->spp, it->want_aovs, out);

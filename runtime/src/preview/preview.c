@@ -374,11 +374,25 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     if (create_env(&r, &env, err) != 0) return -1;
     mtl_bsdf_options bsdf = r.o.bsdf;
     bsdf.mode = MTL_TRANSPORT_RADIANCE;
+    /* Each block's BSDF set up once (its lobe set-up does not depend on the
+     * point) and copied at every hit: identical results, and the set-up of
+     * a coated material is most of a hit's shading cost. */
+    mtl_bsdf *prepared = malloc((size_t)block_count * sizeof *prepared);
+    if (!prepared) {
+        envmap_destroy(&env);
+        return mtl_error_set(err, "preview: out of memory for %u materials", block_count);
+    }
+    mtl_shading_point up;
+    memset(&up, 0, sizeof up);
+    up.normal.z = 1.0f, up.tangent.x = 1.0f;
+    for (uint32_t i = 0; i < block_count; i++)
+        (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &bsdf);
     integrator it = {&world, env, r.o.spp, r.o.max_depth, r.o.seed, r.o.aov_lobes != 0,
-                     bsdf, r.o.cancel};
+                     bsdf, prepared, r.o.cancel};
     int rc = alloc_image(&r, out, err);
     if (rc == 0) rc = place_labels(&r, &world.grid, out, err);
     if (rc == 0) rc = render_image(&it, &r, out, err);
+    free(prepared);
     envmap_destroy(&env);
     if (rc != 0) mtl_preview_image_free(out);
     return rc;
