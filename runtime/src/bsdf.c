@@ -75,7 +75,7 @@ typedef union lobe_state_any {
 /* Most attenuating layers: the clearcoat, the specular, the rough specular. */
 #define MAX_LAYERS 3
 /* Transfer nodes per layer (energy.h ENERGY_N_TRANSFER; checked at setup). */
-#define ENERGY_N_TRANSFER_NODES 8
+#define ENERGY_N_TRANSFER_NODES 16
 /* Glossy lobes beneath a layer: the clearcoat over specular, rough specular
  * and iridescence (the speculars cover no glossy lobe with a transfer). */
 #define MAX_SCALINGS 3

@@ -28,7 +28,10 @@
 #include "mtl/error.h"
 
 /* Standard errors allowed on each side: a 4-sigma excursion in any of the
- * ~40 comparisons has probability < 3e-3 (Gaussian, two-sided, Sidak). */
+ * 164 comparisons (96 of them the transfer table's 6 points x
+ * ENERGY_N_TRANSFER = 16 hats) has probability < 1.1e-2 (Gaussian,
+ * two-sided, Sidak), and each tolerance also adds the table's worst fit
+ * error for the region. */
 #define Z_LIMIT 4.0
 /* Sobol' points per replicate at scale 1 (2^14) and replicates. */
 #define SIM_LOG2N 14
@@ -192,9 +195,27 @@ static void ms_transfer(int ndf, float mu_o, float alpha, double *out)
 /* The layer transfer table: each Phi_k against a fresh simulation of the
  * single scattering (Beckmann through the Newton VNDF, which the table did
  * not use) plus the runtime's Kulla-Conty lobe, and sum_k Phi_k = 1 within
- * the ms E table's error (the compensated lobe's albedo is 1 - E + E). */
+ * the ms E table's error (the compensated lobe's albedo is 1 - E + E).
+ * First the hat count: the alpha = 0 row is the mirror, Phi_k = phi_k(mu_o)
+ * for the ENERGY_N_TRANSFER hats of fit_transfer_basis, which catches a
+ * table generated for another count (a shorter initialiser compiles, with
+ * the missing hats 0). */
 static void test_transfer_table(void)
 {
+    double worst_mirror = 0;
+    for (int ndf = 0; ndf < 2; ndf++)
+        for (int i = 0; i < ENERGY_N_MU; i++)
+            for (int k = 0; k < ENERGY_N_TRANSFER; k++) {
+                double d = fabs(energy_transfer_table[ndf][0][i][k] -
+                                fit_transfer_basis(k, energy_mu_node(i)));
+                worst_mirror = fmax(worst_mirror, d);
+                CHECK_MSG(d <= 6e-6, "transfer ndf %d alpha 0 mu node %d hat %d: %.6f, phi_k %.6f",
+                          ndf, i, k, energy_transfer_table[ndf][0][i][k],
+                          fit_transfer_basis(k, energy_mu_node(i)));
+            }
+    printf("INFO transfer table: %d hats, alpha = 0 row |Phi_k - phi_k(mu)| %.1e\n",
+           ENERGY_N_TRANSFER, worst_mirror);
+
     static const point pts[] = {
         {FIT_GGX, 0.5f, 0.3f, 0},       {FIT_GGX, 0.05f, 0.8f, 0},  {FIT_GGX, 0.95f, 0.04f, 0},
         {FIT_BECKMANN, 0.3f, 0.3f, 0},  {FIT_BECKMANN, 0.12f, 0.6f, 0},

@@ -2,17 +2,16 @@
  * tests/reference/test_layering.c - the runtime's energy compensation
  * (issue 5) through the public API, one section per meson test (argv[1]):
  *   white    white lobes with full compensation against 1, the albedo of
- *            any white, non-absorbing stack: a white clearcoat (physical
- *            IOR 1.5 and artistic F0 0.04) or dielectric specular over a
- *            white Lambert is within the issue's 0.5 % (the Kelemen form is
- *            exact for a Lambertian; what is left is the fit error of the
- *            tables); over a white rough conductor, where the attenuation
- *            is the scaling solved on the 8 nodes of the transfer table
- *            (layering.c), the issue's 0.5 % is NOT met: the test bounds
- *            the present model's error by GLOSSY_BOUND (measured worst
- *            1.14 %, README) so that it cannot get worse unnoticed. In every case the compensated albedo is
- *            closer to 1 than the uncompensated one (which counts the
- *            coat's energy twice) at every mu.
+ *            any white, non-absorbing stack, within the issue's 0.5 %: a
+ *            white clearcoat (physical IOR 1.5 and artistic F0 0.04, rough
+ *            0 to 0.4) over a white GGX or Beckmann conductor (rough 0.1 to
+ *            1; the attenuation is the scaling solved on the 16 nodes of the
+ *            transfer table, layering.c; measured worst -0.47 %) or over a
+ *            white Lambert (Kelemen's form; what is left is the tables' fit
+ *            error), and a dielectric specular over a white Lambert. In
+ *            every case the compensated albedo is also closer to 1 than the
+ *            uncompensated one (which counts the coat's energy twice) at
+ *            every mu.
  *   recip    with compensation on, f(wo, wi) = f(wi, wo) to 1e-4 relative
  *            for reflection, and the transmission of the back diffuse lobe
  *            under the coat, over a grid of direction pairs (no fuzz: it is
@@ -36,8 +35,6 @@
 #define SIGMAS 3.0
 /* The issue's target for white stacks. */
 #define WHITE_TOL 0.005
-/* The present model's bound over white conductors (measured worst 0.0114). */
-#define GLOSSY_BOUND 0.015
 #define RECIP_TOL 1e-4
 /* The present model's bound (measured 0.063; the issue's target is 0.02). */
 #define STACK_BOUND 0.075
@@ -63,24 +60,30 @@ static ref_estimate albedo_of(const char *settings, double mu, long n, uint64_t 
 
 typedef struct white_case {
     const char *name, *settings;
-    double tol; /* WHITE_TOL, or GLOSSY_BOUND where the target is not met */
+    double tol; /* WHITE_TOL (every case today) */
 } white_case;
 
 static void test_white(void)
 {
     static const white_case cases[] = {
         {"phys coat r0.05 / metal r0.3", COAT_PHYS "clearcoatRoughness=0.05;" WHITE_METAL
-                                                   "specularRoughness=0.3;", GLOSSY_BOUND},
+                                                   "specularRoughness=0.3;", WHITE_TOL},
         {"phys coat r0.3 / metal r0.3", COAT_PHYS "clearcoatRoughness=0.3;" WHITE_METAL
-                                                  "specularRoughness=0.3;", GLOSSY_BOUND},
+                                                  "specularRoughness=0.3;", WHITE_TOL},
         {"phys coat r0.3 / metal r0.7", COAT_PHYS "clearcoatRoughness=0.3;" WHITE_METAL
-                                                  "specularRoughness=0.7;", GLOSSY_BOUND},
+                                                  "specularRoughness=0.7;", WHITE_TOL},
         {"phys coat r0 / metal r0.5", COAT_PHYS "clearcoatRoughness=0;" WHITE_METAL
-                                                "specularRoughness=0.5;", GLOSSY_BOUND},
+                                                "specularRoughness=0.5;", WHITE_TOL},
         {"art coat r0.02 / metal r0.35", COAT_ART "clearcoatRoughness=0.02;" WHITE_METAL
-                                                  "specularRoughness=0.35;", GLOSSY_BOUND},
+                                                  "specularRoughness=0.35;", WHITE_TOL},
         {"art coat r0.2 / metal r0.1", COAT_ART "clearcoatRoughness=0.2;" WHITE_METAL
-                                                "specularRoughness=0.1;", GLOSSY_BOUND},
+                                                "specularRoughness=0.1;", WHITE_TOL},
+        {"phys coat r0.1 / metal r1", COAT_PHYS "clearcoatRoughness=0.1;" WHITE_METAL
+                                              "specularRoughness=1;", WHITE_TOL},
+        {"art coat r0.4 / metal r0.6", COAT_ART "clearcoatRoughness=0.4;" WHITE_METAL
+                                               "specularRoughness=0.6;", WHITE_TOL},
+        {"phys coat r0.1 / beckmann metal r0.4", COAT_PHYS "clearcoatRoughness=0.1;"
+         WHITE_METAL "specularModelType=beckmann;specularRoughness=0.4;", WHITE_TOL},
         {"phys coat r0.2 / lambert", COAT_PHYS "clearcoatRoughness=0.2;" WHITE_LAMBERT, WHITE_TOL},
         {"art coat r0.02 / lambert", COAT_ART "clearcoatRoughness=0.02;" WHITE_LAMBERT, WHITE_TOL},
         {"spec ior 1.5 r0.3 / lambert", WHITE_LAMBERT "specularFresnelMode=physical;"

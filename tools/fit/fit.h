@@ -29,7 +29,6 @@ typedef enum family_kind {
  * the transfer tables', for the same reason. */
 #define FIT_FIRST_SCHLICK 7
 #define FIT_TRANSFER_SIZE (ENERGY_N_ALPHA * ENERGY_N_MU * ENERGY_N_TRANSFER)
-_Static_assert(FIT_N_TRANSFER == ENERGY_N_TRANSFER, "transfer basis sizes differ");
 #define FIT_TABLE_SIZE (ENERGY_N_ETA * ENERGY_N_ALPHA * ENERGY_N_MU)
 #define FIT_AVG_SIZE (ENERGY_N_ETA * ENERGY_N_ALPHA)
 

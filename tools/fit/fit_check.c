@@ -335,7 +335,8 @@ static view_errors transfer_stat(const family *f, int fi, const job *jobs, long 
 
 /* The worst error of transfer family fi over check points with alpha at
  * least 0.01 and 0.1: how much of it is the near-mirror lobes, whose
- * Phi_k(mu_o) -> phi_k(mu_o) has kinks at t = k / 7 inside the mu cells. */
+ * Phi_k(mu_o) -> phi_k(mu_o) has kinks at t = k / (K_TRANSFER - 1) inside
+ * the mu cells. */
 static void transfer_band_report(const family *f, int fi, const job *jobs, long n)
 {
     static const float bands[2] = {0.01f, 0.1f};

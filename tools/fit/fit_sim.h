@@ -15,6 +15,8 @@
 
 #include <stdint.h>
 
+#include "energy.h" /* ENERGY_N_TRANSFER only: no lobe code is used */
+
 /* The NDFs, numbered as MTL_NDF_* in mtl/schema.h. */
 enum { FIT_BECKMANN = 0, FIT_GGX = 1 };
 
@@ -37,9 +39,10 @@ typedef struct fit_case {
 } fit_case;
 
 /* Basis functions of the layer transfer table (energy_transfer_table in
- * energy.h; ENERGY_N_TRANSFER there): hats in t = sqrt(mu) at t_k =
- * k / (FIT_N_TRANSFER - 1), which sum to 1 on [0, 1]. */
-#define FIT_N_TRANSFER 8
+ * energy.h, whose ENERGY_N_TRANSFER is the one definition of their count):
+ * hats in t = sqrt(mu) at t_k = k / (FIT_N_TRANSFER - 1), which sum to 1 on
+ * [0, 1]. */
+#define FIT_N_TRANSFER ENERGY_N_TRANSFER
 
 typedef struct fit_value {
     double mean;      /* estimate */

@@ -69,12 +69,14 @@ extern const float energy_inside_Eavg_table[ENERGY_N_ETA][ENERGY_N_ALPHA];
 /* Layer transfer of the F = 1 lobe with full Kulla-Conty compensation,
  * f_comp = D G2 / (4 mu_o mu_i) + (1 - E(mu_o)) (1 - E(mu_i)) / (pi (1 - Eavg))
  * (E, Eavg: energy_ms_E_table and energy_ms_Eavg_table of the same ndf and
- * alpha), projected on ENERGY_N_TRANSFER hats in t = sqrt(mu),
- * phi_k(mu) = max(0, 1 - |7 sqrt(mu) - k|), k = 0 .. 7, which sum to 1:
+ * alpha), projected on K = ENERGY_N_TRANSFER hats in t = sqrt(mu),
+ * phi_k(mu) = max(0, 1 - |(K - 1) sqrt(mu) - k|), k = 0 .. K - 1, which
+ * sum to 1:
  *   [ndf][alpha][mu_o][k] = int f_comp(wo, wi) phi_k(mu_i) mu_i dw_i,
- * the energy leaving towards cosines near t_k = k / 7. Sums to 1 over k
- * within the E table's error; alpha and mu_o on the grids above. */
-#define ENERGY_N_TRANSFER 8
+ * the energy leaving towards cosines near t_k = k / (K - 1). Sums to 1 over
+ * k within the E table's error; alpha and mu_o on the grids above. The one
+ * definition of the hat count: tools/fit (FIT_N_TRANSFER) takes it from here. */
+#define ENERGY_N_TRANSFER 16
 extern const float energy_transfer_table[2][ENERGY_N_ALPHA][ENERGY_N_MU][ENERGY_N_TRANSFER];
 /* Schlick edge albedo: [ndf][alpha][mu] = directional albedo of
  * f = (1 - wo.m)^5 D G2 / (4 mu_o mu_i) (m the half vector, wo.m clamped to
