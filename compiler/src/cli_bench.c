@@ -288,9 +288,18 @@ static double run_pdf(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
     return (t1 - t0) / calls;
 }
 
+/* How a timed path vertex sets up its BSDF. */
+typedef enum vertex_mode {
+    VERTEX_PLAIN, /* mtl_bsdf_setup */
+    VERTEX_WO,    /* mtl_bsdf_setup, then mtl_bsdf_set_wo(wo) */
+    VERTEX_FROM   /* mtl_bsdf_setup_from the prepared BSDF, then mtl_bsdf_set_wo(wo) */
+} vertex_mode;
+
 /* A path vertex: set up at a new point, sample the next direction, and
- * evaluate the BSDF toward a light sample. */
-static double run_vertex(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+ * evaluate the BSDF toward a light sample. Every mode gives the same results;
+ * `prepared` (VERTEX_FROM) is the case's BSDF at the reference frame. */
+static double run_vertex(const mtl_block *blk, const mtl_bsdf *prepared, vertex_mode mode,
+                         const bench_inputs *in, uint32_t calls)
 {
     volatile float sink = 0;
     mtl_bsdf b;
@@ -300,54 +309,11 @@ static double run_vertex(const mtl_block *blk, const bench_inputs *in, uint32_t 
     double t0 = now_ns();
     for (uint32_t i = 0; i < calls; i++) {
         uint32_t j = i & BENCH_INPUT_MASK;
-        mtl_bsdf_setup(&b, blk, &in->sp[j], NULL);
-        mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
-        mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
-        acc += s.pdf + r.pdf;
-    }
-    double t1 = now_ns();
-    sink = acc;
-    (void)sink;
-    return (t1 - t0) / calls;
-}
-
-/* run_vertex with mtl_bsdf_set_wo(wo) after the setup: the same results. */
-static double run_vertex_wo(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
-{
-    volatile float sink = 0;
-    mtl_bsdf b;
-    mtl_bsdf_sample_result s;
-    mtl_bsdf_eval_result r;
-    float acc = 0;
-    double t0 = now_ns();
-    for (uint32_t i = 0; i < calls; i++) {
-        uint32_t j = i & BENCH_INPUT_MASK;
-        mtl_bsdf_setup(&b, blk, &in->sp[j], NULL);
-        mtl_bsdf_set_wo(&b, in->vwo[j]);
-        mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
-        mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
-        acc += s.pdf + r.pdf;
-    }
-    double t1 = now_ns();
-    sink = acc;
-    (void)sink;
-    return (t1 - t0) / calls;
-}
-
-/* run_vertex_wo with the set-up copied from `prepared` (mtl_bsdf_setup_from,
- * a BSDF of the same block set up at the reference frame): the same results. */
-static double run_vertex_from(const mtl_bsdf *prepared, const bench_inputs *in, uint32_t calls)
-{
-    volatile float sink = 0;
-    mtl_bsdf b;
-    mtl_bsdf_sample_result s;
-    mtl_bsdf_eval_result r;
-    float acc = 0;
-    double t0 = now_ns();
-    for (uint32_t i = 0; i < calls; i++) {
-        uint32_t j = i & BENCH_INPUT_MASK;
-        mtl_bsdf_setup_from(&b, prepared, &in->sp[j]);
-        mtl_bsdf_set_wo(&b, in->vwo[j]);
+        if (mode == VERTEX_FROM)
+            mtl_bsdf_setup_from(&b, prepared, &in->sp[j]);
+        else
+            mtl_bsdf_setup(&b, blk, &in->sp[j], NULL);
+        if (mode != VERTEX_PLAIN) mtl_bsdf_set_wo(&b, in->vwo[j]);
         mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
         mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
         acc += s.pdf + r.pdf;
@@ -366,9 +332,9 @@ static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
     case MEASURE_EVAL: return run_eval(b, in, calls);
     case MEASURE_SAMPLE: return run_sample(b, in, calls);
     case MEASURE_PDF: return run_pdf(b, in, calls);
-    case MEASURE_VERTEX: return run_vertex(blk, in, calls);
-    case MEASURE_VERTEX_WO: return run_vertex_wo(blk, in, calls);
-    case MEASURE_VERTEX_FROM: return run_vertex_from(b, in, calls);
+    case MEASURE_VERTEX: return run_vertex(blk, b, VERTEX_PLAIN, in, calls);
+    case MEASURE_VERTEX_WO: return run_vertex(blk, b, VERTEX_WO, in, calls);
+    case MEASURE_VERTEX_FROM: return run_vertex(blk, b, VERTEX_FROM, in, calls);
     default: return 0;
     }
 }

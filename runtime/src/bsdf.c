@@ -94,7 +94,7 @@ typedef struct bsdf_lobe {
     signed char g_slot[MAX_LAYERS]; /* its row of bsdf_impl.scaling beneath layer j, or -1 */
     int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
     rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb) */
-    unsigned char form[MAX_LAYERS]; /* layer_form beneath bsdf_impl.layer[j] */
+    unsigned char under[MAX_LAYERS]; /* beneath bsdf_impl.layer[j] (layer_covers) */
     lobe_state_any state;
 } bsdf_lobe;
 
@@ -397,7 +397,7 @@ static void select_among_several(const bsdf_impl *d, const dir_terms *t,
         else
             wk = lobe_weight_call(l, t->w, t->deficit);
         for (int j = 0; fresnel && l->layered && j < d->layer_count; j++)
-            if (l->form[j] != LAYER_FORM_NONE) wk *= below[j];
+            if (l->under[j]) wk *= below[j];
         wk = sanitize_nonneg(wk);
         P[k] = wk < SELECT_WEIGHT_MAX ? wk : SELECT_WEIGHT_MAX;
         sum += P[k];
@@ -579,7 +579,7 @@ static int lobe_albedo_rgb(const bsdf_lobe *l, rgb *out)
 }
 
 /* The attenuating layers (a clearcoat or specular with atten > 0, top
- * first) and, for every lobe, its form beneath each (layering.c). */
+ * first) and, for every lobe, which of them it lies beneath (layering.c). */
 static void find_layers(bsdf_impl *d)
 {
     static const int order[MAX_LAYERS] = {MTL_LOBE_CLEARCOAT, MTL_LOBE_SPECULAR,
@@ -595,10 +595,9 @@ static void find_layers(bsdf_impl *d)
         bsdf_lobe *l = &d->lobes[k];
         int darkened = 0;
         for (int j = 0; j < MAX_LAYERS; j++) {
-            l->form[j] = LAYER_FORM_NONE;
-            if (j < d->layer_count)
-                l->form[j] = (unsigned char)layer_form_of(d->lobes[d->layer[j]].kind, l->kind);
-            if (l->form[j] == LAYER_FORM_NONE) continue;
+            l->under[j] = j < d->layer_count &&
+                          layer_covers(d->lobes[d->layer[j]].kind, l->kind);
+            if (!l->under[j]) continue;
             l->layered = 1;
             darkened |= d->lobes[d->layer[j]].state.specular.k_rough > 0;
         }
@@ -609,7 +608,7 @@ static void find_layers(bsdf_impl *d)
          * conductor's average Fresnel is a 16-point quadrature */
         l->has_albedo = darkened && lobe_albedo_rgb(l, &l->albedo);
         for (int j = 0; j < d->layer_count; j++)
-            needs_nodes[j] |= l->has_transfer && l->form[j] != LAYER_FORM_NONE;
+            needs_nodes[j] |= l->has_transfer && l->under[j];
     }
     for (int j = 0; j < d->layer_count; j++) {
         d->lobes[d->layer[j]].layer_index = j;
@@ -625,7 +624,7 @@ static void find_layers(bsdf_impl *d)
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->g_slot[j] = -1;
             if (!l->layered || !l->has_transfer || j >= d->layer_count ||
-                l->form[j] == LAYER_FORM_NONE || d->scaling_count >= MAX_SCALINGS)
+                !l->under[j] || d->scaling_count >= MAX_SCALINGS)
                 continue;
             l->g_slot[j] = (signed char)d->scaling_count;
             layer_solve_scaling(&l->transfer, d->layer_nodes[j], d->scaling[d->scaling_count++]);
@@ -716,7 +715,7 @@ static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms
 {
     rgb a = rgb_gray(1);
     for (int j = 0; j < d->layer_count; j++) {
-        if (l->form[j] == LAYER_FORM_NONE) continue;
+        if (!l->under[j]) continue;
         layer_energies e = {o->layer_out[j], i->layer_out[j], o->w.z > 0, i->w.z > 0,
                             fabsf(o->w.z), fabsf(i->w.z)};
         rgb g_o, g_i;

@@ -5,5 +5,5 @@
 test_fits_exe = executable('test_fits', 'test_fits.c', fit_sim_src,
   include_directories : [inc_tests, inc_fit],
   c_args : common_defines,
-  dependencies : [mtl_runtime_dep])
+  dependencies : [mtl_runtime_dep, mtl_reference_dep])
 test('test_fits', test_fits_exe, suite : 'fits', timeout : 300)

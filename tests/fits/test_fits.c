@@ -26,6 +26,7 @@
 #include "harness.h"
 #include "mtl/block.h"
 #include "mtl/error.h"
+#include "ref.h"
 
 /* Standard errors allowed on each side: a 4-sigma excursion in any of the
  * 164 comparisons (96 of them the transfer table's 6 points x
@@ -42,24 +43,6 @@
 /* Favg helpers against dense midpoint quadrature. */
 #define FAVG_TOL 1e-4
 #define DENSE_POINTS 200000
-
-/* A block from mtl_block_init and "name=value;..." settings; 0 or -1. */
-static int set_block(mtl_block *b, const char *settings, mtl_error *err)
-{
-    mtl_block_init(b);
-    char buf[512];
-    snprintf(buf, sizeof buf, "%s", settings);
-    for (char *save = NULL, *item = strtok_r(buf, ";", &save); item;
-         item = strtok_r(NULL, ";", &save)) {
-        char *eq = strchr(item, '=');
-        if (!eq)
-            return mtl_error_set(err, "setting without '=': %s", item);
-        *eq = 0;
-        if (mtl_block_set_param(b, item, eq + 1, NULL, err))
-            return -1;
-    }
-    return 0;
-}
 
 static int sim_log2n(void)
 {
@@ -539,7 +522,7 @@ static void test_energy_average(void)
         mtl_error err;
         char settings[512];
         snprintf(settings, sizeof settings, "%s;clearcoatEnergyCompensation=1", cases[i]);
-        CHECK_MSG(set_block(&b, settings, &err) == 0, "%s: %s", settings, err.message);
+        CHECK_MSG(ref_block_make(&b, settings, &err) == 0, "%s: %s", settings, err.message);
         specular_state st;
         CHECK(specular_setup(&st, &b.params, SPECULAR_CLEARCOAT) != 0);
         CHECK(st.atten == 1);

@@ -11,37 +11,25 @@
 
 static float layer_beta_mu(float beta, float mu);
 
-layer_form layer_form_of(int layer, int lobe)
+int layer_covers(int layer, int lobe)
 {
     if (lobe == layer)
-        return LAYER_FORM_NONE;
+        return 0;
     switch (lobe) {
     case MTL_LOBE_DIFFUSE:
     case MTL_LOBE_BACK_DIFFUSE:
     case MTL_LOBE_FUZZ:
     case MTL_LOBE_SUBSURFACE:
     case MTL_LOBE_SINGLE_SCATTER:
-        return LAYER_FORM_DIFFUSE;
     case MTL_LOBE_GLASS:
-        return LAYER_FORM_GLOSSY;
+        return 1;
     case MTL_LOBE_SPECULAR:
     case MTL_LOBE_ROUGH_SPECULAR:
     case MTL_LOBE_IRIDESCENCE:
-        return layer == MTL_LOBE_CLEARCOAT ? LAYER_FORM_GLOSSY : LAYER_FORM_NONE;
+        return layer == MTL_LOBE_CLEARCOAT;
     default:
-        return LAYER_FORM_NONE;
+        return 0;
     }
-}
-
-static rgb one_minus(rgb c) { return rgb_make(1 - c.r, 1 - c.g, 1 - c.b); }
-
-void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e)
-{
-    e->o_top = wo.z > 0;
-    e->i_top = wi.z > 0;
-    e->mu_o = fabsf(wo.z), e->mu_i = fabsf(wi.z);
-    e->out_o = e->o_top ? one_minus(specular_energy(s, wo.z)) : rgb_gray(1);
-    e->out_i = e->i_top ? one_minus(specular_energy(s, wi.z)) : rgb_gray(1);
 }
 
 /* (1 - E_o)(1 - E_i) / sqrt(T(mu_o) T(mu_i)) for one channel, with
@@ -115,14 +103,6 @@ rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
                     sanitize_nonneg(1 - c + c * a.b));
 }
 
-float layer_weight_factor(const specular_state *s, float mu)
-{
-    if (!(mu > 0))
-        return 1;
-    float e = rgb_luminance(specular_energy(s, mu));
-    return clampf(1 - s->atten * e, 0, 1);
-}
-
 float layer_beta(float alpha)
 {
     return clampf_nan(alpha, 0, 1, 1);
@@ -131,10 +111,11 @@ float layer_beta(float alpha)
 /* The spread at a direction of cosine mu: beta / sqrt(mu), at most 1. A
  * glossy lobe seen from near grazing scatters over a wider range of
  * cosines (part of it is shadowed or leaves toward the normal), so it
- * averages 1 - E more widely there. This law (alpha / sqrt(mu)) is the
+ * averages 1 - E more widely there. This law (alpha / sqrt(mu)) was the
  * best of the power laws alpha^p mu^-q measured against white coats over
- * white conductors (tests/reference/test_layering.c "white"); it is a fit,
- * not exact, and its error there is what that test bounds. */
+ * white conductors (tests/reference/test_layering.c "white") before those
+ * lobes got the solved scaling; it is a fit, not exact. It is still what
+ * glass and the coat darkening use; delta lobes have beta 0 (exact). */
 static float layer_beta_mu(float beta, float mu)
 {
     if (beta >= 1) return 1;
@@ -153,8 +134,6 @@ transfer_slice layer_transfer_slice(int ndf, float alpha)
                          t};
     return ts;
 }
-
-int layer_transfer_nodes(void) { return ENERGY_N_TRANSFER; }
 
 float layer_transfer_node_mu(int k)
 {
@@ -178,11 +157,12 @@ static void transfer_at(const transfer_slice *ts, float mu, float phi[ENERGY_N_T
 }
 
 /* One channel of layer_solve_scaling: g_n (P g)_n = c_n, from g = c /
- * sqrt(P c), by the damped fixed point g <- (g + c / (P g)) / 2. Three
- * steps change the white-coat results of tests/reference/test_layering.c
- * by less than 1e-3 from the converged solve (24 steps); each costs an
- * 8 x 8 product, and the solve is most of the setup of a coated glossy
- * lobe. */
+ * sqrt(P c), by the damped fixed point g <- (g + c / (P g)) / 2. With 16
+ * nodes, three steps leave the white-coat results of
+ * tests/reference/test_layering.c within 1.1e-3 of the converged solve (24
+ * steps: worst -0.36 % instead of -0.47 %, one case then +0.29 %); each costs an
+ * ENERGY_N_TRANSFER^2 product, and the solve is most of the setup of a
+ * coated glossy lobe. */
 static void solve_channel(const float P[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER], const float *c,
                           float *g)
 {

@@ -388,18 +388,14 @@ rgb specular_average_fresnel(const specular_state *s);
  * both below: a = 1. Every form is symmetric in wo and wi, so the BSDF
  * stays reciprocal. */
 
-typedef enum layer_form {
-    LAYER_FORM_NONE,    /* not beneath the layer */
-    LAYER_FORM_DIFFUSE, /* the Kelemen form */
-    LAYER_FORM_GLOSSY   /* the square-root form */
-} layer_form;
-
-/* How lobe `lobe` (mtl_lobe) sits beneath layer `layer` (MTL_LOBE_CLEARCOAT,
- * _SPECULAR or _ROUGH_SPECULAR); NONE for any other pair. The clearcoat
- * covers every other lobe; the two speculars cover diffuse, backDiffuse,
- * fuzz, subsurface, singleScatter and glass, but not each other, the
- * iridescence (their sibling on the base) or the clearcoat. */
-layer_form layer_form_of(int layer, int lobe);
+/* Whether lobe `lobe` (mtl_lobe) lies beneath layer `layer`
+ * (MTL_LOBE_CLEARCOAT, _SPECULAR or _ROUGH_SPECULAR); 0 for any other pair.
+ * The clearcoat covers every other lobe; the two speculars cover diffuse,
+ * backDiffuse, fuzz, subsurface, singleScatter and glass, but not each
+ * other, the iridescence (their sibling on the base) or the clearcoat. Which
+ * form a covered lobe takes follows from its spread beta (1: Kelemen's) and
+ * whether it has a transfer (the solved scaling). */
+int layer_covers(int layer, int lobe);
 
 /* One layer's 1 - E at the two directions of an evaluation. */
 typedef struct layer_energies {
@@ -408,8 +404,6 @@ typedef struct layer_energies {
     float mu_o, mu_i; /* |cos| of wo and wi */
 } layer_energies;
 
-/* The energies of layer s (a specular state with atten > 0) for (wo, wi). */
-void layer_energies_make(const specular_state *s, vec3 wo, vec3 wi, layer_energies *e);
 /* A glossy lobe's layer transfer (energy.h, energy_transfer_table) at its
  * fixed width: two alpha rows of [mu][k] values and the weight of the upper
  * one. With it, T is the lobe's own mean of 1 - E over where it scatters,
@@ -421,9 +415,7 @@ typedef struct transfer_slice {
 
 /* The transfer slice of ndf at width alpha (clamped). */
 transfer_slice layer_transfer_slice(int ndf, float alpha);
-/* Number of transfer nodes (ENERGY_N_TRANSFER) and the cosine of node k:
- * (k / (n - 1))^2. */
-int layer_transfer_nodes(void);
+/* The cosine of transfer node k: (k / (ENERGY_N_TRANSFER - 1))^2. */
 float layer_transfer_node_mu(int k);
 
 /* The separable reciprocal attenuation g(mu_o) g(mu_i) that makes a lobe
@@ -448,11 +440,8 @@ rgb layer_scaling_at(const rgb *g, float mu);
 rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
                  const rgb *albedo, const rgb *G_o, const rgb *G_i);
 /* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
- * forms use 1). */
+ * lobes use 1). */
 float layer_beta(float alpha);
-/* The selection weight factor of a lobe beneath s for a direction of cosine
- * mu: 1 - c lum(E(mu)) above the surface, 1 below; in [0, 1]. */
-float layer_weight_factor(const specular_state *s, float mu);
 
 int iridescence_setup(iridescence_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(iridescence, iridescence_state)
