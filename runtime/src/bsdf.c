@@ -45,6 +45,10 @@
  * such directions, which is what callers pass, skip the sqrt and divide. */
 #define UNIT_TOLERANCE 1e-6f
 
+/* |n.t| below this counts as perpendicular: (n.t)^2 = 1e-8 is under half an
+ * ulp of 1, so t - n (n.t) keeps unit length without a division. */
+#define ORTHO_TOLERANCE 1e-4f
+
 /* A tangent within asin(1e-3) of the normal counts as parallel to it (its
  * direction is then lost in the rounding of t - n (n.t)), squared. */
 #define TANGENT_MIN_SIN2 1e-6f
@@ -106,6 +110,9 @@ typedef struct dir_terms {
     float deficit;                 /* diffuse_deficit(w.z); 0 without a diffuse lobe */
     rgb layer_out[MAX_LAYERS];     /* 1 - specular_energy(layer j, w.z); 1 below the surface */
     float P[MTL_LOBE_REAL_COUNT];  /* select_probabilities(w) */
+    int halves;                    /* half is filled in (w above the surface, halves asked) */
+    layer_half half[MTL_LOBE_REAL_COUNT][MAX_LAYERS]; /* of lobe k beneath layer j, when
+                                      lobes[k].under[j] (layer_half_at) */
 } dir_terms;
 
 /* The terms of the wo given to mtl_bsdf_set_wo. */
@@ -135,8 +142,8 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
                                         layer (layer_solve_scaling) */
     rgb lambert_value;               /* its value, sanitised */
-    wo_cache cache;
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
+    wo_cache cache;                  /* last: mtl_bsdf_setup_from does not copy it */
 } bsdf_impl;
 
 _Static_assert(ENERGY_N_TRANSFER_NODES == ENERGY_N_TRANSFER, "transfer nodes");
@@ -182,7 +189,18 @@ static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
 {
     vec3 n = unit(sp->normal);
     if (is_zero(n)) return 0;
-    vec3 t = sp->tangent, r = reject_from(t, n);
+    vec3 t = sp->tangent;
+    float nt = v3_dot(n, t);
+    if (fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE) {
+        /* the renderer's frame, orthonormal already (what callers pass): one
+         * Gram-Schmidt step leaves t unit to rounding, since its length is
+         * sqrt(1 - nt^2) and nt^2 is below half an ulp of 1 */
+        d->normal = n;
+        d->tangent = reject_from(t, n);
+        d->bitangent = v3_cross(n, d->tangent);
+        return 1;
+    }
+    vec3 r = reject_from(t, n);
     float t2 = v3_dot(t, t), r2 = v3_dot(r, r);
     if (r2 > TANGENT_MIN_SIN2 * t2 && t2 <= 3.0e38f)
         t = unit(reject_from(v3_normalize(r), n));
@@ -434,8 +452,27 @@ static inline int needs_deficit(const bsdf_impl *d, int need_eval)
            (need_eval || (d->count > 1 && d->opt.selection == MTL_SELECT_FRESNEL));
 }
 
+/* The layer halves of w (above the surface) for every layered lobe. */
+static void halves_of(const bsdf_impl *d, dir_terms *t)
+{
+    float mu = t->w.z;
+    for (int k = 0; k < d->count; k++) {
+        const bsdf_lobe *l = &d->lobes[k];
+        if (!l->layered) continue;
+        for (int j = 0; j < d->layer_count; j++) {
+            if (!l->under[j]) continue;
+            rgb G;
+            if (l->g_slot[j] >= 0) G = layer_scaling_at(d->scaling[l->g_slot[j]], mu);
+            layer_half_at(&d->lobes[d->layer[j]].state.specular, t->layer_out[j], mu, l->beta,
+                          l->g_slot[j] >= 0 ? &G : NULL, l->has_albedo, &t->half[k][j]);
+        }
+    }
+}
+
 /* The terms of the local unit direction w into *t. known is w's EON term when
- * the caller has it already (a diffuse sample), or negative. */
+ * the caller has it already (a diffuse sample), or negative. need_eval: the
+ * terms will be used to evaluate (the layer halves and the EON term), not
+ * only for probabilities. */
 static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_eval, dir_terms *t)
 {
     t->w = w;
@@ -451,6 +488,8 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
             t->layer_out[j] = rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
         }
     }
+    t->halves = need_eval && w.z > 0 && d->layer_count > 0;
+    if (t->halves) halves_of(d, t);
     select_probabilities(d, t, t->P);
 }
 
@@ -714,19 +753,13 @@ static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms
                          const dir_terms *i)
 {
     rgb a = rgb_gray(1);
+    int both_top = o->halves && i->halves;
+    size_t k = (size_t)(l - d->lobes);
     for (int j = 0; j < d->layer_count; j++) {
         if (!l->under[j]) continue;
-        layer_energies e = {o->layer_out[j], i->layer_out[j], o->w.z > 0, i->w.z > 0,
-                            fabsf(o->w.z), fabsf(i->w.z)};
-        rgb g_o, g_i;
-        int own = l->g_slot[j] >= 0 && e.o_top && e.i_top;
-        if (own) {
-            g_o = layer_scaling_at(d->scaling[l->g_slot[j]], e.mu_o);
-            g_i = layer_scaling_at(d->scaling[l->g_slot[j]], e.mu_i);
-        }
-        a = rgb_mul(a, layer_factor(&d->lobes[d->layer[j]].state.specular, &e, l->beta,
-                                    l->has_albedo ? &l->albedo : NULL, own ? &g_o : NULL,
-                                    own ? &g_i : NULL));
+        a = rgb_mul(a, layer_join(&d->lobes[d->layer[j]].state.specular, o->layer_out[j],
+                                  i->layer_out[j], both_top, &o->half[k][j], &i->half[k][j],
+                                  l->has_albedo ? &l->albedo : NULL));
     }
     return a;
 }
@@ -925,7 +958,7 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     if (alone && d->count == 1)
         ti.P[0] = 1.0f; /* select_probabilities of a lone lobe, without its terms */
     else
-        terms_of(d, s->wi, d_i, !alone, &ti);
+        terms_of(d, s->wi, d_i, !alone || d->lobes[k].layered, &ti);
     if (alone) {
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);

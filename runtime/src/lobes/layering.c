@@ -32,16 +32,13 @@ int layer_covers(int layer, int lobe)
     }
 }
 
-/* (1 - E_o)(1 - E_i) / sqrt(T(mu_o) T(mu_i)) for one channel, with
- * T = (1 - beta)(1 - E) + beta (1 - Eavg); 0 when T is below
+/* (1 - E) / sqrt(T) for one channel, T = (1 - beta) (1 - E) + beta (1 -
+ * Eavg): one direction's half of the beta-law form; 0 when T is below
  * ENERGY_MIN_ONE_MINUS_EAVG (the layer reflects everything). */
-static float spread(float out_o, float out_i, float eavg, float beta_o, float beta_i)
+static float spread_half(float out, float eavg, float beta)
 {
-    float t_o = (1 - beta_o) * out_o + beta_o * (1 - eavg);
-    float t_i = (1 - beta_i) * out_i + beta_i * (1 - eavg);
-    float t2 = t_o * t_i;
-    return t2 >= ENERGY_MIN_ONE_MINUS_EAVG * ENERGY_MIN_ONE_MINUS_EAVG ? out_o * out_i / sqrtf(t2)
-                                                                       : 0;
+    float t = (1 - beta) * out + beta * (1 - eavg);
+    return t >= ENERGY_MIN_ONE_MINUS_EAVG ? out / sqrtf(t) : 0;
 }
 
 /* Steps of the scaling solve (solve_channel) and the largest g kept (g ~
@@ -59,44 +56,45 @@ static float darkening(float k, float rho)
     return d > 0 ? (1 - k) / d : 1;
 }
 
-/* The coat darkening per channel for spreads bo, bi (layer_factor). */
-static rgb darkening_rgb(const specular_state *s, const layer_energies *e, float bo, float bi,
-                         const rgb *albedo)
+/* The coat darkening per channel for K = k (layer_join). */
+static rgb darkening_rgb(float k, const rgb *albedo)
 {
-    float ko = (1 - bo) * (1 - rgb_luminance(e->out_o)) + bo * s->k_rough;
-    float ki = (1 - bi) * (1 - rgb_luminance(e->out_i)) + bi * s->k_rough;
-    float k = sqrtf(clampf(ko, 0, 1) * clampf(ki, 0, 1));
     if (is_gray(*albedo)) /* a grey lobe (a grey specular): one division */
         return rgb_gray(darkening(k, albedo->g));
     return rgb_make(darkening(k, albedo->r), darkening(k, albedo->g), darkening(k, albedo->b));
 }
 
-rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
-                 const rgb *albedo, const rgb *G_o, const rgb *G_i)
+void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const rgb *G,
+                   int darken, layer_half *h)
 {
-    if (!(beta >= 0))
-        return rgb_gray(1);
-    float bo = layer_beta_mu(beta, e->mu_o), bi = layer_beta_mu(beta, e->mu_i);
+    h->k = 0;
+    if (!(beta >= 0)) {
+        h->h = rgb_gray(1);
+        return;
+    }
+    float b = layer_beta_mu(beta, mu);
+    if (G)
+        h->h = *G; /* the solved scaling g(mu) */
+    else if (is_gray(out) && is_gray(s->energy_avg)) /* a grey coat: the spread once */
+        h->h = rgb_gray(spread_half(out.g, s->energy_avg.g, b));
+    else
+        h->h = rgb_make(spread_half(out.r, s->energy_avg.r, b),
+                        spread_half(out.g, s->energy_avg.g, b),
+                        spread_half(out.b, s->energy_avg.b, b));
+    if (darken && s->k_rough > 0)
+        h->k = sqrtf(clampf((1 - b) * (1 - rgb_luminance(out)) + b * s->k_rough, 0, 1));
+}
+
+rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,
+               const layer_half *i, const rgb *albedo)
+{
     rgb a;
-    if (e->o_top && e->i_top && G_o && G_i) {
-        a = rgb_mul(*G_o, *G_i); /* the solved scaling g(mu_o) g(mu_i) */
+    if (both_top) {
+        a = rgb_mul(o->h, i->h);
         if (albedo && s->k_rough > 0)
-            a = rgb_mul(a, darkening_rgb(s, e, bo, bi, albedo));
-    } else if (e->o_top && e->i_top && is_gray(e->out_o) && is_gray(e->out_i) &&
-               is_gray(s->energy_avg)) {
-        /* a grey coat (the common case): the spread once */
-        float g = spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi);
-        a = rgb_gray(g);
-        if (albedo && s->k_rough > 0)
-            a = rgb_scale(darkening_rgb(s, e, bo, bi, albedo), g);
-    } else if (e->o_top && e->i_top) {
-        a = rgb_make(spread(e->out_o.r, e->out_i.r, s->energy_avg.r, bo, bi),
-                     spread(e->out_o.g, e->out_i.g, s->energy_avg.g, bo, bi),
-                     spread(e->out_o.b, e->out_i.b, s->energy_avg.b, bo, bi));
-        if (albedo && s->k_rough > 0)
-            a = rgb_mul(a, darkening_rgb(s, e, bo, bi, albedo));
+            a = rgb_mul(a, darkening_rgb(o->k * i->k, albedo));
     } else {
-        a = rgb_mul(e->out_o, e->out_i); /* the one above; 1 for the other */
+        a = rgb_mul(out_o, out_i); /* the one above; 1 for the other */
     }
     float c = s->atten;
     return rgb_make(sanitize_nonneg(1 - c + c * a.r), sanitize_nonneg(1 - c + c * a.g),

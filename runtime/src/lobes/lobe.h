@@ -397,13 +397,6 @@ rgb specular_average_fresnel(const specular_state *s);
  * whether it has a transfer (the solved scaling). */
 int layer_covers(int layer, int lobe);
 
-/* One layer's 1 - E at the two directions of an evaluation. */
-typedef struct layer_energies {
-    rgb out_o, out_i; /* 1 - E(|mu|) per channel; 1 for a direction below */
-    int o_top, i_top; /* whether wo, wi are above the surface */
-    float mu_o, mu_i; /* |cos| of wo and wi */
-} layer_energies;
-
 /* A glossy lobe's layer transfer (energy.h, energy_transfer_table) at its
  * fixed width: two alpha rows of [mu][k] values and the weight of the upper
  * one. With it, T is the lobe's own mean of 1 - E over where it scatters,
@@ -427,18 +420,33 @@ float layer_transfer_node_mu(int k);
 void layer_solve_scaling(const transfer_slice *ts, const rgb *c, rgb *g);
 rgb layer_scaling_at(const rgb *g, float mu);
 
-/* The factor 1 - c + c a of a lobe of spread beta in [0, 1] beneath s, per
- * channel, finite and >= 0; 1 for a negative beta (not beneath). With
- * `albedo` (the lobe's average albedo per channel; NULL: none) and a layer
- * with k_rough > 0 (the clearcoat), a also carries the coat darkening
- * (1 - K) / (1 - albedo K): the light the coat's underside reflects back to
- * the lobe, which a coloured lobe partly absorbs (OpenPBR's "darkening"),
- * K = sqrt(K(mu_o) K(mu_i)), K(mu) = (1 - beta) E(mu) + beta k_rough.
- * A white lobe (albedo 1) is not darkened. G_o, G_i (both or neither;
- * NULL: the form with T from the beta law) are the lobe's solved scaling
- * at mu_o and mu_i (layer_scaling_at), and then a = G_o G_i. */
-rgb layer_factor(const specular_state *s, const layer_energies *e, float beta,
-                 const rgb *albedo, const rgb *G_o, const rgb *G_i);
+/* One direction's half of a layer factor: with both directions above the
+ * surface, a = h(mu_o) h(mu_i) (times the coat darkening), so each
+ * direction's half is worked out once, for every evaluation that uses it. */
+typedef struct layer_half {
+    rgb h;   /* g(mu) (the solved scaling) or (1 - E)/sqrt(T) (the beta law) */
+    float k; /* sqrt(K(mu)) of the coat darkening, K(mu) = (1 - beta) E(mu) + beta
+                k_rough clamped to [0, 1]; 0 when the lobe is not darkened */
+} layer_half;
+
+/* The half of a lobe of spread beta in [0, 1] beneath s at a direction above
+ * the surface of cosine mu, where the layer's 1 - E is `out`. G (NULL: the
+ * form with T from the beta law) is the lobe's solved scaling at mu
+ * (layer_scaling_at). darken: the lobe has an average albedo that the coat
+ * darkens (with k_rough > 0). A negative beta (not beneath) gives h = 1. */
+void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const rgb *G,
+                   int darken, layer_half *h);
+
+/* The factor 1 - c + c a of a lobe beneath s per channel, finite and >= 0,
+ * from the halves of wo and wi (used only when both_top: both directions
+ * above the surface; otherwise a = out_o out_i, the layer's 1 - E of each
+ * direction, 1 below). With `albedo` (the lobe's average albedo per channel;
+ * NULL: none) and a layer with k_rough > 0 (the clearcoat), a also carries
+ * the coat darkening (1 - K) / (1 - albedo K): the light the coat's
+ * underside reflects back to the lobe, which a coloured lobe partly absorbs
+ * (OpenPBR's "darkening"), K = k_o k_i. A white lobe is not darkened. */
+rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,
+               const layer_half *i, const rgb *albedo);
 /* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
  * lobes use 1). */
 float layer_beta(float alpha);
