@@ -7,6 +7,8 @@
  * where it falls short is measured against the position-free Monte Carlo
  * stack of tests/reference (tests/fits and tools/study chart 2).
  */
+#include <string.h>
+
 #include "energy.h"
 
 static float layer_beta_mu(float beta, float mu);
@@ -139,7 +141,8 @@ float layer_transfer_node_mu(int k)
     return t * t;
 }
 
-/* Phi_k(mu) of the slice for k = 0 .. K - 1 (bilinear in alpha and mu). */
+/* Phi_k(mu) of the slice for k = 0 .. K - 1 (bilinear in alpha and mu),
+ * negative values set to 0 (vectorised as transfer_apply is, the same bits). */
 static void transfer_at(const transfer_slice *ts, float mu, float phi[ENERGY_N_TRANSFER])
 {
     int i;
@@ -148,11 +151,62 @@ static void transfer_at(const transfer_slice *ts, float mu, float phi[ENERGY_N_T
     const float *a0 = ts->lo + i * K, *a1 = a0 + K, *b0 = ts->hi + i * K, *b1 = b0 + K;
     float w00 = (1 - ts->t) * (1 - tm), w01 = (1 - ts->t) * tm, w10 = ts->t * (1 - tm),
           w11 = ts->t * tm;
+#if defined(__GNUC__) && ENERGY_N_TRANSFER == 16
+    typedef float v4 __attribute__((vector_size(16)));
+    typedef int v4i __attribute__((vector_size(16)));
+    const v4 zero = {0, 0, 0, 0};
+    for (int k = 0; k < K; k += 4) {
+        v4 x0, x1, y0, y1;
+        memcpy(&x0, a0 + k, sizeof x0);
+        memcpy(&x1, a1 + k, sizeof x1);
+        memcpy(&y0, b0 + k, sizeof y0);
+        memcpy(&y1, b1 + k, sizeof y1);
+        v4 v = w00 * x0 + w01 * x1 + w10 * y0 + w11 * y1;
+        v4i keep = v > zero;
+        v = (v4)(keep & (v4i)v);
+        memcpy(phi + k, &v, sizeof v);
+    }
+#else
     for (int k = 0; k < K; k++) {
         float v = w00 * a0[k] + w01 * a1[k] + w10 * b0[k] + w11 * b1[k];
         phi[k] = v > 0 ? v : 0;
     }
+#endif
 }
+
+/* y = P x for the transposed matrix PT[k][n] = P[n][k]: the sum over k for
+ * each n in the order k = 0, 1, ..., with n across the lanes of four
+ * 4-float vectors (GCC and Clang vector extensions; plain loops elsewhere,
+ * with the same operations in the same order, so the same bits). */
+#if defined(__GNUC__) && ENERGY_N_TRANSFER == 16
+typedef float layer_v4 __attribute__((vector_size(16)));
+static inline void transfer_apply(const float PT[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER],
+                                  const float *x, float *y)
+{
+    layer_v4 a0 = {0, 0, 0, 0}, a1 = a0, a2 = a0, a3 = a0;
+    for (int k = 0; k < ENERGY_N_TRANSFER; k++) {
+        layer_v4 r0, r1, r2, r3, xk = {x[k], x[k], x[k], x[k]};
+        memcpy(&r0, &PT[k][0], sizeof r0);
+        memcpy(&r1, &PT[k][4], sizeof r1);
+        memcpy(&r2, &PT[k][8], sizeof r2);
+        memcpy(&r3, &PT[k][12], sizeof r3);
+        a0 += r0 * xk, a1 += r1 * xk, a2 += r2 * xk, a3 += r3 * xk;
+    }
+    memcpy(y, &a0, sizeof a0);
+    memcpy(y + 4, &a1, sizeof a1);
+    memcpy(y + 8, &a2, sizeof a2);
+    memcpy(y + 12, &a3, sizeof a3);
+}
+#else
+static inline void transfer_apply(const float PT[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER],
+                                  const float *x, float *y)
+{
+    float acc[ENERGY_N_TRANSFER] = {0};
+    for (int k = 0; k < ENERGY_N_TRANSFER; k++)
+        for (int n = 0; n < ENERGY_N_TRANSFER; n++) acc[n] += PT[k][n] * x[k];
+    for (int n = 0; n < ENERGY_N_TRANSFER; n++) y[n] = acc[n];
+}
+#endif
 
 /* One channel of layer_solve_scaling: g_n (P g)_n = c_n, from g = c /
  * sqrt(P c), by the damped fixed point g <- (g + c / (P g)) / 2. With 16
@@ -160,41 +214,40 @@ static void transfer_at(const transfer_slice *ts, float mu, float phi[ENERGY_N_T
  * tests/reference/test_layering.c within 1.1e-3 of the converged solve (24
  * steps: worst -0.36 % instead of -0.47 %, one case then +0.29 %); each costs an
  * ENERGY_N_TRANSFER^2 product, and the solve is most of the setup of a
- * coated glossy lobe. */
-static void solve_channel(const float P[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER], const float *c,
+ * coated glossy lobe. PT is P transposed (transfer_apply). */
+static void solve_channel(const float PT[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER], const float *c,
                           float *g)
 {
     const int K = ENERGY_N_TRANSFER;
+    float cc[ENERGY_N_TRANSFER], pg[ENERGY_N_TRANSFER];
+    for (int n = 0; n < K; n++) cc[n] = clampf(c[n], 0, 1);
     /* start from c / sqrt(P c): the solution when T = P c varies slowly over
-     * the lobe, which is close already (see layer_factor's T form) */
-    for (int n = 0; n < K; n++) {
-        float pc = 0;
-        for (int k = 0; k < K; k++) pc += P[n][k] * clampf(c[k], 0, 1);
-        g[n] = pc > 0 ? clampf(c[n], 0, 1) / sqrtf(pc) : sqrtf(clampf(c[n], 0, 1));
-    }
+     * the lobe, which is close already (see layer_half_at's T form) */
+    transfer_apply(PT, cc, pg);
+    for (int n = 0; n < K; n++) g[n] = pg[n] > 0 ? cc[n] / sqrtf(pg[n]) : sqrtf(cc[n]);
     for (int it = 0; it < LAYER_SCALING_ITERATIONS; it++) {
-        float next[ENERGY_N_TRANSFER];
+        transfer_apply(PT, g, pg);
         for (int n = 0; n < K; n++) {
-            float pg = 0;
-            for (int k = 0; k < K; k++) pg += P[n][k] * g[k];
-            next[n] = pg > 0 ? 0.5f * (g[n] + clampf(c[n], 0, 1) / pg) : g[n];
+            float next = pg[n] > 0 ? 0.5f * (g[n] + cc[n] / pg[n]) : g[n];
+            g[n] = clampf(next, 0, LAYER_SCALING_MAX);
         }
-        for (int n = 0; n < K; n++) g[n] = clampf(next[n], 0, LAYER_SCALING_MAX);
     }
 }
 
 void layer_solve_scaling(const transfer_slice *ts, const rgb *c, rgb *g)
 {
     const int K = ENERGY_N_TRANSFER;
-    float P[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER], cr[ENERGY_N_TRANSFER], gr[ENERGY_N_TRANSFER];
+    float P[ENERGY_N_TRANSFER], PT[ENERGY_N_TRANSFER][ENERGY_N_TRANSFER];
+    float cr[ENERGY_N_TRANSFER], gr[ENERGY_N_TRANSFER];
     int gray = 1;
     for (int n = 0; n < K; n++) {
-        transfer_at(ts, layer_transfer_node_mu(n), P[n]);
+        transfer_at(ts, layer_transfer_node_mu(n), P);
+        for (int k = 0; k < K; k++) PT[k][n] = P[k];
         gray &= c[n].r == c[n].g && c[n].g == c[n].b;
     }
     for (int ch = 0; ch < (gray ? 1 : 3); ch++) {
         for (int n = 0; n < K; n++) cr[n] = ch == 0 ? c[n].r : (ch == 1 ? c[n].g : c[n].b);
-        solve_channel(P, cr, gr);
+        solve_channel(PT, cr, gr);
         for (int n = 0; n < K; n++) {
             if (gray) g[n] = rgb_gray(gr[n]);
             else if (ch == 0) g[n].r = gr[n];
