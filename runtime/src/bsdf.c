@@ -143,6 +143,9 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
                                         layer (layer_solve_scaling) */
     rgb lambert_value;               /* its value, sanitised */
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
+    int layer_rowed[MAX_LAYERS];     /* layer_row[j] holds layer j's energy row */
+    rgb layer_row[MAX_LAYERS][ENERGY_N_MU]; /* 1 - specular_energy of layer j at the table
+                                        nodes (specular_energy_row), when layer_rowed[j] */
     wo_cache cache;                  /* last: mtl_bsdf_setup_from does not copy it */
 } bsdf_impl;
 
@@ -452,6 +455,14 @@ static inline int needs_deficit(const bsdf_impl *d, int need_eval)
            (need_eval || (d->count > 1 && d->opt.selection == MTL_SELECT_FRESNEL));
 }
 
+/* 1 - E(mu) of layer j: from its row, or specular_energy itself. */
+static inline rgb layer_out_at(const bsdf_impl *d, int j, float mu)
+{
+    if (d->layer_rowed[j]) return energy_row_at(d->layer_row[j], mu);
+    rgb e = specular_energy(&d->lobes[d->layer[j]].state.specular, mu);
+    return rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
+}
+
 /* The layer halves of w (above the surface) for every layered lobe. */
 static void halves_of(const bsdf_impl *d, dir_terms *t)
 {
@@ -481,13 +492,8 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
         t->deficit = known;
     else if (needs_deficit(d, need_eval))
         t->deficit = diffuse_deficit(&d->lobes[d->eon].state.diffuse, w.z);
-    for (int j = 0; j < d->layer_count; j++) {
-        t->layer_out[j] = rgb_gray(1);
-        if (w.z > 0) {
-            rgb e = specular_energy(&d->lobes[d->layer[j]].state.specular, w.z);
-            t->layer_out[j] = rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
-        }
-    }
+    for (int j = 0; j < d->layer_count; j++)
+        t->layer_out[j] = w.z > 0 ? layer_out_at(d, j, w.z) : rgb_gray(1);
     t->halves = need_eval && w.z > 0 && d->layer_count > 0;
     if (t->halves) halves_of(d, t);
     select_probabilities(d, t, t->P);
@@ -651,11 +657,12 @@ static void find_layers(bsdf_impl *d)
     }
     for (int j = 0; j < d->layer_count; j++) {
         d->lobes[d->layer[j]].layer_index = j;
-        const specular_state *s = &d->lobes[d->layer[j]].state.specular;
-        for (int n = 0; needs_nodes[j] && n < ENERGY_N_TRANSFER_NODES; n++) {
-            rgb e = specular_energy(s, layer_transfer_node_mu(n));
-            d->layer_nodes[j][n] = rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
-        }
+        rgb *row = d->layer_row[j];
+        d->layer_rowed[j] = specular_energy_row(&d->lobes[d->layer[j]].state.specular, row);
+        for (int i = 0; d->layer_rowed[j] && i < ENERGY_N_MU; i++)
+            row[i] = rgb_make(1 - row[i].r, 1 - row[i].g, 1 - row[i].b);
+        for (int n = 0; needs_nodes[j] && n < ENERGY_N_TRANSFER_NODES; n++)
+            d->layer_nodes[j][n] = layer_out_at(d, j, layer_transfer_node_mu(n));
     }
     d->scaling_count = 0;
     for (int k = 0; k < d->count; k++) {
@@ -699,7 +706,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
 }
 
 /* Set up b from a prepared BSDF; see mtl/bsdf.h. Only the used part is
- * copied: everything before the lobe list, and the lobes in use. */
+ * copied: everything before the lobe list, the lobes and energy rows in use. */
 int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp)
 {
     if (!b) return 0;
@@ -710,8 +717,11 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
         return 0;
     }
     const bsdf_impl *p = impl_const(prepared);
-    if (d != p)
+    if (d != p) {
         memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
+        memcpy(d->layer_rowed, p->layer_rowed, sizeof d->layer_rowed);
+        memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
+    }
     d->cache.valid = 0;
     if (!build_frame(d, sp)) {
         d->count = d->density_count = 0;

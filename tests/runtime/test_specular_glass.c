@@ -17,6 +17,7 @@
 
 #include "harness.h"
 #include "lobe_test.h"
+#include "energy.h"
 
 /* ------------------------------------------------------------ helpers -- */
 
@@ -92,6 +93,70 @@ static int setup_glass(glass_state *s, float ior, float roughness, float anisotr
     p.refractionGain = tg;
     p.refractionColor = color;
     return glass_setup(s, &p);
+}
+
+/* ------------------------------------------------------ energy rows -- */
+
+/* specular_energy_row, read by energy_row_at, against specular_energy for
+ * the lobes it applies to: artistic (shape 5 and not), coloured, and the
+ * physical dielectric coat, GGX and Beckmann, smooth to rough; every other
+ * lobe gets no row. */
+static void test_specular_energy_row(void)
+{
+    static const float rough[] = {0.05f, 0.1f, 0.3f, 0.6f, 1.0f};
+    static const int ndfs[] = {MTL_NDF_GGX, MTL_NDF_BECKMANN};
+    double worst = 0, worst_grazing = 0;
+    int cases = 0;
+    for (int n = 0; n < 2; n++)
+        for (size_t r = 0; r < sizeof rough / sizeof rough[0]; r++)
+            for (int v = 0; v < 4; v++) {
+                int ndf = ndfs[n];
+                spec_cfg c = white_conductor(ndf, rough[r], 0);
+                cases++;
+                if (v == 1) c.face = rgb_make(0.04f, 0.04f, 0.04f);
+                if (v == 2) c.face = rgb_make(0.9f, 0.2f, 0.1f);
+                if (v == 3) c.mode = MTL_FRESNEL_PHYSICAL, c.face = rgb_gray(1);
+                mtl_params p;
+                mtl_params_default(&p);
+                SET_SPEC_(&p, clearcoat, &c);
+                p.clearcoatIor = rgb_gray(1.5f);
+                p.clearcoatEnergyCompensation = 1;
+                p.specularEnergyCompensation = 1;
+                specular_state s;
+                CHECK(specular_setup(&s, &p, SPECULAR_CLEARCOAT));
+                rgb row[ENERGY_N_MU];
+                if (!specular_energy_row(&s, row)) {
+                    CHECK_MSG(0, "no row for case ndf %d r %g v %d", ndf, rough[r], v);
+                    continue;
+                }
+                for (int i = 0; i <= 400; i++) {
+                    float mu = (float)i / 400;
+                    rgb a = energy_row_at(row, mu), b = specular_energy(&s, mu);
+                    double d = fmax(fabs(a.r - b.r), fmax(fabs(a.g - b.g), fabs(a.b - b.b)));
+                    if (mu >= 0.05f) worst = fmax(worst, d);
+                    else worst_grazing = fmax(worst_grazing, d);
+                }
+            }
+    printf("energy rows: %d lobes, worst |row - specular_energy| %.2e (mu >= 0.05), "
+           "%.2e (mu < 0.05)\n", cases, worst, worst_grazing);
+    CHECK_EQ_INT(cases, 40);
+    CHECK_MSG(worst <= 1e-5, "mu >= 0.05: worst %.2e", worst);
+    /* below, in the first cells, the Catmull-Rom slices of smooth lobes are
+     * clamped inside a cell: 2.8e-4 measured */
+    CHECK_MSG(worst_grazing <= 5e-4, "mu < 0.05: worst %.2e", worst_grazing);
+    /* no row: a lobe with no fits in use, a Fresnel shape other than 5 */
+    for (int v = 0; v < 2; v++) {
+        mtl_params p;
+        mtl_params_default(&p);
+        spec_cfg c = white_conductor(MTL_NDF_GGX, 0.3f, 0);
+        c.shape = v ? 3 : 5;
+        SET_SPEC_(&p, specular, &c);
+        p.specularEnergyCompensation = (float)v;
+        specular_state s;
+        rgb row[ENERGY_N_MU];
+        CHECK(specular_setup(&s, &p, SPECULAR_PRIMARY));
+        CHECK(s.uses_fits == v && !specular_energy_row(&s, row));
+    }
 }
 
 /* ------------------------------------------------------------ Fresnel -- */
@@ -790,6 +855,7 @@ int main(void)
     test_specular_pdf_integral();
     test_specular_delta();
     test_specular_weight();
+    test_specular_energy_row();
     test_coat_transmittance();
     test_glass_consistency();
     test_glass_reciprocity();

@@ -273,4 +273,26 @@ float energy_favg_dielectric(float eta);
  * by 16-point Gauss-Legendre quadrature. In [0, 1]. */
 rgb energy_favg_conductor(rgb n, rgb k);
 
+/* ------------------------------------------------- energy rows -- */
+
+/* specular_energy at the ENERGY_N_MU nodes mu_i = (i / (ENERGY_N_MU - 1))^2
+ * of the tables, for a lobe with the fits on whose energy is linear in its
+ * slices (the _TABLE model, and _ARTISTIC with Fresnel shape 5):
+ * interpolated linearly in sqrt(mu) (energy_row_at) the row gives
+ * specular_energy up to rounding wherever no clamp acts inside a cell
+ * (tests/runtime: within 1e-5 for mu >= 0.05; 2.8e-4 below, where the
+ * slices of smooth lobes are clamped inside the first cells), with one
+ * interpolation instead of two four-row slices. Returns 0 (row untouched) for the other lobes (for a
+ * shape other than 5 the row would be off by up to 7e-4). */
+int specular_energy_row(const specular_state *s, rgb row[ENERGY_N_MU]);
+
+/* The row of specular_energy_row at mu. */
+static inline rgb energy_row_at(const rgb row[ENERGY_N_MU], float mu)
+{
+    int i;
+    float t = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i);
+    rgb a = row[i], b = row[i + 1];
+    return rgb_make(a.r + t * (b.r - a.r), a.g + t * (b.g - a.g), a.b + t * (b.b - a.b));
+}
+
 #endif /* MTL_ENERGY_H */

@@ -599,6 +599,42 @@ rgb specular_energy(const specular_state *s, float mu)
     return rgb_unit_clamp(rgb_add(ss, ms));
 }
 
+/* The slice's value at node i of mu (t = 0 in slice_at), clamped as
+ * slice_at clamps. */
+static float slice_node(const energy_slice *s, int i)
+{
+    const float *a = s->lo, *b = s->hi;
+    float v = 0;
+    v += s->w[0] * a[i];
+    v += s->w[1] * a[ENERGY_N_MU + i];
+    v += s->w[2] * b[i];
+    v += s->w[3] * b[ENERGY_N_MU + i];
+    return clampf_nan(v, 0, 1, 0);
+}
+
+int specular_energy_row(const specular_state *s, rgb row[ENERGY_N_MU])
+{
+    int linear = s->energy_model == SPECULAR_ENERGY_TABLE ||
+                 (s->energy_model == SPECULAR_ENERGY_ARTISTIC && s->shape == 5);
+    if (!s->uses_fits || !linear)
+        return 0;
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        float e = slice_node(&s->E, i), r = slice_node(&s->R, i);
+        rgb ss;
+        if (s->energy_model == SPECULAR_ENERGY_TABLE) {
+            ss = rgb_scale(s->face, r);
+        } else {
+            float g = artistic_edge_energy(s, e, r);
+            ss = rgb_make(s->face.r * e + (s->edge.r - s->face.r) * g,
+                          s->face.g * e + (s->edge.g - s->face.g) * g,
+                          s->face.b * e + (s->edge.b - s->face.b) * g);
+        }
+        rgb ms = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - e : 0);
+        row[i] = rgb_unit_clamp(rgb_add(ss, ms));
+    }
+    return 1;
+}
+
 /* Cosine inside the coat of a direction with cosine mu outside (Snell). */
 static float coat_cosine(float mu, float eta)
 {
