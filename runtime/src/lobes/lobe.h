@@ -280,6 +280,8 @@ typedef struct specular_state {
     float ms_lum;      /* luminance of ms_color: the cosine-sampling share */
     float ss_lum;      /* luminance of Favg: the single-scattering share */
     energy_slice E;    /* E_ms(mu) at this lobe's (isotropic-equivalent) alpha */
+    float E_row[32];   /* E at the ENERGY_N_MU nodes of mu, when ms_norm > 0: what the
+                          Kulla-Conty lobe and its sampler read (specular.c ms_energy) */
     /* Attenuation of the lobes beneath (clearcoat: clearcoatEnergyCompensation,
      * specular and roughSpecular: specularEnergyCompensation). */
     float atten;       /* strength in [0, 1]; 0: the lobes beneath are left alone */

@@ -224,6 +224,19 @@ static rgb artistic_average(const specular_state *s, float eavg, float g5avg)
  * energy model and its hemispherical average. A delta lobe has no
  * multiple scattering (E = 1 below MTL_DELTA_ALPHA).
  */
+/* The slice's value at node i of mu (t = 0 in slice_at), clamped as
+ * slice_at clamps. */
+static float slice_node(const energy_slice *s, int i)
+{
+    const float *a = s->lo, *b = s->hi;
+    float v = 0;
+    v += s->w[0] * a[i];
+    v += s->w[1] * a[ENERGY_N_MU + i];
+    v += s->w[2] * b[i];
+    v += s->w[3] * b[ENERGY_N_MU + i];
+    return clampf_nan(v, 0, 1, 0);
+}
+
 static void setup_compensation(specular_state *s, const mtl_params *p, specular_family family)
 {
     float ms = clampf_nan(p->specularEnergyCompensation, 0, 1, 0);
@@ -252,6 +265,7 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
                                 ms);
         s->ms_lum = rgb_luminance(s->ms_color);
         s->ms_norm = s->ms_lum > 0 ? 1 / (MTL_PI * (1 - eavg)) : 0;
+        for (int i = 0; i < ENERGY_N_MU; i++) s->E_row[i] = slice_node(&s->E, i);
     }
     if (!(s->atten > 0))
         return;
@@ -387,6 +401,18 @@ static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lob
     out->pdf_rev = d / ((1 + li) * 4 * wi.z);
 }
 
+_Static_assert(sizeof(((specular_state *)0)->E_row) == ENERGY_N_MU * sizeof(float),
+               "specular_state.E_row has ENERGY_N_MU nodes");
+
+/* E(mu) of the Kulla-Conty lobe: its row (E_row) interpolated linearly in
+ * sqrt(mu), the very function whose density sample_ms draws. */
+static inline float ms_energy(const specular_state *s, float mu)
+{
+    int i;
+    float t = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i);
+    return s->E_row[i] + t * (s->E_row[i + 1] - s->E_row[i]);
+}
+
 /* F(t) = a t^4 / 2 + 2 b t^5 / 5: the integral of 2 t^3 (a + b t), the
  * density in t = sqrt(mu) of (1 - E) mu dmu where 1 - E = a + b t. */
 static float ms_cell_integral(float a, float b, float t)
@@ -400,17 +426,12 @@ static float ms_cell_integral(float a, float b, float t)
  * the ENERGY_N_MU nodes, as its average Eavg assumes): the cell by its
  * exact mass, then t inside it by Newton's method on the quintic CDF,
  * safeguarded by bisection; the azimuth from u1. */
-static vec3 sample_ms(const energy_slice *E, float u0, float u1)
+static vec3 sample_ms(const float E_row[ENERGY_N_MU], float u0, float u1)
 {
     const int n = ENERGY_N_MU;
     const float h = 1.0f / (float)(n - 1);
     float node[ENERGY_N_MU], mass[ENERGY_N_MU - 1], total = 0;
-    const float *rows[4] = {E->lo, E->lo + n, E->hi, E->hi + n};
-    for (int i = 0; i < n; i++) {
-        float v = 0;
-        for (int r = 0; r < 4; r++) v += E->w[r] * rows[r][i];
-        node[i] = 1 - clampf(v, 0, 1); /* 1 - E at t_i */
-    }
+    for (int i = 0; i < n; i++) node[i] = 1 - E_row[i]; /* 1 - E at t_i */
     for (int j = 0; j < n - 1; j++) {
         float t0 = (float)j * h, t1 = t0 + h, b = (node[j + 1] - node[j]) / h;
         float a = node[j] - b * t0;
@@ -450,7 +471,7 @@ static float ms_share(const specular_state *s, float E)
  * lobe's own shape (1 - E(mu_i)) mu_i / (pi (1 - Eavg)) (sample_ms). */
 static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
 {
-    float eo = energy_slice_eval(&s->E, wo.z), ei = energy_slice_eval(&s->E, wi.z);
+    float eo = ms_energy(s, wo.z), ei = ms_energy(s, wi.z);
     float k = (1 - eo) * (1 - ei) * s->ms_norm;
     out->f = rgb_add(out->f, rgb_scale(s->ms_color, k));
     float qo = ms_share(s, eo), qi = ms_share(s, ei);
@@ -514,8 +535,8 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
     if (s->is_delta)
         return specular_sample_delta(s, wo, out);
     vec3 wi;
-    if (s->ms_norm > 0 && u[2] < ms_share(s, energy_slice_eval(&s->E, wo.z))) {
-        wi = sample_ms(&s->E, u[0], u[1]);
+    if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
+        wi = sample_ms(s->E_row, u[0], u[1]);
     } else {
         vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
         wi = v3_normalize(reflect_dir(wo, m));
@@ -597,19 +618,6 @@ rgb specular_energy(const specular_state *s, float mu)
     }
     rgb ms = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - e : 0);
     return rgb_unit_clamp(rgb_add(ss, ms));
-}
-
-/* The slice's value at node i of mu (t = 0 in slice_at), clamped as
- * slice_at clamps. */
-static float slice_node(const energy_slice *s, int i)
-{
-    const float *a = s->lo, *b = s->hi;
-    float v = 0;
-    v += s->w[0] * a[i];
-    v += s->w[1] * a[ENERGY_N_MU + i];
-    v += s->w[2] * b[i];
-    v += s->w[3] * b[ENERGY_N_MU + i];
-    return clampf_nan(v, 0, 1, 0);
 }
 
 int specular_energy_row(const specular_state *s, rgb row[ENERGY_N_MU])
