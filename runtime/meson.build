@@ -6,6 +6,7 @@ mtl_runtime_sources = files(
   'src/block_io.c',
   'src/block_json.c',
   'src/ocio_shim.cpp',
+  'src/texture.c',
   'src/bsdf.c',
   'src/lobes/fresnel.c',
   'src/lobes/microfacet.c',
@@ -28,7 +29,7 @@ mtl_runtime_sources = files(
 # OpenImageIO lives in a module loaded on first use (image_io_loader.c):
 # linking it costs every program about 0.3 s of start-up.
 mtl_module_dir = get_option('prefix') / get_option('libdir') / 'mtl'
-mtl_image_module = shared_module('mtl_image', 'src/preview/image_io.cpp', 'src/error.c',
+mtl_image_module = shared_module('mtl_image', 'src/preview/image_io.cpp', 'src/texture_io.cpp', 'src/error.c',
   include_directories : inc_runtime,
   c_args : common_defines,
   cpp_args : common_defines,
@@ -51,5 +52,5 @@ mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
   'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h', subdir : 'mtl')
-install_headers('include/mtl/preview.h', subdir : 'mtl')
+install_headers('include/mtl/preview.h', 'include/mtl/texture.h', subdir : 'mtl')
 install_data('config.ocio', install_dir : get_option('datadir') / 'mtl')

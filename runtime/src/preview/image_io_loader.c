@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "image_io.h"
+#include "../texture_io.h"
 
 #ifndef MTL_MODULE_DIR
 #define MTL_MODULE_DIR ""
@@ -27,6 +28,7 @@
 static pthread_once_t load_once = PTHREAD_ONCE_INIT;
 static const image_io_api *loaded_api;  /* written once, under load_once */
 static char load_failure[MTL_ERROR_MAX]; /* why loading failed, likewise */
+static void *loaded_module;              /* the dlopen handle, likewise */
 
 static void *open_module(const char *dir, char *tried, size_t cap)
 {
@@ -57,6 +59,7 @@ static void load_module(void)
 {
     void *h = find_module(load_failure, sizeof load_failure);
     if (!h) return;
+    loaded_module = h;
     const image_io_api *(*entry)(void);
     void *sym = dlsym(h, MTL_IMAGE_IO_ENTRY);
     memcpy(&entry, &sym, sizeof entry);
@@ -130,4 +133,34 @@ void image_free(image_rgb *img)
     }
     free(img->pixels);
     memset(img, 0, sizeof *img);
+}
+
+/* The module's texture table (texture_io.h), looked up once in the same
+ * module as the image table. */
+static pthread_once_t texture_once = PTHREAD_ONCE_INIT;
+static const texture_io_api *loaded_texture_api; /* written once, under texture_once */
+
+static void load_texture_api(void)
+{
+    pthread_once(&load_once, load_module);
+    if (!loaded_module) return;
+    const texture_io_api *(*entry)(void);
+    void *sym = dlsym(loaded_module, MTL_TEXTURE_IO_ENTRY);
+    memcpy(&entry, &sym, sizeof entry);
+    const texture_io_api *t = sym ? entry() : NULL;
+    if (t && t->version == MTL_TEXTURE_IO_API_VERSION) loaded_texture_api = t;
+}
+
+/* The texture table, or NULL with the reason in *err; see texture_io.h. */
+const texture_io_api *texture_io_get(mtl_error *err)
+{
+    pthread_once(&texture_once, load_texture_api);
+    if (loaded_texture_api) return loaded_texture_api;
+    if (!loaded_module)
+        mtl_error_set(err, "texture I/O unavailable: %s", load_failure);
+    else
+        mtl_error_set(err, "texture I/O unavailable: the image module has no usable entry "
+                      "point '%s' (version %u expected)", MTL_TEXTURE_IO_ENTRY,
+                      MTL_TEXTURE_IO_API_VERSION);
+    return NULL;
 }
