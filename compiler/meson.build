@@ -16,7 +16,7 @@ install_headers('include/mtl/compiler.h', subdir : 'mtl')
 
 mtl_exe = executable('mtl', files('src/main.c', 'src/cli_args.c', 'src/cli_commands.c',
                                   'src/cli_eval.c', 'src/cli_bench.c',
-                                  'src/cli_preview.c'),
+                                  'src/cli_preview.c', 'src/cli_texgen.c', 'src/cli_b2r.c'),
   c_args : common_defines + ['-DMTL_VERSION="' + meson.project_version() + '"'],
   dependencies : [mtl_compiler_dep],
   install : true)

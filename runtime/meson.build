@@ -20,6 +20,7 @@ mtl_runtime_sources = files(
   'src/lobes/single_scatter.c',
   'src/lobes/energy.c', 'src/lobes/energy_tables.c',
   'src/lobes/layering.c',
+  'src/lobes/b2r.c',
   'src/preview/image_io_loader.c',
   'src/preview/envmap.c',
   'src/preview/scene.c',

@@ -139,6 +139,8 @@ int cli_run_eval(const cli_command *cmd, const cli_args *args);   /* cli_eval.c 
 int cli_run_albedo(const cli_command *cmd, const cli_args *args); /* cli_eval.c */
 int cli_run_bench(const cli_command *cmd, const cli_args *args);  /* cli_bench.c */
 int cli_run_preview(const cli_command *cmd, const cli_args *args); /* cli_preview.c */
+int cli_run_texgen(const cli_command *cmd, const cli_args *args);  /* cli_texgen.c */
+int cli_run_b2r(const cli_command *cmd, const cli_args *args);     /* cli_b2r.c */
 
 /* Load the block `path` names for a command that evaluates it: a file ending
  * in ".mtlb" is read and validated, anything else is compiled (--surface, -I,

@@ -9,6 +9,8 @@
  *   mtl albedo FILE --mu M   its directional albedo by Monte Carlo
  *   mtl bench                runtime timings per lobe and material
  *   mtl preview FILE -o PNG  path-traced material ball (or contact sheet)
+ *   mtl texgen KIND -o OUT   procedural sticker, dirt and flake textures
+ *   mtl b2r MAP -o OUT.tx    LEAN slope-moment MIP map for Bump-To-Roughness
  *   mtl help [COMMAND]       usage
  *
  * Every command's help, accepted options and handler come from the one table
@@ -118,6 +120,30 @@ static const cli_command command_table[] = {
          CLI_OPT_BIT(CLI_OPT_THREADS) | CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_VIEW) |
          CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH),
      cli_run_preview},
+    {"texgen", "make a procedural texture: sticker, dirt or flakes", "KIND -o OUT [options]",
+     "Write the procedural texture KIND to OUT through OpenImageIO (atomically):\n"
+     "'sticker', a one-channel mask of a bold \"95\" in a rounded badge outline;\n"
+     "'dirt', a one-channel mask of noise gathered in crevices and toward the\n"
+     "bottom (the ground); 'flakes', a tangent-space normal map of metallic flakes\n"
+     "and fine directional scratches, encoded (n + 1) / 2 with x along +s and y\n"
+     "along +t (down), for 'mtl b2r'. --size N (or NxN, default 512) and --seed S\n"
+     "(default 1) fix the texels. OUT's extension picks the format: .png 8-bit\n"
+     "(16-bit for flakes), .tx a float MIP texture, others (.exr, .tif) float.",
+     "KIND", 1, 1,
+     CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_OUTPUT) | CLI_OPT_BIT(CLI_OPT_SIZE) |
+         CLI_OPT_BIT(CLI_OPT_SEED),
+     cli_run_texgen},
+    {"b2r", "make a Bump-To-Roughness (LEAN) slope-moment MIP map", "MAP -o OUT.tx",
+     "Read MAP, a tangent-space normal map (3 or more channels, encoded (n + 1) / 2,\n"
+     "x along +s, y along +t) or a height map (1 or 2 channels; heights in texels:\n"
+     "a height of 1 is one texel's width; slopes by central differences,\n"
+     "periodic), and write OUT.tx, a float MIP texture of the five slope moments\n"
+     "E[x], E[y], E[x^2], E[y^2], E[xy] (channels mean_x, mean_y, xx, yy, xy) of\n"
+     "the microfacet slopes (-nx/nz, -ny/nz). Its levels are plain averages, so a\n"
+     "filtered lookup gives the moments of the footprint; the runtime turns them\n"
+     "and a lobe's roughness into an anisotropic roughness and a mean normal\n"
+     "(docs/textures.md). Open it with colour space \"raw\".",
+     "MAP", 1, 1, CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_OUTPUT), cli_run_b2r},
     {"help", "show the usage of mtl or of one command", "[COMMAND]",
      "Show the list of commands, or the usage of COMMAND.",
      "COMMAND", 0, 1, CLI_OPT_BIT(CLI_OPT_HELP), cli_run_help},

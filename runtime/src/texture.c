@@ -447,3 +447,44 @@ int mtl_texture_system_take_warning(mtl_texture_system *ts, mtl_error *out)
     pthread_mutex_unlock(&ts->warn_lock);
     return taken;
 }
+
+/* -------------------------------------------------------- image files -- */
+
+/* Read an image file; see mtl/texture.h. */
+int mtl_texture_image_read(const char *path, mtl_texture_image *out, mtl_error *err)
+{
+    if (out)
+        memset(out, 0, sizeof *out);
+    const texture_io_api *io = texture_io_get(err);
+    return io ? io->read(path, out, err) : -1;
+}
+
+/* Write an image file atomically; see mtl/texture.h. */
+int mtl_texture_image_write(const char *path, const mtl_texture_image *img,
+                            mtl_texture_bits bits, const char *const *names, mtl_error *err)
+{
+    const texture_io_api *io = texture_io_get(err);
+    return io ? io->write(path, img, bits, names, err) : -1;
+}
+
+/* Write a box-filtered MIP texture atomically; see mtl/texture.h. */
+int mtl_texture_image_write_mip(const char *path, const mtl_texture_image *img,
+                                const char *const *names, mtl_error *err)
+{
+    const texture_io_api *io = texture_io_get(err);
+    return io ? io->write_mip(path, img, names, err) : -1;
+}
+
+/* Free an image from mtl_texture_image_read; see mtl/texture.h. */
+void mtl_texture_image_free(mtl_texture_image *img)
+{
+    if (!img)
+        return;
+    const texture_io_api *io = texture_io_get(NULL);
+    if (io) {
+        io->free_image(img);
+        return;
+    }
+    free(img->pixels);
+    memset(img, 0, sizeof *img);
+}

@@ -17,27 +17,22 @@
 #include <stdint.h>
 
 #include "mtl/error.h"
+#include "mtl/texture.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* An N-channel float image, rows top to bottom, channels interleaved. */
-typedef struct texture_image {
-    uint32_t width, height;
-    uint32_t channels; /* 1 to TEXTURE_IO_MAX_CHANNELS */
-    float *pixels;     /* width * height * channels floats */
-} texture_image;
+/* An N-channel float image (mtl/texture.h). */
+typedef mtl_texture_image texture_image;
 
 /* Most channels a texture file may have (the lookups' limit as well). */
-#define TEXTURE_IO_MAX_CHANNELS 16
+#define TEXTURE_IO_MAX_CHANNELS MTL_TEXTURE_MAX_CHANNELS
 
-/* Pixel formats of texture_io_api.write. */
-typedef enum texture_bits {
-    TEXTURE_BITS_8 = 8,    /* unsigned 8-bit, values clamped to [0, 1] */
-    TEXTURE_BITS_16 = 16,  /* unsigned 16-bit, values clamped to [0, 1] */
-    TEXTURE_BITS_FLOAT = 32
-} texture_bits;
+typedef mtl_texture_bits texture_bits;
+#define TEXTURE_BITS_8 MTL_TEXTURE_BITS_8
+#define TEXTURE_BITS_16 MTL_TEXTURE_BITS_16
+#define TEXTURE_BITS_FLOAT MTL_TEXTURE_BITS_FLOAT
 
 /* Filtered lookup coordinates: s, t and the footprint derivatives. */
 typedef struct texture_io_coords {

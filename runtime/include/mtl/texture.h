@@ -115,6 +115,51 @@ int mtl_texture_info_get(const mtl_texture_system *ts, int handle, mtl_texture_i
  * reported by one final "N more texture warnings" entry. */
 int mtl_texture_system_take_warning(mtl_texture_system *ts, mtl_error *out);
 
+/* ------------------------------------------------------- image files -- */
+/* N-channel float image files through OpenImageIO, for the texture tools
+ * (`mtl texgen`, `mtl b2r`) and tests. Every writer is atomic (a temporary
+ * file beside the destination, then rename; a failed write leaves nothing)
+ * and picks the format by the file's extension. */
+
+/* An N-channel float image owned by its creator (free with
+ * mtl_texture_image_free when it came from mtl_texture_image_read). */
+typedef struct mtl_texture_image {
+    unsigned width, height; /* texels, >= 1 */
+    unsigned channels;      /* in [1, MTL_TEXTURE_MAX_CHANNELS] */
+    float *pixels;          /* width * height * channels floats, rows top to bottom,
+                               channels interleaved */
+} mtl_texture_image;
+
+/* Pixel formats of mtl_texture_image_write. */
+typedef enum mtl_texture_bits {
+    MTL_TEXTURE_BITS_8 = 8,      /* unsigned 8-bit; values clamped to [0, 1] */
+    MTL_TEXTURE_BITS_16 = 16,    /* unsigned 16-bit; values clamped to [0, 1] */
+    MTL_TEXTURE_BITS_FLOAT = 32  /* 32-bit float */
+} mtl_texture_bits;
+
+/* Read every channel of `path` as float, values as stored (no colour
+ * conversion; 8- and 16-bit files map to [0, 1]). 0, or -1 with a message
+ * naming the file (*out is then zeroed). */
+int mtl_texture_image_read(const char *path, mtl_texture_image *out, mtl_error *err);
+
+/* Write `img` to `path` in `bits`. `names` (img->channels strings, or NULL
+ * for Y; Y, A; R, G, B; R, G, B, A; ...) name the channels. 0, or -1 with a
+ * message naming the file. */
+int mtl_texture_image_write(const char *path, const mtl_texture_image *img,
+                            mtl_texture_bits bits, const char *const *names, mtl_error *err);
+
+/* Write `img` to `path` as a tiled, MIP-mapped float texture (64 x 64 tiles,
+ * periodic wrap modes) that mtl_texture_open reads in place when opened
+ * "raw". Each coarser level is the box-filtered (plain average) reduction of
+ * the one above, so a MIP level of any channel is the mean of the finest
+ * texels it covers: filtering is linear in the stored values. */
+int mtl_texture_image_write_mip(const char *path, const mtl_texture_image *img,
+                                const char *const *names, mtl_error *err);
+
+/* Free the pixels of an image from mtl_texture_image_read and zero it
+ * (NULL: no-op). */
+void mtl_texture_image_free(mtl_texture_image *img);
+
 #ifdef __cplusplus
 }
 #endif
