@@ -8,3 +8,21 @@ test_texture_exe = executable('test_texture', 'test_texture.c',
   dependencies : [mtl_runtime_dep])
 test('test_texture', test_texture_exe, args : [meson.current_build_dir()],
   env : texture_cache_env, suite : 'texture', timeout : 120)
+
+# Bump-To-Roughness against a supersampled reference (tests/texture/b2r_study.sh
+# makes the maps with mtl texgen and mtl b2r, then runs test_b2r).
+test_b2r_exe = executable('test_b2r', 'test_b2r.c',
+  include_directories : [inc_tests, include_directories('../../runtime/src/lobes')],
+  c_args : common_defines,
+  dependencies : [mtl_runtime_dep])
+test('test_b2r', find_program('sh'),
+  args : [files('b2r_study.sh'), mtl_exe.full_path(), test_b2r_exe.full_path(),
+          meson.current_build_dir() / 'b2r-work'],
+  depends : [mtl_exe, test_b2r_exe],
+  env : texture_cache_env, suite : 'texture', timeout : 120)
+
+# mtl texgen and mtl b2r on the command line.
+test('test_texgen_cli', find_program('sh'),
+  args : [files('test_texgen_cli.sh'), mtl_exe.full_path(),
+          meson.current_build_dir() / 'texgen-work'],
+  depends : mtl_exe, suite : 'texture', timeout : 120)
