@@ -26,3 +26,10 @@ test('test_texgen_cli', find_program('sh'),
   args : [files('test_texgen_cli.sh'), mtl_exe.full_path(),
           meson.current_build_dir() / 'texgen-work'],
   depends : mtl_exe, suite : 'texture', timeout : 120)
+
+# The pure B2R functions (runtime/src/lobes/b2r.c).
+test_b2r_math_exe = executable('test_b2r_math', 'test_b2r_math.c',
+  include_directories : [inc_tests, include_directories('../../runtime/src/lobes')],
+  c_args : common_defines,
+  dependencies : [mtl_runtime_dep])
+test('test_b2r_math', test_b2r_math_exe, suite : 'texture', timeout : 60)

@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -219,6 +220,21 @@ static void test_threads(mtl_texture_system *ts)
         pthread_join(t[i], NULL);
     printf("two threads, 2 x 200000 lookups: %d and %d wrong\n", jobs[0].wrong, jobs[1].wrong);
     CHECK_EQ_INT(jobs[0].wrong + jobs[1].wrong, 0);
+    /* The cost of a filtered RGB lookup with a footprint of 1.5 texels
+     * (printed, not checked: the machine is shared). */
+    struct timespec t0, t1;
+    float out[3], sum = 0;
+    const int n = 1000000;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (int i = 0; i < n; i++) {
+        float u = (float)(i % 977) / 977.0f, v = (float)(i % 613) / 613.0f;
+        mtl_texture_lookup(ts, h, u, v, 1.5f / 64, 0, 0, 1.5f / 64, 0, 3, out);
+        sum += out[0];
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double ns = ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / n;
+    printf("filtered RGB lookup: %.0f ns each (%d lookups, one thread; checksum %.3f)\n", ns, n,
+           sum / n);
 }
 
 int main(int argc, char **argv)
