@@ -239,7 +239,7 @@ static void test_threads(mtl_texture_system *ts)
 
 int main(int argc, char **argv)
 {
-    snprintf(work, sizeof work, "%s/texture-work-%d", argc > 1 ? argv[1] : ".", (int)getpid());
+    snprintf(work, sizeof work, "%s/texture-work", argc > 1 ? argv[1] : ".");
     mkdir(work, 0777);
     mtl_error err = {{0}};
     io = texture_io_get(&err);
