@@ -18,7 +18,7 @@ mtl_runtime_sources = files(
   'src/lobes/iridescence.c',
   'src/lobes/subsurface.c',
   'src/lobes/single_scatter.c',
-  'src/lobes/energy.c', 'src/lobes/energy_tables.c',
+  'src/lobes/energy.c', 'src/lobes/energy_tables.c', 'src/lobes/energy_trap_table.c',
   'src/lobes/layering.c',
   'src/lobes/b2r.c',
   'src/preview/image_io_loader.c',

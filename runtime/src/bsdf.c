@@ -141,6 +141,10 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int scaling_count;               /* rows of scaling in use */
     rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
                                         layer (layer_solve_scaling) */
+    int trapped[MAX_SCALINGS];       /* trap[s] is in use: scaling row s is a glossy lobe
+                                        with an albedo beneath the (darkening) clearcoat */
+    float trap[MAX_SCALINGS][ENERGY_N_MU]; /* its coat darkening K at the table nodes of
+                                        mu (layer_trap_row) */
     rgb lambert_value;               /* its value, sanitised */
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
     int layer_rowed[MAX_LAYERS];     /* layer_row[j] holds layer j's energy row */
@@ -474,8 +478,11 @@ static void halves_of(const bsdf_impl *d, dir_terms *t)
             if (!l->under[j]) continue;
             rgb G;
             if (l->g_slot[j] >= 0) G = layer_scaling_at(d->scaling[l->g_slot[j]], mu);
+            float K = -1;
+            if (l->g_slot[j] >= 0 && d->trapped[l->g_slot[j]])
+                K = energy_trap_at(d->trap[l->g_slot[j]], mu);
             layer_half_at(&d->lobes[d->layer[j]].state.specular, t->layer_out[j], mu, l->beta,
-                          l->g_slot[j] >= 0 ? &G : NULL, l->has_albedo, &t->half[k][j]);
+                          l->g_slot[j] >= 0 ? &G : NULL, l->has_albedo, K, &t->half[k][j]);
         }
     }
 }
@@ -589,6 +596,27 @@ static float lobe_beta(const bsdf_lobe *l)
 /* The transfer slice of a glossy reflection lobe beneath a layer (the
  * specular family and iridescence, not delta); 0 for the others, which use
  * the beta law (1 for diffuse-like lobes: Kelemen's form). */
+static int lobe_is_specular(int kind)
+{
+    return kind == MTL_LOBE_SPECULAR || kind == MTL_LOBE_ROUGH_SPECULAR ||
+           kind == MTL_LOBE_CLEARCOAT;
+}
+
+/* The microfacet of a glossy, non-delta lobe of the specular family or the
+ * iridescence, else NULL. */
+static const microfacet *lobe_microfacet(const bsdf_lobe *l)
+{
+    switch (l->kind) {
+    case MTL_LOBE_SPECULAR:
+    case MTL_LOBE_ROUGH_SPECULAR:
+    case MTL_LOBE_CLEARCOAT:
+        return l->state.specular.is_delta ? NULL : &l->state.specular.mf;
+    case MTL_LOBE_IRIDESCENCE:
+        return l->state.iridescence.is_delta ? NULL : &l->state.iridescence.mf;
+    default: return NULL;
+    }
+}
+
 static int lobe_transfer(const bsdf_lobe *l, transfer_slice *out)
 {
     const microfacet *m;
@@ -652,6 +680,9 @@ static void find_layers(bsdf_impl *d)
         /* only beneath a darkening layer (k_rough > 0) is the albedo used: a
          * conductor's average Fresnel is a 16-point quadrature */
         l->has_albedo = darkened && lobe_albedo_rgb(l, &l->albedo);
+        for (int j = 0; l->has_albedo && lobe_is_specular(l->kind) && j < d->layer_count; j++)
+            if (l->under[j] && d->lobes[d->layer[j]].state.specular.k_rough > 0)
+                layer_under_coat(&d->lobes[d->layer[j]].state.specular, &l->state.specular);
         for (int j = 0; j < d->layer_count; j++)
             needs_nodes[j] |= l->has_transfer && l->under[j];
     }
@@ -672,8 +703,14 @@ static void find_layers(bsdf_impl *d)
             if (!l->layered || !l->has_transfer || j >= d->layer_count ||
                 !l->under[j] || d->scaling_count >= MAX_SCALINGS)
                 continue;
-            l->g_slot[j] = (signed char)d->scaling_count;
-            layer_solve_scaling(&l->transfer, d->layer_nodes[j], d->scaling[d->scaling_count++]);
+            int slot = d->scaling_count++;
+            l->g_slot[j] = (signed char)slot;
+            layer_solve_scaling(&l->transfer, d->layer_nodes[j], d->scaling[slot]);
+            const specular_state *coat = &d->lobes[d->layer[j]].state.specular;
+            const microfacet *m = lobe_microfacet(l);
+            d->trapped[slot] = l->has_albedo && coat->k_rough > 0 && m;
+            if (d->trapped[slot]) layer_trap_row(coat, m, d->trap[slot]);
+
         }
     }
 }

@@ -23,6 +23,7 @@
 
 #include "energy.h"
 #include "fit_sim.h"
+#include "trap.h"
 #include "harness.h"
 #include "mtl/block.h"
 #include "mtl/error.h"
@@ -568,6 +569,54 @@ static void report_speed(void)
     (void)sink;
 }
 
+/* The trapped-light table (energy_trap_table, tools/fit/trap.h) against a
+ * fresh run of its walk: glossy and rough bases, normal to grazing, a
+ * faint and a dense coat; plus its limits (eta 1 traps nothing, the mirror
+ * row is F(mu')). Walks scale with MTL_STAT_SCALE. */
+static void test_trap_table(void)
+{
+    static const point pts[] = {
+        {FIT_GGX, 1, 0.09f, 1.5f},       {FIT_GGX, 0.4f, 0.09f, 1.5f},
+        {FIT_GGX, 0.1f, 0.3f, 1.5f},     {FIT_GGX, 0.55f, 0.02f, 2.2f},
+        {FIT_BECKMANN, 0.4f, 0.12f, 1.5f}, {FIT_BECKMANN, 0.05f, 0.6f, 1.33f},
+        {FIT_BECKMANN, 0.8f, 0.04f, 2.8f}, {FIT_GGX, 0.3f, 1, 1.1f},
+    };
+    long walks = 1L << (sim_log2n() + 2);
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        const point *p = &pts[i];
+        trap_case c = {p->ndf, p->mu, p->alpha, p->eta, ENERGY_TRAP_RHO};
+        trap_result r;
+        trap_simulate(&c, walks, 0x7a9 + i, &r);
+        float row[ENERGY_N_MU];
+        energy_trap_row(p->ndf, p->alpha, p->eta, row);
+        fit_value sim = {r.D, r.D_se};
+        const energy_fit_stat *st = &energy_trap_stats[p->ndf == FIT_GGX ? 1 : 0];
+        double fit = p->mu >= 0.1f ? (p->eta >= ENERGY_TYPICAL_ETA ? st->worst_typical
+                                                                   : st->worst_mu01)
+                                   : st->worst;
+        /* the region's measured worst error (which includes the tool's own
+         * noise at the check points) plus this walk's: the tool's largest
+         * node standard error is an outlier cell's and would hide a bad table */
+        double tol = fit + Z_LIMIT * sim.se, v = energy_trap_at(row, p->mu);
+        CHECK_MSG(fabs(v - sim.mean) <= tol, "%s mu %g alpha %g eta %g: table %.5f, walk %.5f "
+                  "+- %.1e (tol %.2e)", st->name, p->mu, p->alpha, p->eta, v, sim.mean, sim.se,
+                  tol);
+        printf("trap %s mu %.2f alpha %.2f eta %.2f: table %.4f walk %.4f +- %.4f\n", st->name,
+               p->mu, p->alpha, p->eta, v, sim.mean, sim.se);
+    }
+    float row[ENERGY_N_MU];
+    energy_trap_row(FIT_GGX, 0.3f, 1.0f, row);
+    for (int i = 0; i < ENERGY_N_MU; i++) CHECK_NEAR(row[i], 1, 1e-6);
+    /* the mirror row at an IOR node: D = (1 - F) / (1 - rho F), F at mu' */
+    double eta = energy_eta_node(6);
+    energy_trap_row(FIT_GGX, 0, (float)eta, row);
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        double mu = energy_mu_node(i), s = sqrt(1 - mu * mu) / eta;
+        double f = fit_fresnel(sqrt(1 - s * s), 1 / eta);
+        CHECK_NEAR(row[i], (1 - f) / (1 - ENERGY_TRAP_RHO * f), 2e-5);
+    }
+}
+
 int main(void)
 {
     report_speed();
@@ -580,5 +629,6 @@ int main(void)
     test_favg();
     test_slices();
     test_energy_average();
+    test_trap_table();
     return test_summary("test_fits");
 }

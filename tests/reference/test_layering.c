@@ -19,13 +19,14 @@
  *   stack    car paint (a clearcoat of IOR 1.5 over a red and over a
  *            near-white rough conductor) against the physical stack of
  *            ref_stack.c: the mean absolute directional-albedo error over
- *            mu_o with compensation on is below the error with it off. The
- *            issue's 2 % is NOT met (measured 0.063 and 0.055: the fast
- *            model's coat darkening, the light the coat's underside sends
- *            back to the base, underestimates the trapping by total internal
- *            reflection at grazing, and the base lobe is not refracted;
- *            README); STACK_BOUND keeps the present model from getting
- *            worse unnoticed. MTL_LAYERING_VERBOSE=1 prints every mu.
+ *            mu_o with compensation on is below the error with it off and
+ *            below STACK_BOUND. Measured 0.0165 (red) and 0.0280 (near
+ *            white): the coat darkening now takes the light trapped by total
+ *            internal reflection from energy_trap_table and the base's
+ *            Fresnel is taken at the refracted cosine; what remains is the
+ *            near-white base at mu 0.2-0.4, where the reciprocal form
+ *            sqrt(K(mu_o) K(mu_i)) darkens less than the walk (README).
+ *            MTL_LAYERING_VERBOSE=1 prints every mu.
  * Every case prints one PASS/FAIL line with its figures.
  */
 #include <string.h>
@@ -36,8 +37,9 @@
 /* The target for white stacks. */
 #define WHITE_TOL 0.005
 #define RECIP_TOL 1e-4
-/* The present model's bound (measured 0.063; the target is 0.02). */
-#define STACK_BOUND 0.075
+/* The present model's bound (measured 0.0165 and 0.0280; the issue's
+ * target is 0.02): it keeps the model from getting worse unnoticed. */
+#define STACK_BOUND 0.033
 
 static const double mus[] = {1.0, 0.7, 0.4, 0.2, 0.1};
 #define N_MU (sizeof mus / sizeof mus[0])

@@ -10,3 +10,9 @@ mtl_fit = executable('mtl_fit',
   include_directories : [inc_fit, inc_runtime],
   c_args : common_defines,
   dependencies : [m_dep, thread_dep])
+# mtl_fit_trap: the trapped-light table energy_trap_table.c (trap.h).
+trap_src = files('trap.c')
+mtl_fit_trap = executable('mtl_fit_trap', files('trap_main.c'), trap_src, fit_sim_src,
+  include_directories : [inc_fit, inc_runtime],
+  c_args : common_defines,
+  dependencies : [m_dep, thread_dep])

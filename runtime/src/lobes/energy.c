@@ -231,3 +231,16 @@ energy_slice energy_slice_coat_reflected(int ndf, float alpha, float eta)
     energy_slice s = {lo, hi, {(1 - ta) * (1 - te), ta * (1 - te), (1 - ta) * te, ta * te}};
     return s;
 }
+
+void energy_trap_row(int ndf, float alpha, float eta, float row[ENERGY_N_MU])
+{
+    int j, k;
+    float ta = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    float te = energy_cell(energy_eta_coord(eta), ENERGY_N_ETA, &k);
+    const float(*t)[ENERGY_N_ALPHA][ENERGY_N_MU] = energy_trap_table[ndf_index(ndf)];
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        float a = t[k][j][i] + ta * (t[k][j + 1][i] - t[k][j][i]);
+        float b = t[k + 1][j][i] + ta * (t[k + 1][j + 1][i] - t[k + 1][j][i]);
+        row[i] = unit_clamp(a + te * (b - a));
+    }
+}

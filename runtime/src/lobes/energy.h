@@ -106,6 +106,22 @@ typedef struct energy_fit_stat {
 extern const energy_fit_stat energy_fit_stats[];
 extern const int energy_fit_stat_count;
 
+/* Light a dielectric coat traps over a glossy base (energy_trap_table.c,
+ * made by tools/fit/mtl_fit_trap; the model in tools/fit/trap.h):
+ * [ndf][eta][alpha][mu] = D, the factor by which the bounces after the
+ * first darken a single-scattering base of width alpha and albedo
+ * ENERGY_TRAP_RHO per bounce beneath a smooth coat of IOR eta, lit at
+ * cosine mu outside. From it K = (1 - D) / (1 - rho D) makes the coat
+ * darkening (1 - K) / (1 - rho K) exact at rho = ENERGY_TRAP_RHO and at
+ * rho = 1. Light refracted to near the critical angle is mostly turned
+ * back by the coat's underside, so K grows towards grazing (0.17 at mu = 1,
+ * 0.62 at mu = 0.4 for alpha 0.09 under eta 1.5). eta = 1 traps nothing
+ * (D = 1); alpha = 0 is the mirror's, K = F(mu'). Grids as above. */
+#define ENERGY_TRAP_RHO 0.9
+extern const float energy_trap_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
+extern const energy_fit_stat energy_trap_stats[2];
+
+
 /* -------------------------------------------------- grid coordinates -- */
 /* Shared by the lookups and tools/fit (which simulates at the nodes). Each
  * maps a value to the continuous node coordinate in [0, n - 1]; NaN maps
@@ -293,6 +309,19 @@ static inline rgb energy_row_at(const rgb row[ENERGY_N_MU], float mu)
     float t = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i);
     rgb a = row[i], b = row[i + 1];
     return rgb_make(a.r + t * (b.r - a.r), a.g + t * (b.g - a.g), a.b + t * (b.b - a.b));
+}
+
+/* D of energy_trap_table for a base of ndf and width alpha beneath a coat
+ * of IOR eta, at the ENERGY_N_MU nodes of mu (bilinear in eta and alpha),
+ * for energy_trap_at; in [0, 1]. */
+void energy_trap_row(int ndf, float alpha, float eta, float row[ENERGY_N_MU]);
+
+/* The row of energy_trap_row at mu. */
+static inline float energy_trap_at(const float row[ENERGY_N_MU], float mu)
+{
+    int i;
+    float t = energy_cell(energy_mu_coord(mu), ENERGY_N_MU, &i);
+    return row[i] + t * (row[i + 1] - row[i]);
 }
 
 #endif /* MTL_ENERGY_H */

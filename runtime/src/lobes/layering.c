@@ -67,7 +67,7 @@ static rgb darkening_rgb(float k, const rgb *albedo)
 }
 
 void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const rgb *G,
-                   int darken, layer_half *h)
+                   int darken, float trap, layer_half *h)
 {
     h->k = 0;
     if (!(beta >= 0)) {
@@ -84,7 +84,36 @@ void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const
                         spread_half(out.g, s->energy_avg.g, b),
                         spread_half(out.b, s->energy_avg.b, b));
     if (darken && s->k_rough > 0)
-        h->k = sqrtf(clampf((1 - b) * (1 - rgb_luminance(out)) + b * s->k_rough, 0, 1));
+        h->k = sqrtf(clampf(trap >= 0 ? trap
+                                      : (1 - b) * (1 - rgb_luminance(out)) + b * s->k_rough,
+                            0, 1));
+}
+
+/* How strongly the coat reflects against the dielectric of its IOR: the
+ * artistic coat of the course notes (F0 0.04 at IOR 1.5) is close to 1, a
+ * dulled or faint coat counts correspondingly less. */
+static float coat_strength(const specular_state *coat)
+{
+    float favg = energy_favg_dielectric(coat->coat_eta);
+    return favg > 0 ? clampf(rgb_luminance(specular_average_fresnel(coat)) / favg, 0, 1) : 0;
+}
+
+void layer_under_coat(const specular_state *coat, specular_state *lobe)
+{
+    if (!(coat->coat_eta > 1)) return;
+    lobe->under_coat = coat_strength(coat) * clampf(coat->atten, 0, 1);
+    lobe->under_coat_eta = coat->coat_eta;
+}
+
+void layer_trap_row(const specular_state *coat, const microfacet *m, float *row)
+{
+    float eta = coat->coat_eta, w = coat_strength(coat);
+    energy_trap_row(m->ndf, sqrtf(m->alpha_x * m->alpha_y), eta, row);
+    const double rho = ENERGY_TRAP_RHO;
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        double D = row[i], K = (1 - D) / (1 - rho * D); /* the table keeps D (energy.h) */
+        row[i] = w * clampf((float)K, 0, 1);
+    }
 }
 
 rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,

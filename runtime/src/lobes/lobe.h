@@ -291,6 +291,14 @@ typedef struct specular_state {
     float k_rough;     /* clearcoat: the internal reflectance of the coat's underside
                           for diffuse light, 1 - (1 - Favg) / eta^2; 0: no darkening */
     int uses_fits;     /* ms or atten on: the selection weight uses the fits */
+    /* Beneath a clearcoat (set by the dispatcher after setup; 0 and 1 from
+     * specular_setup): the Fresnel is taken at the cosine refracted into the
+     * coat, c' = sqrt(1 - (1 - c^2) / eta^2), blended in by under_coat, so
+     * that a coloured base keeps its face colour at grazing as it does
+     * beneath a real coat (the refracted cosine never drops below the
+     * critical angle's). */
+    float under_coat;  /* blend weight in [0, 1] of the refracted cosine */
+    float under_coat_eta; /* the coat's IOR, > 1 when under_coat > 0 */
 } specular_state;
 
 typedef enum specular_family {
@@ -435,9 +443,22 @@ typedef struct layer_half {
  * the surface of cosine mu, where the layer's 1 - E is `out`. G (NULL: the
  * form with T from the beta law) is the lobe's solved scaling at mu
  * (layer_scaling_at). darken: the lobe has an average albedo that the coat
- * darkens (with k_rough > 0). A negative beta (not beneath) gives h = 1. */
+ * darkens (with k_rough > 0); trap: its K(mu) from layer_trap_row, or
+ * negative for the beta-law K. A negative beta (not beneath) gives h = 1. */
 void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const rgb *G,
-                   int darken, layer_half *h);
+                   int darken, float trap, layer_half *h);
+
+/* K(mu) of a glossy lobe of microfacet m beneath the clearcoat `coat` at the
+ * table nodes of mu (energy.h energy_trap_table: the light the coat's
+ * underside turns back to the lobe, most of it beyond the critical angle),
+ * times how strongly the coat reflects against the dielectric of its IOR.
+ * layer_half_at takes K(mu) as `trap` (negative: none) in place of the
+ * beta-law K. */
+void layer_trap_row(const specular_state *coat, const microfacet *m, float *row);
+/* Put the specular-family `lobe` beneath `coat` (lobe.h under_coat): its
+ * Fresnel is taken at the cosine refracted into the coat, blended in by the
+ * coat's strength (as layer_trap_row) times clearcoatEnergyCompensation. */
+void layer_under_coat(const specular_state *coat, specular_state *lobe);
 
 /* The factor 1 - c + c a of a lobe beneath s per channel, finite and >= 0,
  * from the halves of wo and wi (used only when both_top: both directions

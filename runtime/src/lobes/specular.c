@@ -300,6 +300,8 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
 int specular_setup(specular_state *s, const mtl_params *p, specular_family family)
 {
     specular_params q = family_params(p, family);
+    s->under_coat = 0;
+    s->under_coat_eta = 1;
     s->mf = microfacet_make(q.ndf, q.roughness, q.anisotropy, &s->is_delta);
     s->fresnel_mode = q.mode == MTL_FRESNEL_PHYSICAL ? MTL_FRESNEL_PHYSICAL : MTL_FRESNEL_ARTISTIC;
     s->face = rgb_clamp_nan(q.face, 0, 1, 0);
@@ -332,9 +334,14 @@ static inline rgb specular_artistic(const specular_state *s, float c)
                     clampf_nan(f.b + (e.b - f.b) * w, 0, 1, 0));
 }
 
-/* The lobe's Fresnel at the cosine c between wo and the facet normal. */
+/* The lobe's Fresnel at the cosine c between wo and the facet normal
+ * (refracted into the coat above it when under_coat > 0, lobe.h). */
 static rgb specular_fresnel(const specular_state *s, float c)
 {
+    if (s->under_coat > 0) {
+        float e = s->under_coat_eta, in = safe_sqrtf(1 - (1 - c * c) / (e * e));
+        c += s->under_coat * (in - c);
+    }
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
         return specular_artistic(s, c);
     rgb F = s->is_conductor ? fresnel_conductor_prepared(c, &s->ior)
