@@ -5,6 +5,8 @@ mtl_runtime_sources = files(
   'src/block.c',
   'src/block_io.c',
   'src/block_json.c',
+  'src/block_program.c',
+  'src/pattern.c',
   'src/ocio_shim.cpp',
   'src/bsdf.c',
   'src/lobes/fresnel.c',
@@ -50,6 +52,6 @@ mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   include_directories : inc_runtime,
   dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
-  'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h', subdir : 'mtl')
+  'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h', 'include/mtl/pattern.h', subdir : 'mtl')
 install_headers('include/mtl/preview.h', subdir : 'mtl')
 install_data('config.ocio', install_dir : get_option('datadir') / 'mtl')

@@ -2,7 +2,7 @@
  * block.c - the block record: initialisation, the active-lobe rules,
  * validation, the string pool, and single-parameter overrides.
  */
-#include "mtl/block.h"
+#include "block_internal.h"
 #include "mtl/suggest.h"
 
 #include <math.h>
@@ -189,9 +189,11 @@ static int check_span(const mtl_block *b, int id, mtl_error *err)
     return 0;
 }
 
+/* The constants' lobes, and the lobes the program writes: those vary per
+ * point and are set up wherever the program leaves them non-zero. */
 static int check_active(const mtl_block *b, mtl_error *err)
 {
-    uint32_t implied = mtl_block_compute_active(&b->params);
+    uint32_t implied = mtl_block_compute_active(&b->params) | mtl_program_lobes(&b->program);
     if (b->active_lobes == implied)
         return 0;
     int lobe = 0;
@@ -225,6 +227,8 @@ int mtl_block_validate(const mtl_block *b, mtl_error *err)
         if (check_span(b, i, err))
             return -1;
     }
+    if (program_validate(b, err))
+        return -1;
     return check_active(b, err);
 }
 
@@ -411,6 +415,9 @@ int mtl_block_set_param(mtl_block *b, const char *name, const char *value, int *
     if (id < 0)
         return unknown_param(name, err);
     const mtl_param_info *row = mtl_param_get((mtl_param_id)id);
+    if (mtl_program_writes(&b->program, (mtl_param_id)id))
+        return mtl_error_set(err, "'%s' varies over the surface (the block's pattern program "
+                             "writes it); it cannot be set to one value", row->name);
     float v[3] = {0.0f, 0.0f, 0.0f};
     int rc = row->type == MTL_TYPE_ENUM    ? parse_enum(row, value, v, err)
              : row->type == MTL_TYPE_COLOR ? parse_color(row, value, v, err)
@@ -420,7 +427,7 @@ int mtl_block_set_param(mtl_block *b, const char *name, const char *value, int *
     int moved = clamp_range(row, v);
     mtl_params_set(&b->params, (mtl_param_id)id, v);
     b->spans[id] = (mtl_span_ref){MTL_SPAN_NONE, 0, 0, 0};
-    b->active_lobes = mtl_block_compute_active(&b->params);
+    b->active_lobes = mtl_block_compute_active(&b->params) | mtl_program_lobes(&b->program);
     if (clamped)
         *clamped = moved;
     return 0;

@@ -53,11 +53,32 @@ static uint32_t get_u32(const unsigned char *p)
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-/* Payload bytes for a block whose pool holds `string_bytes`. */
-static size_t payload_size(size_t string_bytes)
+/* Bytes of the program section's counts, one constant, one texture, one op. */
+#define PROGRAM_HEAD_SIZE 16u
+#define TEXTURE_FILE_SIZE 12u
+#define OP_FILE_SIZE 8u
+
+/* Payload bytes for a block whose pool holds `string_bytes` and whose
+ * program section has `program_bytes`. */
+static size_t payload_size(size_t string_bytes, size_t program_bytes)
 {
     return MTL_BLOCK_NAME_MAX + 4u * (size_t)MTL_PARAM_SLOTS +
-           SPAN_FILE_SIZE * (size_t)MTL_PARAM_COUNT + string_bytes;
+           SPAN_FILE_SIZE * (size_t)MTL_PARAM_COUNT + string_bytes + program_bytes;
+}
+
+/* Bytes of a program section with these counts; 0 for an empty program. */
+static size_t program_size(uint32_t ops, uint32_t constants, uint32_t textures)
+{
+    if (ops == 0)
+        return 0;
+    return PROGRAM_HEAD_SIZE + 4u * (size_t)constants + TEXTURE_FILE_SIZE * (size_t)textures +
+           OP_FILE_SIZE * (size_t)ops;
+}
+
+static size_t block_program_size(const mtl_block *b)
+{
+    const mtl_program *p = &b->program;
+    return program_size(p->op_count, p->constant_count, p->texture_count);
 }
 
 static uint32_t payload_crc(const unsigned char *payload, size_t size)
@@ -69,7 +90,37 @@ static uint32_t payload_crc(const unsigned char *payload, size_t size)
 /* Size in bytes of b's file form. */
 size_t mtl_block_encoded_size(const mtl_block *b)
 {
-    return MTL_BLOCK_HEADER_SIZE + payload_size(b->strings_used);
+    return MTL_BLOCK_HEADER_SIZE + payload_size(b->strings_used, block_program_size(b));
+}
+
+/* The program section: counts, constants, textures, ops. */
+static void encode_program(const mtl_program *pr, unsigned char *p)
+{
+    if (pr->op_count == 0)
+        return;
+    put_u32(p, pr->op_count);
+    put_u32(p + 4, pr->constant_count);
+    put_u32(p + 8, pr->register_count);
+    put_u32(p + 12, pr->texture_count);
+    p += PROGRAM_HEAD_SIZE;
+    for (uint32_t i = 0; i < pr->constant_count; i++, p += 4) {
+        uint32_t word;
+        memcpy(&word, &pr->constants[i], 4);
+        put_u32(p, word);
+    }
+    for (uint32_t i = 0; i < pr->texture_count; i++, p += TEXTURE_FILE_SIZE) {
+        put_u32(p, pr->textures[i].path);
+        put_u32(p + 4, pr->textures[i].colorspace);
+        put_u32(p + 8, pr->textures[i].channels);
+    }
+    for (uint32_t i = 0; i < pr->op_count; i++, p += OP_FILE_SIZE) {
+        const mtl_program_op *op = &pr->ops[i];
+        p[0] = op->code;
+        p[1] = op->dst;
+        memcpy(p + 2, op->src, 4);
+        p[6] = op->texture;
+        p[7] = op->channels;
+    }
 }
 
 /* The name padded with zeros, the slots, the spans, then the pool. */
@@ -92,11 +143,12 @@ static void encode_payload(const mtl_block *b, unsigned char *p)
         put_u32(p + 12, b->spans[i].length);
     }
     memcpy(p, b->strings, b->strings_used);
+    encode_program(&b->program, p + b->strings_used);
 }
 
 static void encode_header(const mtl_block *b, unsigned char *h, const unsigned char *payload)
 {
-    size_t payload_bytes = payload_size(b->strings_used);
+    size_t payload_bytes = payload_size(b->strings_used, block_program_size(b));
     memcpy(h, block_magic, sizeof block_magic);
     put_u32(h + AT_VERSION, MTL_BLOCK_VERSION);
     put_u32(h + AT_HEADER_SIZE, MTL_BLOCK_HEADER_SIZE);
@@ -104,7 +156,7 @@ static void encode_header(const mtl_block *b, unsigned char *h, const unsigned c
     put_u32(h + AT_SLOT_COUNT, (uint32_t)MTL_PARAM_SLOTS);
     put_u32(h + AT_SPAN_COUNT, (uint32_t)MTL_PARAM_COUNT);
     put_u32(h + AT_STRING_BYTES, b->strings_used);
-    put_u32(h + AT_PROGRAM_BYTES, 0);
+    put_u32(h + AT_PROGRAM_BYTES, (uint32_t)block_program_size(b));
     put_u32(h + AT_ACTIVE_LOBES, b->active_lobes);
     put_u32(h + AT_PAYLOAD_SIZE, (uint32_t)payload_bytes);
     put_u32(h + AT_PAYLOAD_CRC, payload_crc(payload, payload_bytes));
@@ -170,16 +222,70 @@ static int check_layout(const unsigned char *d, const char *name, mtl_error *err
         return mtl_error_set(err, "'%s' has a %lu-byte string pool; the limit is %d bytes", name,
                              (unsigned long)strings, MTL_BLOCK_STRINGS_MAX);
     uint32_t program = get_u32(d + AT_PROGRAM_BYTES);
-    if (program != 0)
-        return mtl_error_set(err, "'%s' carries a %lu-byte pattern program; this mtl reads "
-                             "constant blocks only", name, (unsigned long)program);
+    size_t largest = program_size(MTL_PROGRAM_MAX_OPS, MTL_PROGRAM_MAX_CONSTANTS,
+                                  MTL_PROGRAM_MAX_TEXTURES);
+    if (program > largest)
+        return mtl_error_set(err, "'%s' declares a %lu-byte pattern program; the largest is %zu",
+                             name, (unsigned long)program, largest);
     return 0;
+}
+
+/* The program section's counts against their bounds and the declared size.
+ * Needs check_payload first (the section's bytes are present). */
+static int check_program(const unsigned char *d, const char *name, mtl_error *err)
+{
+    uint32_t declared = get_u32(d + AT_PROGRAM_BYTES);
+    if (declared == 0)
+        return 0;
+    if (declared < PROGRAM_HEAD_SIZE)
+        return mtl_error_set(err, "'%s' has a %lu-byte pattern program, too short for its counts",
+                             name, (unsigned long)declared);
+    const unsigned char *p = d + MTL_BLOCK_HEADER_SIZE + payload_size(get_u32(d + AT_STRING_BYTES), 0);
+    uint32_t ops = get_u32(p), constants = get_u32(p + 4), textures = get_u32(p + 12);
+    if (ops == 0 || ops > MTL_PROGRAM_MAX_OPS || constants > MTL_PROGRAM_MAX_CONSTANTS ||
+        textures > MTL_PROGRAM_MAX_TEXTURES)
+        return mtl_error_set(err, "'%s' has a pattern program of %lu ops, %lu constants and %lu "
+                             "textures; 1..%d, at most %d and %d are allowed", name,
+                             (unsigned long)ops, (unsigned long)constants,
+                             (unsigned long)textures, MTL_PROGRAM_MAX_OPS,
+                             MTL_PROGRAM_MAX_CONSTANTS, MTL_PROGRAM_MAX_TEXTURES);
+    if (program_size(ops, constants, textures) != declared)
+        return mtl_error_set(err, "'%s' declares a %lu-byte pattern program, but its counts "
+                             "make %zu", name, (unsigned long)declared,
+                             program_size(ops, constants, textures));
+    return 0;
+}
+
+static void decode_program(const unsigned char *p, mtl_program *pr)
+{
+    pr->op_count = get_u32(p);
+    pr->constant_count = get_u32(p + 4);
+    pr->register_count = get_u32(p + 8);
+    pr->texture_count = get_u32(p + 12);
+    p += PROGRAM_HEAD_SIZE;
+    for (uint32_t i = 0; i < pr->constant_count; i++, p += 4) {
+        uint32_t word = get_u32(p);
+        memcpy(&pr->constants[i], &word, 4);
+    }
+    for (uint32_t i = 0; i < pr->texture_count; i++, p += TEXTURE_FILE_SIZE) {
+        pr->textures[i].path = get_u32(p);
+        pr->textures[i].colorspace = get_u32(p + 4);
+        pr->textures[i].channels = get_u32(p + 8);
+    }
+    for (uint32_t i = 0; i < pr->op_count; i++, p += OP_FILE_SIZE) {
+        mtl_program_op *op = &pr->ops[i];
+        op->code = p[0];
+        op->dst = p[1];
+        memcpy(op->src, p + 2, 4);
+        op->texture = p[6];
+        op->channels = p[7];
+    }
 }
 
 /* Payload size against the counts and the bytes present, then the checksum. */
 static int check_payload(const unsigned char *d, size_t size, const char *name, mtl_error *err)
 {
-    size_t expected = payload_size(get_u32(d + AT_STRING_BYTES));
+    size_t expected = payload_size(get_u32(d + AT_STRING_BYTES), get_u32(d + AT_PROGRAM_BYTES));
     uint32_t declared = get_u32(d + AT_PAYLOAD_SIZE);
     if (declared != expected)
         return mtl_error_set(err, "'%s' declares a %lu-byte payload, but its counts make %zu", name,
@@ -219,6 +325,8 @@ static void decode_payload(const unsigned char *d, mtl_block *out)
     }
     out->strings_used = get_u32(d + AT_STRING_BYTES);
     memcpy(out->strings, p, out->strings_used);
+    if (get_u32(d + AT_PROGRAM_BYTES) != 0)
+        decode_program(p + out->strings_used, &out->program);
     out->active_lobes = get_u32(d + AT_ACTIVE_LOBES);
 }
 
@@ -233,7 +341,7 @@ int mtl_block_decode(const void *data, size_t size, const char *name, mtl_block 
     if (!d && size > 0)
         return mtl_error_set(err, "'%s' has no data", name);
     if (check_identity(d, size, name, err) || check_layout(d, name, err) ||
-        check_payload(d, size, name, err))
+        check_payload(d, size, name, err) || check_program(d, name, err))
         return -1;
     decode_payload(d, out);
     mtl_error why;

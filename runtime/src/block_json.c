@@ -8,7 +8,7 @@
  * a valid block never holds, prints as null so the output stays valid JSON.
  * Strings are escaped; bytes that are not valid UTF-8 print as \u00XX.
  */
-#include "mtl/block.h"
+#include "block_internal.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -123,15 +123,29 @@ static void put_float(json_out *j, float v)
     put_text(j, text);
 }
 
-static void put_value(json_out *j, const mtl_params *p, mtl_param_id id)
+/* Non-zero when the program stores into slot `slot`. */
+static int slot_varies(const mtl_program *pr, uint32_t slot)
+{
+    for (uint32_t i = 0; i < pr->op_count && i < MTL_PROGRAM_MAX_OPS; i++)
+        if (pr->ops[i].code == MTL_OP_STORE && pr->ops[i].dst == slot)
+            return 1;
+    return 0;
+}
+
+static void put_value(json_out *j, const mtl_block *b, mtl_param_id id)
 {
     const mtl_param_info *row = mtl_param_get(id);
     float v[3] = {0.0f, 0.0f, 0.0f};
-    mtl_params_get(p, id, v);
-    if (row->type == MTL_TYPE_COLOR) {
+    mtl_params_get(&b->params, id, v);
+    if (row->type != MTL_TYPE_COLOR && slot_varies(&b->program, row->slot)) {
+        put_text(j, "\"varying\"");
+    } else if (row->type == MTL_TYPE_COLOR) {
         put(j, "[", 1);
         for (int c = 0; c < 3; c++) {
-            put_float(j, v[c]);
+            if (slot_varies(&b->program, row->slot + (uint32_t)c))
+                put_text(j, "\"varying\"");
+            else
+                put_float(j, v[c]);
             put_text(j, c < 2 ? ", " : "]");
         }
     } else if (row->type == MTL_TYPE_ENUM) {
@@ -150,7 +164,7 @@ static void put_value(json_out *j, const mtl_params *p, mtl_param_id id)
 
 /* `"name": value` lines for every parameter of `lobe`, after `first` lines
  * already written at this level (0 or 1, for the comma). */
-static void put_lobe_params(json_out *j, const mtl_params *p, mtl_lobe lobe, int level, int first)
+static void put_lobe_params(json_out *j, const mtl_block *b, mtl_lobe lobe, int level, int first)
 {
     int written = first;
     for (int i = 0; i < MTL_PARAM_COUNT; i++) {
@@ -161,7 +175,7 @@ static void put_lobe_params(json_out *j, const mtl_params *p, mtl_lobe lobe, int
         put_indent(j, level);
         put_string(j, row->name);
         put_text(j, ": ");
-        put_value(j, p, (mtl_param_id)i);
+        put_value(j, b, (mtl_param_id)i);
     }
     put_text(j, "\n");
 }
@@ -187,7 +201,7 @@ static void put_lobes(json_out *j, const mtl_block *b)
         put_string(j, mtl_lobe_name((mtl_lobe)lobe));
         put_text(j, ": {\n      \"active\": ");
         put_text(j, (b->active_lobes & (1u << lobe)) ? "true" : "false");
-        put_lobe_params(j, &b->params, (mtl_lobe)lobe, 3, 1);
+        put_lobe_params(j, b, (mtl_lobe)lobe, 3, 1);
         put_indent(j, 2);
         put_text(j, lobe + 1 < MTL_LOBE_REAL_COUNT ? "},\n" : "}\n");
     }
@@ -217,7 +231,107 @@ static void put_sources(json_out *j, const mtl_block *b)
         put_string(j, where);
         free(where);
     }
-    put_text(j, written ? "\n  }\n" : "}\n");
+    put_text(j, written ? "\n  },\n" : "},\n");
+}
+
+/* A source register in a listing: an input's name, a constant's value, or rN. */
+static void reg_text(const mtl_program *pr, unsigned r, char *buf, size_t cap)
+{
+    static const char *const inputs[MTL_PROGRAM_INPUTS] = {"u", "v", "dudx", "dvdx", "dudy",
+                                                           "dvdy"};
+    if (r < MTL_PROGRAM_INPUTS) {
+        snprintf(buf, cap, "%s", inputs[r]);
+    } else if (r - MTL_PROGRAM_INPUTS < pr->constant_count &&
+               r - MTL_PROGRAM_INPUTS < MTL_PROGRAM_MAX_CONSTANTS) {
+        json_out num = {NULL, 0, 0, 0};
+        put_float(&num, pr->constants[r - MTL_PROGRAM_INPUTS]);
+        snprintf(buf, cap, "%s", num.data ? num.data : "?");
+        free(num.data);
+    } else {
+        snprintf(buf, cap, "r%u", r);
+    }
+}
+
+/* One op as listing text: "r12 = mul u 0.5", "store specularRoughness r12",
+ * "r20..r22 = tex 0 r7 r8 4 4 (channels 0..2)". */
+static void op_text(const mtl_program *pr, const mtl_program_op *op, char *buf, size_t cap)
+{
+    const char *name = mtl_opcode_name(op->code);
+    char src[4][40];
+    for (int k = 0; k < 4; k++) reg_text(pr, op->src[k], src[k], sizeof src[k]);
+    if (!name) {
+        snprintf(buf, cap, "invalid op %u", op->code);
+    } else if (op->code == MTL_OP_STORE) {
+        int id = mtl_param_of_slot(op->dst);
+        const mtl_param_info *row = id >= 0 ? mtl_param_get((mtl_param_id)id) : NULL;
+        static const char channel[3] = {'r', 'g', 'b'};
+        if (row && row->type == MTL_TYPE_COLOR)
+            snprintf(buf, cap, "store %s.%c %s", row->name, channel[(op->dst - row->slot) % 3],
+                     src[0]);
+        else
+            snprintf(buf, cap, "store %s %s", row ? row->name : "?", src[0]);
+    } else if (op->code == MTL_OP_TEX) {
+        unsigned first = op->channels >> 4, count = op->channels & 15u;
+        unsigned last = count ? count - 1 : 0;
+        snprintf(buf, cap, "r%u..r%u = tex %u %s %s %s %s (channels %u..%u)", op->dst,
+                 op->dst + last, op->texture, src[0], src[1], src[2], src[3], first,
+                 first + last);
+    } else {
+        int n = snprintf(buf, cap, "r%u = %s", op->dst, name);
+        for (int k = 0; k < program_op_sources(op->code) && n > 0 && (size_t)n < cap; k++)
+            n += snprintf(buf + n, cap - (size_t)n, " %s", src[k]);
+    }
+}
+
+static void put_program_textures(json_out *j, const mtl_block *b)
+{
+    const mtl_program *pr = &b->program;
+    put_text(j, ",\n    \"textures\": [");
+    for (uint32_t i = 0; i < pr->texture_count && i < MTL_PROGRAM_MAX_TEXTURES; i++) {
+        const char *path = mtl_block_string(b, pr->textures[i].path);
+        const char *space = mtl_block_string(b, pr->textures[i].colorspace);
+        char channels[16];
+        snprintf(channels, sizeof channels, "%lu", (unsigned long)pr->textures[i].channels);
+        put_text(j, i ? ",\n      {\"path\": " : "\n      {\"path\": ");
+        put_string(j, path ? path : "");
+        put_text(j, ", \"colorspace\": ");
+        put_string(j, space ? space : "");
+        put_text(j, ", \"channels\": ");
+        put_text(j, channels);
+        put_text(j, "}");
+    }
+    put_text(j, pr->texture_count ? "\n    ]" : "]");
+}
+
+/* "program": the op count, and for a non-empty program its registers,
+ * constants, textures and a listing of the ops. */
+static void put_program(json_out *j, const mtl_block *b)
+{
+    const mtl_program *pr = &b->program;
+    char text[256];
+    snprintf(text, sizeof text, "  \"program\": {\n    \"instructions\": %lu",
+             (unsigned long)pr->op_count);
+    put_text(j, text);
+    if (pr->op_count == 0) {
+        put_text(j, "\n  }\n");
+        return;
+    }
+    snprintf(text, sizeof text, ",\n    \"registers\": %lu,\n    \"constants\": [",
+             (unsigned long)pr->register_count);
+    put_text(j, text);
+    for (uint32_t i = 0; i < pr->constant_count && i < MTL_PROGRAM_MAX_CONSTANTS; i++) {
+        put_text(j, i ? ", " : "");
+        put_float(j, pr->constants[i]);
+    }
+    put_text(j, "]");
+    put_program_textures(j, b);
+    put_text(j, ",\n    \"listing\": [");
+    for (uint32_t i = 0; i < pr->op_count && i < MTL_PROGRAM_MAX_OPS; i++) {
+        op_text(pr, &pr->ops[i], text, sizeof text);
+        put_text(j, i ? ",\n      " : "\n      ");
+        put_string(j, text);
+    }
+    put_text(j, "\n    ]\n  }\n");
 }
 
 /* The block as a JSON document (see mtl/block.h); NULL when out of memory. */
@@ -236,9 +350,10 @@ char *mtl_block_to_json(const mtl_block *b)
     put_active_list(&j, b->active_lobes);
     put_lobes(&j, b);
     put_text(&j, "  \"surfaceWide\": {");
-    put_lobe_params(&j, &b->params, MTL_LOBE_GLOBAL, 2, 0);
+    put_lobe_params(&j, b, MTL_LOBE_GLOBAL, 2, 0);
     put_text(&j, "  },\n");
     put_sources(&j, b);
+    put_program(&j, b);
     put_text(&j, "}\n");
     if (j.failed) {
         free(j.data);

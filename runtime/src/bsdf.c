@@ -648,8 +648,15 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
+    const mtl_params *params = &block->params;
+    mtl_params varied; /* a pattern program's values at sp (mtl/pattern.h) */
+    if (block->program.op_count != 0) {
+        (void)mtl_pattern_run(block, sp, opt ? opt->textures : NULL, &varied);
+        active &= mtl_block_compute_active(&varied);
+        params = &varied;
+    }
     for (int kind = 0; kind < MTL_LOBE_REAL_COUNT && (active >> kind) != 0; kind++)
-        if (active & (1u << kind)) add_lobe(d, kind, &block->params);
+        if (active & (1u << kind)) add_lobe(d, kind, params);
     if (d->diffuse >= 0 && d->lobes[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
     find_layers(d);
     if (d->count == 1 && d->diffuse == 0 && d->eon < 0) {

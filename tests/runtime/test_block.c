@@ -19,7 +19,7 @@
 /* mtl_block has no padding, so whole records compare with memcmp. */
 _Static_assert(sizeof(mtl_block) == MTL_BLOCK_NAME_MAX + 4 + sizeof(mtl_params) +
                                         sizeof(mtl_span_ref) * MTL_PARAM_COUNT + 4 +
-                                        MTL_BLOCK_STRINGS_MAX,
+                                        MTL_BLOCK_STRINGS_MAX + sizeof(mtl_program),
                "mtl_block has padding");
 
 static uint32_t bit(mtl_lobe lobe)
@@ -490,7 +490,7 @@ static void test_encode_decode(void)
     /* The header, byte by byte. */
     CHECK(memcmp(data, "MTLB\r\n\x1a\n", 8) == 0);
     CHECK_EQ_INT(le32(data + 8), MTL_BLOCK_VERSION);
-    CHECK(data[8] == 1 && data[9] == 0 && data[10] == 0 && data[11] == 0);
+    CHECK(data[8] == 2 && data[9] == 0 && data[10] == 0 && data[11] == 0);
     CHECK_EQ_INT(le32(data + 12), 48);
     CHECK_EQ_INT(le32(data + 16), mtl_schema_hash());
     CHECK_EQ_INT(le32(data + 20), MTL_PARAM_SLOTS);
@@ -610,10 +610,10 @@ static void test_foreign_files(void)
     EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is not an mtl block file (bad magic)");
     FRESH();
     copy[8] = 7; /* a newer format: nothing else recomputed */
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is block format version 7; this mtl reads version 1");
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is block format version 7; this mtl reads version 2");
     FRESH();
     put_le32(copy + 12, 64);
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 64-byte header; version 1 headers are 48 bytes");
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 64-byte header; version 2 headers are 48 bytes");
     FRESH();
     put_le32(copy + 16, mtl_schema_hash() ^ 1u);
     snprintf(want, sizeof want, "'x.mtlb' was built with a different parameter schema (hash %08lx; "
@@ -629,9 +629,14 @@ static void test_foreign_files(void)
     put_le32(copy + 28, 5000);
     EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 5000-byte string pool; the limit is 4096 bytes");
     FRESH();
-    put_le32(copy + 32, 16);
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' carries a 16-byte pattern program; this mtl reads "
-                                    "constant blocks only");
+    put_le32(copy + 32, 16); /* a program the payload does not hold */
+    snprintf(want, sizeof want, "'x.mtlb' declares a %zu-byte payload, but its counts make %zu",
+             size - 48, size - 48 + 16);
+    EXPECT_DECODE_ERROR(copy, size, want);
+    FRESH();
+    put_le32(copy + 32, 1u << 20);
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' declares a 1048576-byte pattern program; the "
+                                    "largest is 9168");
     FRESH();
     put_le32(copy + 40, (uint32_t)(size - 47));
     snprintf(want, sizeof want, "'x.mtlb' declares a %zu-byte payload, but its counts make %zu",

@@ -214,7 +214,7 @@ static void sample_block(mtl_block *b)
 static void test_structure(void)
 {
     static const char *const top[] = {"format", "version", "surface", "activeLobes",
-                                      "lobes", "surfaceWide", "sources"};
+                                      "lobes", "surfaceWide", "sources", "program"};
     mtl_block b;
     sample_block(&b);
     char *text = mtl_block_to_json(&b);
@@ -223,15 +223,15 @@ static void test_structure(void)
         return;
     json_check j;
     CHECK_MSG(json_valid(text, &j), "invalid JSON near: %.40s", j.p);
-    CHECK_EQ_INT(j.top_count, 7);
-    for (int i = 0; i < 7 && i < j.top_count; i++)
+    CHECK_EQ_INT(j.top_count, 8);
+    for (int i = 0; i < 8 && i < j.top_count; i++)
         CHECK_STR(j.top_keys[i], top[i]);
     CHECK_EQ_INT(j.lobe_count, MTL_LOBE_REAL_COUNT);
     for (int i = 0; i < MTL_LOBE_REAL_COUNT && i < j.lobe_count; i++)
         CHECK_STR(j.lobe_keys[i], mtl_lobe_name((mtl_lobe)i));
     CHECK_EQ_INT(j.active_keys, MTL_LOBE_REAL_COUNT);
 
-    CHECK(strncmp(text, "{\n  \"format\": \"mtl-block\",\n  \"version\": 1,\n"
+    CHECK(strncmp(text, "{\n  \"format\": \"mtl-block\",\n  \"version\": 2,\n"
                         "  \"surface\": \"McQueen\",\n"
                         "  \"activeLobes\": [\"diffuse\", \"specular\"],\n"
                         "  \"lobes\": {\n    \"diffuse\": {\n      \"active\": true,\n"
@@ -247,7 +247,8 @@ static void test_structure(void)
                        "    \"specularEnergyCompensation\": 0,\n"
                        "    \"clearcoatEnergyCompensation\": 0\n  },\n") != NULL);
     CHECK(strstr(text, "  \"sources\": {\n    \"diffuseColor\": \"examples/car.mtl:3:5\",\n"
-                       "    \"specularFaceColor\": \"examples/car.mtl:9:9\"\n  }\n}\n") != NULL);
+                       "    \"specularFaceColor\": \"examples/car.mtl:9:9\"\n  },\n"
+                       "  \"program\": {\n    \"instructions\": 0\n  }\n}\n") != NULL);
     /* Surface-wide parameters are not listed under a lobe. */
     const char *presence = strstr(text, "\"presence\"");
     CHECK(presence && presence == strstr(text, "\"surfaceWide\": {\n    \"presence\"") + 21);
@@ -277,7 +278,7 @@ static void test_empty_and_default(void)
     json_check j;
     CHECK(json_valid(text, &j));
     CHECK(strstr(text, "  \"surface\": \"\",\n  \"activeLobes\": [],\n") != NULL);
-    CHECK(strstr(text, "  \"sources\": {}\n}\n") != NULL);
+    CHECK(strstr(text, "  \"sources\": {},\n  \"program\": {\n    \"instructions\": 0\n  }\n}\n") != NULL);
     CHECK(strstr(text, "\"diffuseColor\": [0.18, 0.18, 0.18]") != NULL);
     free(text);
 }

@@ -22,6 +22,7 @@
 #include <stdint.h>
 
 #include "mtl/block.h"
+#include "mtl/pattern.h"
 #include "mtl/schema.h"
 
 #ifdef __cplusplus
@@ -61,6 +62,9 @@ typedef struct mtl_bsdf_options {
     int no_mis;                   /* non-zero: sample returns only the chosen lobe's value,
                                      and its pdf times its selection probability */
     mtl_transport mode;           /* default radiance */
+    const mtl_texture_sampler *textures; /* the textures a block's pattern program reads
+                                     (mtl/pattern.h); NULL: none, every texture reads the
+                                     visible error value (magenta colours, scalars 1) */
 } mtl_bsdf_options;
 
 /* The shading point. */
@@ -68,8 +72,11 @@ typedef struct mtl_shading_point {
     mtl_vec3 normal;  /* shading normal, unit length (normalised if not) */
     mtl_vec3 tangent; /* direction of anisotropy; made orthonormal to the normal;
                          zero or parallel to the normal: any perpendicular vector */
-    float u, v;       /* surface coordinates (reserved for textured blocks) */
+    float u, v;       /* surface coordinates: the `uv` of a block's pattern program */
     float footprint;  /* pixel footprint in scene units (reserved; 0: none) */
+    float dudx, dvdx; /* derivatives of u and v along the image x axis (one pixel step):
+                         the texture filter footprint of the program; 0: point sample */
+    float dudy, dvdy; /* the same along the image y axis */
 } mtl_shading_point;
 
 /* Bytes of storage of a set-up BSDF (sizeof of the runtime's state, checked
@@ -105,8 +112,10 @@ typedef struct mtl_bsdf_sample_result {
 
 /* Set up b for `block` at `sp` with options `opt` (NULL: defaults). Only the
  * block's active lobes are prepared; invalid or non-finite parameters are
- * clamped, never propagated. Returns the number of lobes set up (0: the BSDF is
- * black). */
+ * clamped, never propagated. A block with a pattern program first runs it at
+ * sp (mtl_pattern_run, with opt->textures) and is set up from the values it
+ * gives; a lobe the program turns off at sp is not set up. Returns the number
+ * of lobes set up (0: the BSDF is black). */
 int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
                    const mtl_bsdf_options *opt);
 
@@ -114,7 +123,9 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
  * for the same block and options at any other (valid) shading point, and
  * changing only the shading frame. The lobe set-up of a block depends on its
  * parameters alone, so the result is identical, bit for bit, to
- * mtl_bsdf_setup(b, block, sp, opt); it skips all the per-lobe work (clamps,
+ * mtl_bsdf_setup(b, block, sp, opt) for a block with an empty pattern program
+ * (a block with a program varies per point: set it up with mtl_bsdf_setup at
+ * every point instead); it skips all the per-lobe work (clamps,
  * tables, the energy compensation's solve), which for a coated material is
  * most of the set-up. `prepared` is only read: one may serve every thread.
  * Returns what mtl_bsdf_setup would: the active lobe count, or 0 when sp's
