@@ -60,6 +60,8 @@ typedef struct parser {
     mtl_token prev;     /* the token consumed last */
     uint32_t braces;    /* '{' consumed minus '}' consumed */
     uint32_t depth;     /* nesting of the expression being parsed */
+    int range_follows;  /* in a parameter default outside brackets: '[' starts the
+                           range, not an index */
     int panic;          /* an error was reported and not yet recovered from */
     int stopped;        /* too many errors or out of memory: only EOF from now on */
     int out_of_memory;
@@ -503,7 +505,10 @@ static mtl_expr *parse_call(parser *p)
     advance(p); /* "(" */
     mtl_arg *args;
     uint32_t count, h = 0;
+    int range_follows = p->range_follows;
+    p->range_follows = 0;
     int ok = parse_args(p, &args, &count, &h);
+    p->range_follows = range_follows;
     leave(p);
     char what[QUOTE_MAX + 8];
     snprintf(what, sizeof what, "'%.*s('", QUOTE_MAX, callee.text);
@@ -523,7 +528,10 @@ static mtl_expr *parse_paren(parser *p)
     mtl_span open = p->tok.span;
     if (!enter(p, open)) return NULL;
     advance(p);
+    int range_follows = p->range_follows;
+    p->range_follows = 0;
     mtl_expr *inner = parse_expr(p);
+    p->range_follows = range_follows;
     leave(p);
     if (!inner || !expect_close(p, MTL_TOK_RPAREN, "'('", open)) return NULL;
     inner->span = span_to(open, p->prev.span);
@@ -570,10 +578,49 @@ static mtl_expr *parse_primary(parser *p)
     return NULL;
 }
 
-/* unary = "-" unary | primary ; */
+/* "." IDENT after `operand`: a channel by name. */
+static mtl_expr *parse_member(parser *p, mtl_expr *operand)
+{
+    advance(p); /* "." */
+    mtl_expr *e = node(p, MTL_EXPR_MEMBER, operand->span, height(operand) + 1);
+    if (!e || !expect_name(p, &e->u.member.member, "channel name", "after '.'")) return NULL;
+    e->u.member.operand = operand;
+    e->span = span_to(operand->span, e->u.member.member.span);
+    return e;
+}
+
+/* "[" expr "]" after `operand`: a channel by number. */
+static mtl_expr *parse_index(parser *p, mtl_expr *operand)
+{
+    mtl_span open = p->tok.span;
+    if (!enter(p, open)) return NULL;
+    advance(p); /* "[" */
+    mtl_expr *index = parse_expr(p);
+    leave(p);
+    if (!index || !expect_close(p, MTL_TOK_RBRACKET, "'['", open)) return NULL;
+    uint32_t h = 1 + max_u32(height(operand), height(index));
+    mtl_expr *e = node(p, MTL_EXPR_INDEX, span_to(operand->span, p->prev.span), h);
+    if (e) {
+        e->u.index.operand = operand;
+        e->u.index.index = index;
+    }
+    return e;
+}
+
+/* postfix = primary { "." IDENT | "[" expr "]" } ; */
+static mtl_expr *parse_postfix(parser *p)
+{
+    mtl_expr *e = parse_primary(p);
+    while (e && (p->tok.kind == MTL_TOK_DOT ||
+                 (p->tok.kind == MTL_TOK_LBRACKET && !p->range_follows)))
+        e = p->tok.kind == MTL_TOK_DOT ? parse_member(p, e) : parse_index(p, e);
+    return e;
+}
+
+/* unary = "-" unary | postfix ; */
 static mtl_expr *parse_unary(parser *p)
 {
-    if (p->tok.kind != MTL_TOK_MINUS) return parse_primary(p);
+    if (p->tok.kind != MTL_TOK_MINUS) return parse_postfix(p);
     mtl_span op = p->tok.span;
     if (!enter(p, op)) return NULL;
     advance(p);
@@ -848,7 +895,12 @@ static const char *parse_type(parser *p, mtl_param_decl *out)
 /* What follows a parameter's name: [ "=" expr ] [ range ] [ STRING ] ";". */
 static int parse_param_rest(parser *p, mtl_param_decl *out)
 {
-    if (accept(p, MTL_TOK_ASSIGN) && !(out->default_value = parse_expr(p))) return 0;
+    if (accept(p, MTL_TOK_ASSIGN)) {
+        p->range_follows = 1;
+        out->default_value = parse_expr(p);
+        p->range_follows = 0;
+        if (!out->default_value) return 0;
+    }
     if (p->tok.kind == MTL_TOK_LBRACKET && !parse_range(p, out)) return 0;
     if (p->tok.kind == MTL_TOK_STRING) {
         out->doc = unescape(p, p->tok.span, NULL);

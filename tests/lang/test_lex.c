@@ -76,7 +76,7 @@ static void test_every_kind_in_context(void)
 {
     lexed l;
     lex_text(&l, "import material surface param float color enum over mask layers "
-                 "{}()[],;:=+-*/ name 12 \"s\"");
+                 "{}()[],;:=+-*/. name 12 \"s\"");
     static const mtl_token_kind want[] = {
         MTL_TOK_KW_IMPORT, MTL_TOK_KW_MATERIAL, MTL_TOK_KW_SURFACE, MTL_TOK_KW_PARAM,
         MTL_TOK_KW_FLOAT,  MTL_TOK_KW_COLOR,    MTL_TOK_KW_ENUM,    MTL_TOK_KW_OVER,
@@ -84,7 +84,7 @@ static void test_every_kind_in_context(void)
         MTL_TOK_LPAREN,    MTL_TOK_RPAREN,      MTL_TOK_LBRACKET,   MTL_TOK_RBRACKET,
         MTL_TOK_COMMA,     MTL_TOK_SEMI,        MTL_TOK_COLON,      MTL_TOK_ASSIGN,
         MTL_TOK_PLUS,      MTL_TOK_MINUS,       MTL_TOK_STAR,       MTL_TOK_SLASH,
-        MTL_TOK_IDENT,     MTL_TOK_NUMBER,      MTL_TOK_STRING,     MTL_TOK_EOF,
+        MTL_TOK_DOT,       MTL_TOK_IDENT,     MTL_TOK_NUMBER,      MTL_TOK_STRING,     MTL_TOK_EOF,
     };
     int n = (int)(sizeof want / sizeof want[0]);
     CHECK_EQ_INT(l.count, n);
@@ -311,8 +311,13 @@ static void test_invalid_characters(void)
     CHECK_EQ_INT(l.tokens[4].kind, MTL_TOK_SEMI);
     done(&l);
 
-    lex_text(&l, "a.b");
-    check_one_error(&l, "invalid character '.'", 1, 1);
+    lex_text(&l, "a.b uv.5 .x"); /* a dot before a digit starts a number */
+    CHECK_EQ_INT(l.diags.errors, 0);
+    CHECK_EQ_INT(l.count, 8);
+    CHECK_EQ_INT(l.tokens[1].kind, MTL_TOK_DOT);
+    CHECK_EQ_INT(l.tokens[4].kind, MTL_TOK_NUMBER);
+    CHECK_EQ_INT(l.tokens[5].kind, MTL_TOK_DOT);
+    CHECK(spelled(&l, 6, "x"));
     done(&l);
 
     lex_text(&l, "#$%.5");

@@ -177,6 +177,7 @@ void mtl_diags_free(mtl_diags *d);
     X(MINUS, "-")                    \
     X(STAR, "*")                     \
     X(SLASH, "/")                    \
+    X(DOT, ".")                      \
     X(ERROR, "invalid token")
 
 typedef enum mtl_token_kind {
@@ -228,7 +229,9 @@ typedef enum mtl_expr_kind {
     MTL_EXPR_IDENT,  /* a parameter, enum word or other name */
     MTL_EXPR_UNARY,  /* -x */
     MTL_EXPR_BINARY, /* x + y, x - y, x * y, x / y */
-    MTL_EXPR_CALL    /* f(a, b, name: c) */
+    MTL_EXPR_CALL,   /* f(a, b, name: c) */
+    MTL_EXPR_MEMBER, /* x.name: a channel of a colour (r g b) or of uv (x y) */
+    MTL_EXPR_INDEX   /* x[i]: a channel by number */
 } mtl_expr_kind;
 
 typedef struct mtl_expr mtl_expr;
@@ -249,6 +252,8 @@ struct mtl_expr {
         struct { char op; mtl_expr *operand; } unary;         /* UNARY: op '-' */
         struct { char op; mtl_expr *lhs, *rhs; } binary;      /* BINARY: + - * / */
         struct { mtl_name callee; mtl_arg *args; uint32_t arg_count; } call; /* CALL */
+        struct { mtl_expr *operand; mtl_name member; } member;  /* MEMBER */
+        struct { mtl_expr *operand; mtl_expr *index; } index;   /* INDEX */
     } u;
 };
 
