@@ -3,6 +3,7 @@ mtl_compiler_sources = files(
   'src/resolve.c',
   'src/eval.c',
   'src/lower.c',
+  'src/pattern_ir.c',
 )
 mtl_compiler_lib = library('mtl_compiler', mtl_compiler_sources,
   include_directories : inc_compiler,

@@ -78,6 +78,8 @@ void mtl_compiler_reset(mtl_compiler *c)
     c->quiet_warnings = 0;
     c->layers = NULL;
     c->layer_count = 0;
+    c->ir = NULL;
+    c->texture_count = 0;
 }
 
 /* Free the compiler and NULL the handle. */

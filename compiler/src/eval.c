@@ -47,6 +47,7 @@ static const char *type_name(value_type t)
     case VALUE_COLOR: return "a color";
     case VALUE_WORD: return "an enum word";
     case VALUE_STRING: return "a string";
+    case VALUE_VEC2: return "a 2-vector (uv)";
     default: return "an invalid value";
     }
 }
@@ -61,6 +62,7 @@ static value fail(mtl_compiler *c, mtl_span span, const char *msg)
 static value check_finite(mtl_compiler *c, value v, mtl_span span, const char *what)
 {
     for (int i = 0; i < 3; i++) {
+        if (v.node[i]) continue; /* varies: the VM keeps it finite */
         if (isnan(v.v[i]))
             return mtl_diag_report(&c->diags, MTL_SEV_ERROR, span, "%s is not a number", what),
                    error_value();
@@ -72,7 +74,73 @@ static value check_finite(mtl_compiler *c, value v, mtl_span span, const char *w
     return v;
 }
 
-static int is_numeric(value v) { return v.type == VALUE_FLOAT || v.type == VALUE_COLOR; }
+static int is_numeric(value v)
+{
+    return v.type == VALUE_FLOAT || v.type == VALUE_COLOR || v.type == VALUE_VEC2;
+}
+
+/* ------------------------------------------------ channels and nodes -- */
+
+/* Channel i of v as a scalar of the pattern IR. */
+static sym chan(const value *v, int i)
+{
+    sym x = {v->node[i], v->node[i] ? 0.0 : v->v[i]};
+    return x;
+}
+
+static void set_chan(value *v, int i, sym x)
+{
+    v->node[i] = x.node;
+    v->v[i] = x.node ? 0.0 : x.k;
+}
+
+/* Non-zero when some channel of v varies per shading point. */
+int value_varies(const value *v)
+{
+    return v->node[0] || v->node[1] || v->node[2];
+}
+
+/* Channels an operation computes for a result of type t; a float's one
+ * channel is copied to the other two, a 2-vector's third is 0. */
+static int channels_of(value_type t)
+{
+    return t == VALUE_COLOR ? 3 : t == VALUE_VEC2 ? 2 : 1;
+}
+
+static void finish_channels(value *v)
+{
+    if (v->type == VALUE_FLOAT) {
+        for (int i = 1; i < 3; i++) v->v[i] = v->v[0], v->node[i] = v->node[0];
+    } else if (v->type == VALUE_VEC2) {
+        v->v[2] = 0;
+        v->node[2] = 0;
+    }
+}
+
+/* The type of an operation on args: a colour or 2-vector when one is, a float
+ * otherwise; a colour with a 2-vector is an error. */
+static value_type result_type(mtl_compiler *c, const mtl_expr *at, const value *args, uint32_t n)
+{
+    int color = 0, vec2 = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        color |= args[i].type == VALUE_COLOR;
+        vec2 |= args[i].type == VALUE_VEC2;
+    }
+    if (color && vec2) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, at->span,
+                        "cannot combine a color with a 2-vector (uv); select a channel "
+                        "(uv.x, uv.y)");
+        return VALUE_ERROR;
+    }
+    return color ? VALUE_COLOR : vec2 ? VALUE_VEC2 : VALUE_FLOAT;
+}
+
+static value typed_value(value_type t)
+{
+    value v = error_value();
+    v.type = t;
+    return v;
+}
 
 static value need_numeric(mtl_compiler *c, value v, mtl_span span)
 {
@@ -106,6 +174,12 @@ static value eval_ident(mtl_compiler *c, const mtl_expr *e, const param_env *env
         v.length = n->length;
         return v;
     }
+    if (n->length == 2 && memcmp(n->text, "uv", 2) == 0) { /* the surface coordinates */
+        value uv = typed_value(VALUE_VEC2);
+        set_chan(&uv, 0, ir_input(c, MTL_REG_U));
+        set_chan(&uv, 1, ir_input(c, MTL_REG_V));
+        return uv;
+    }
     const char *cands[256] = {NULL};
     uint32_t count = 0;
     for (uint32_t k = 0; env && k < env->material->param_count && count < 256; k++)
@@ -131,7 +205,12 @@ static value eval_unary(mtl_compiler *c, const mtl_expr *e, const param_env *env
     value v = need_numeric(c, eval_expr(c, e->u.unary.operand, env, want_number),
                            e->u.unary.operand->span);
     if (v.type == VALUE_ERROR) return v;
-    for (int i = 0; i < 3; i++) v.v[i] = -v.v[i];
+    for (int i = 0; i < 3; i++) {
+        if (v.node[i])
+            set_chan(&v, i, ir_op1(c, MTL_OP_NEG, chan(&v, i)));
+        else
+            v.v[i] = -v.v[i];
+    }
     return v;
 }
 
@@ -151,13 +230,21 @@ static value eval_binary(mtl_compiler *c, const mtl_expr *e, const param_env *en
     value a = need_numeric(c, eval_expr(c, l, env, want_number), l->span);
     value b = need_numeric(c, eval_expr(c, r, env, want_number), r->span);
     if (a.type == VALUE_ERROR || b.type == VALUE_ERROR) return error_value();
-    value out = (a.type == VALUE_COLOR || b.type == VALUE_COLOR) ? color_value(0, 0, 0)
-                                                                 : float_value(0);
-    for (int i = 0; i < 3; i++) {
-        if (e->u.binary.op == '/' && b.v[i] == 0.0)
+    value pair[2] = {a, b};
+    value out = typed_value(result_type(c, e, pair, 2));
+    if (out.type == VALUE_ERROR) return out;
+    static const mtl_opcode ops[4] = {MTL_OP_ADD, MTL_OP_SUB, MTL_OP_MUL, MTL_OP_DIV};
+    char op = e->u.binary.op;
+    for (int i = 0; i < channels_of(out.type); i++) {
+        if (op == '/' && !b.node[i] && b.v[i] == 0.0)
             return fail(c, r->span, "division by zero");
-        out.v[i] = apply_op(e->u.binary.op, a.v[i], b.v[i]);
+        if (!a.node[i] && !b.node[i])
+            out.v[i] = apply_op(op, a.v[i], b.v[i]);
+        else
+            set_chan(&out, i, ir_op2(c, ops[op == '+' ? 0 : op == '-' ? 1 : op == '*' ? 2 : 3],
+                                     chan(&a, i), chan(&b, i)));
     }
+    finish_channels(&out);
     return check_finite(c, out, e->span, "the result of this operation");
 }
 
@@ -181,8 +268,9 @@ static value make_rgb(mtl_compiler *c, const mtl_expr *call, value *args)
                                    "expected a float channel, found %s",
                                    type_name(args[i].type)),
                    error_value();
-    return n == 1 ? color_value(args[0].v[0], args[0].v[0], args[0].v[0])
-                  : color_value(args[0].v[0], args[1].v[0], args[2].v[0]);
+    value out = color_value(0, 0, 0);
+    for (int i = 0; i < 3; i++) set_chan(&out, i, chan(&args[n == 1 ? 0 : i], 0));
+    return out;
 }
 
 static int color_ready(mtl_compiler *c, mtl_span span)
@@ -201,7 +289,11 @@ static int color_ready(mtl_compiler *c, mtl_span span)
 static value make_srgb(mtl_compiler *c, const mtl_expr *call, value *args)
 {
     value v = make_rgb(c, call, args);
-    if (v.type == VALUE_ERROR || !color_ready(c, call->span)) return error_value();
+    if (v.type == VALUE_ERROR) return v;
+    if (value_varies(&v))
+        return fail(c, call->span, "srgb() takes constant values (a colour that varies in "
+                                   "sRGB is a texture with colorspace: \"srgb_texture\")");
+    if (!color_ready(c, call->span)) return error_value();
     float rgb[3] = {(float)v.v[0], (float)v.v[1], (float)v.v[2]};
     mtl_error err = {{0}};
     if (mtl_color_convert(c->color, "srgb_texture", mtl_color_working_space(), rgb, 1, &err) != 0)
@@ -218,73 +310,147 @@ static value require_numbers(mtl_compiler *c, const mtl_expr *call, value *args)
     return float_value(0);
 }
 
-static value result_shape(value *args, uint32_t n)
+/* The result of a channel-wise builtin: its type from the arguments, every
+ * channel folded by `fold` when all its arguments are constants, else the
+ * pattern op `op`. fold returns 0, or -1 after reporting an error. */
+typedef int (*fold_fn)(mtl_compiler *c, const mtl_expr *call, const double *x, double *out);
+
+static value channelwise(mtl_compiler *c, const mtl_expr *call, value *args, uint32_t n,
+                         mtl_opcode op, fold_fn fold_channel, const char *what)
 {
-    for (uint32_t i = 0; i < n; i++)
-        if (args[i].type == VALUE_COLOR) return color_value(0, 0, 0);
-    return float_value(0);
+    if (require_numbers(c, call, args).type == VALUE_ERROR) return error_value();
+    value out = typed_value(result_type(c, call, args, n));
+    if (out.type == VALUE_ERROR) return out;
+    for (int i = 0; i < channels_of(out.type); i++) {
+        double x[3] = {0, 0, 0};
+        sym in[3] = {sym_const(0), sym_const(0), sym_const(0)};
+        int varies = 0;
+        for (uint32_t k = 0; k < n; k++) {
+            x[k] = args[k].v[i];
+            in[k] = chan(&args[k], i);
+            varies |= args[k].node[i] != 0;
+        }
+        if (varies) {
+            set_chan(&out, i, ir_op(c, op, in[0], in[1], in[2]));
+        } else if (fold_channel(c, call, x, &out.v[i]) != 0) {
+            return error_value();
+        }
+    }
+    finish_channels(&out);
+    return check_finite(c, out, call->span, what);
+}
+
+static int fold_mix(mtl_compiler *c, const mtl_expr *call, const double *x, double *out)
+{
+    *out = x[0] + (x[1] - x[0]) * x[2];
+    return 0;
+}
+
+static int fold_clamp(mtl_compiler *c, const mtl_expr *call, const double *x, double *out)
+{
+    *out = x[0] < x[1] ? x[1] : (x[0] > x[2] ? x[2] : x[0]);
+    return 0;
+}
+
+static int fold_min(mtl_compiler *c, const mtl_expr *call, const double *x, double *out)
+{
+    *out = x[0] < x[1] ? x[0] : x[1];
+    return 0;
+}
+
+static int fold_max(mtl_compiler *c, const mtl_expr *call, const double *x, double *out)
+{
+    *out = x[0] > x[1] ? x[0] : x[1];
+    return 0;
+}
+
+static int fold_pow(mtl_compiler *c, const mtl_expr *call, const double *x, double *out)
+{
+    if (x[0] == 0.0 && x[1] < 0.0)
+        return fail(c, call->span, "pow() of 0 to a negative power"), -1;
+    if (x[0] < 0.0 && x[1] != floor(x[1]))
+        return fail(c, call->span,
+                    "pow() of a negative number to a fractional power is not a real number"),
+               -1;
+    *out = pow(x[0], x[1]);
+    return 0;
+}
+
+/* smoothstep(e0, e1, x): 0 below e0, 1 above e1, 3t^2 - 2t^3 between. */
+static int fold_smoothstep(mtl_compiler *c, const mtl_expr *call, const double *x, double *out)
+{
+    if (x[0] == x[1]) {
+        *out = x[2] >= x[0] ? 1 : 0;
+        return 0;
+    }
+    double t = (x[2] - x[0]) / (x[1] - x[0]);
+    t = t < 0 ? 0 : (t > 1 ? 1 : t);
+    *out = t * t * (3 - 2 * t);
+    return 0;
 }
 
 static value eval_mix(mtl_compiler *c, const mtl_expr *call, value *args)
 {
-    if (require_numbers(c, call, args).type == VALUE_ERROR) return error_value();
-    value out = result_shape(args, 3);
-    for (int i = 0; i < 3; i++)
-        out.v[i] = args[0].v[i] + (args[1].v[i] - args[0].v[i]) * args[2].v[i];
-    return check_finite(c, out, call->span, "mix()");
+    return channelwise(c, call, args, 3, MTL_OP_MIX, fold_mix, "mix()");
 }
 
 static value eval_clamp(mtl_compiler *c, const mtl_expr *call, value *args)
 {
-    if (require_numbers(c, call, args).type == VALUE_ERROR) return error_value();
-    value out = result_shape(args, 3);
-    for (int i = 0; i < 3; i++) {
-        double x = args[0].v[i];
-        out.v[i] = x < args[1].v[i] ? args[1].v[i] : (x > args[2].v[i] ? args[2].v[i] : x);
-    }
-    return out;
-}
-
-static value eval_minmax(mtl_compiler *c, const mtl_expr *call, value *args, int is_max)
-{
-    if (require_numbers(c, call, args).type == VALUE_ERROR) return error_value();
-    value out = result_shape(args, 2);
-    for (int i = 0; i < 3; i++) {
-        double a = args[0].v[i], b = args[1].v[i];
-        out.v[i] = (is_max ? a > b : a < b) ? a : b;
-    }
-    return out;
+    return channelwise(c, call, args, 3, MTL_OP_CLAMP, fold_clamp, "clamp()");
 }
 
 static value eval_min(mtl_compiler *c, const mtl_expr *call, value *args)
 {
-    return eval_minmax(c, call, args, 0);
+    return channelwise(c, call, args, 2, MTL_OP_MIN, fold_min, "min()");
 }
 
 static value eval_max(mtl_compiler *c, const mtl_expr *call, value *args)
 {
-    return eval_minmax(c, call, args, 1);
+    return channelwise(c, call, args, 2, MTL_OP_MAX, fold_max, "max()");
 }
 
 static value eval_pow(mtl_compiler *c, const mtl_expr *call, value *args)
 {
-    if (require_numbers(c, call, args).type == VALUE_ERROR) return error_value();
-    value out = result_shape(args, 2);
-    for (int i = 0; i < 3; i++) {
-        double x = args[0].v[i], y = args[1].v[i];
-        if (x == 0.0 && y < 0.0) return fail(c, call->span, "pow() of 0 to a negative power");
-        if (x < 0.0 && y != floor(y))
-            return fail(c, call->span,
-                        "pow() of a negative number to a fractional power is not a real number");
-        out.v[i] = pow(x, y);
+    return channelwise(c, call, args, 2, MTL_OP_POW, fold_pow, "pow()");
+}
+
+static value eval_smoothstep(mtl_compiler *c, const mtl_expr *call, value *args)
+{
+    return channelwise(c, call, args, 3, MTL_OP_SMOOTHSTEP, fold_smoothstep, "smoothstep()");
+}
+
+/* Relative luminance Y of a working-space (lin_rec709) colour: the Rec. 709
+ * weights (ITU-R BT.709-6, item 3.2), exact for Rec. 709 primaries. */
+static const double luminance_weight[3] = {0.2126, 0.7152, 0.0722};
+
+static value eval_luminance(mtl_compiler *c, const mtl_expr *call, value *args)
+{
+    if (args[0].type == VALUE_FLOAT) return args[0]; /* a grey is its own luminance */
+    if (args[0].type != VALUE_COLOR)
+        return mtl_diag_report(&c->diags, MTL_SEV_ERROR, call->u.call.args[0].value->span,
+                               "luminance() takes a color, found %s", type_name(args[0].type)),
+               error_value();
+    value out = float_value(0);
+    if (!value_varies(&args[0])) {
+        out.v[0] = luminance_weight[0] * args[0].v[0] + luminance_weight[1] * args[0].v[1] +
+                   luminance_weight[2] * args[0].v[2];
+    } else {
+        sym y = sym_const(0);
+        for (int i = 0; i < 3; i++)
+            y = ir_op2(c, MTL_OP_ADD, y,
+                       ir_op2(c, MTL_OP_MUL, chan(&args[0], i), sym_const(luminance_weight[i])));
+        set_chan(&out, 0, y);
     }
-    return check_finite(c, out, call->span, "pow()");
+    finish_channels(&out);
+    return out;
 }
 
 static const builtin builtins[] = {
-    {"rgb", 1, 3, make_rgb},     {"srgb", 1, 3, make_srgb}, {"mix", 3, 3, eval_mix},
-    {"clamp", 3, 3, eval_clamp}, {"min", 2, 2, eval_min},   {"max", 2, 2, eval_max},
-    {"pow", 2, 2, eval_pow},
+    {"rgb", 1, 3, make_rgb},         {"srgb", 1, 3, make_srgb},
+    {"mix", 3, 3, eval_mix},         {"clamp", 3, 3, eval_clamp},
+    {"min", 2, 2, eval_min},         {"max", 2, 2, eval_max},
+    {"pow", 2, 2, eval_pow},         {"smoothstep", 3, 3, eval_smoothstep},
+    {"luminance", 1, 1, eval_luminance},
 };
 
 #define BUILTIN_COUNT (sizeof builtins / sizeof builtins[0])
@@ -423,6 +589,59 @@ static value eval_call(mtl_compiler *c, const mtl_expr *e, const param_env *env,
     return ok ? b->fn(c, e, args) : error_value();
 }
 
+/* ---------------------------------------------------------- channels -- */
+
+/* Channel k of v as a float. */
+static value channel_value(value v, int k)
+{
+    value out = float_value(0);
+    set_chan(&out, 0, chan(&v, k));
+    finish_channels(&out);
+    return out;
+}
+
+/* x.name: r g b of a colour, x y of a 2-vector. */
+static value eval_member(mtl_compiler *c, const mtl_expr *e, const param_env *env)
+{
+    const mtl_name *m = &e->u.member.member;
+    value v = eval_expr(c, e->u.member.operand, env, want_number);
+    if (v.type == VALUE_ERROR) return v;
+    static const char *const names[2] = {"rgb", "xy"};
+    if (v.type != VALUE_COLOR && v.type != VALUE_VEC2)
+        return mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->u.member.operand->span,
+                               "'.%s' selects a channel, but this is %s (channels belong to "
+                               "colors: .r .g .b, and to uv: .x .y)", m->text, type_name(v.type)),
+               error_value();
+    const char *set = names[v.type == VALUE_VEC2];
+    const char *at = m->length == 1 ? strchr(set, m->text[0]) : NULL;
+    if (!at)
+        return mtl_diag_report(&c->diags, MTL_SEV_ERROR, m->span,
+                               "%s has no channel '%s' (its channels are %s)", type_name(v.type),
+                               m->text, v.type == VALUE_VEC2 ? ".x .y" : ".r .g .b"),
+               error_value();
+    return channel_value(v, (int)(at - set));
+}
+
+/* x[i]: channel i (a constant whole number) of a colour or 2-vector. */
+static value eval_index(mtl_compiler *c, const mtl_expr *e, const param_env *env)
+{
+    value v = eval_expr(c, e->u.index.operand, env, want_number);
+    value i = eval_expr(c, e->u.index.index, env, want_number);
+    if (v.type == VALUE_ERROR || i.type == VALUE_ERROR) return error_value();
+    int n = v.type == VALUE_COLOR ? 3 : v.type == VALUE_VEC2 ? 2 : 0;
+    if (!n)
+        return mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->u.index.operand->span,
+                               "[ ] selects a channel, but this is %s", type_name(v.type)),
+               error_value();
+    if (i.type != VALUE_FLOAT || value_varies(&i) || i.v[0] != floor(i.v[0]) || i.v[0] < 0 ||
+        i.v[0] >= n)
+        return mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->u.index.index->span,
+                               "a channel index of %s is a constant 0 to %d", type_name(v.type),
+                               n - 1),
+               error_value();
+    return channel_value(v, (int)i.v[0]);
+}
+
 /* Fold `e` in the parameter environment `env` (NULL: constants only). Errors
  * are reported and give VALUE_ERROR. */
 value eval_expr(mtl_compiler *c, const mtl_expr *e, const param_env *env, expect want)
@@ -440,6 +659,8 @@ value eval_expr(mtl_compiler *c, const mtl_expr *e, const param_env *env, expect
     case MTL_EXPR_UNARY: return eval_unary(c, e, env);
     case MTL_EXPR_BINARY: return eval_binary(c, e, env);
     case MTL_EXPR_CALL: return eval_call(c, e, env, want);
+    case MTL_EXPR_MEMBER: return eval_member(c, e, env);
+    case MTL_EXPR_INDEX: return eval_index(c, e, env);
     }
     return error_value();
 }
@@ -478,47 +699,55 @@ static int schema_word(mtl_compiler *c, value v, const mtl_param_info *info, mtl
     return -1;
 }
 
-static int schema_hard_ok(mtl_compiler *c, const mtl_param_info *info, const double *x, int n,
+/* The hard range of the constant channels: impossible values are errors. */
+static int schema_hard_ok(mtl_compiler *c, const mtl_param_info *info, const value *v, int n,
                           mtl_span span)
 {
     for (int i = 0; i < n; i++) {
-        if (fabs(x[i]) > FLT_MAX) {
+        if (v->node[i]) continue;
+        double x = v->v[i];
+        if (fabs(x) > FLT_MAX) {
             mtl_diag_report(&c->diags, MTL_SEV_ERROR, span,
-                            "'%s' = %g is too large for a 32-bit float", info->name, x[i]);
+                            "'%s' = %g is too large for a 32-bit float", info->name, x);
             return 0;
         }
-        if ((info->hard == MTL_HARD_POSITIVE && !(x[i] > 0)) ||
-            (info->hard == MTL_HARD_NONNEG && x[i] < 0)) {
+        if ((info->hard == MTL_HARD_POSITIVE && !(x > 0)) ||
+            (info->hard == MTL_HARD_NONNEG && x < 0)) {
             mtl_diag_report(&c->diags, MTL_SEV_ERROR, span, "'%s' must be %s, got %g",
-                            info->name, info->hard == MTL_HARD_POSITIVE ? "> 0" : ">= 0", x[i]);
+                            info->name, info->hard == MTL_HARD_POSITIVE ? "> 0" : ">= 0", x);
             return 0;
         }
     }
     return 1;
 }
 
-static void schema_clamp(mtl_compiler *c, const mtl_param_info *info, double *x, int n,
-                         mtl_span span)
+/* Clamp every channel into [lo, hi]: a constant with a warning, a varying one
+ * by a clamp in the pattern program (the documented range lies inside the
+ * hard range, so a clamped varying value is always possible). */
+static void clamp_channels(mtl_compiler *c, const char *name, double lo, double hi, value *v,
+                           int n, mtl_span span)
 {
     int clamped = 0;
     double was = 0;
     for (int i = 0; i < n; i++) {
-        if (x[i] < info->lo || x[i] > info->hi) {
-            if (!clamped) was = x[i];
+        if (v->node[i]) {
+            set_chan(v, i, ir_op(c, MTL_OP_CLAMP, chan(v, i), sym_const(lo), sym_const(hi)));
+        } else if (v->v[i] < lo || v->v[i] > hi) {
+            if (!clamped) was = v->v[i];
             clamped = 1;
-            x[i] = x[i] < info->lo ? info->lo : info->hi;
+            v->v[i] = v->v[i] < lo ? lo : hi;
         }
     }
     if (clamped && !c->quiet_warnings)
         mtl_diag_report(&c->diags, MTL_SEV_WARNING, span,
-                        "'%s' = %g is outside its range [%g, %g]; clamped", info->name, was,
-                        (double)info->lo, (double)info->hi);
+                        "'%s' = %g is outside its range [%g, %g]; clamped", name, was, lo, hi);
 }
 
 /* Fold `e` into the slots of schema parameter `id`: type check, hard range
- * (error), documented range (warning, clamped). Returns 0, or -1 on error. */
+ * (error), documented range (warning, clamped); a channel that varies comes
+ * back as a pattern node, clamped to the range. Returns 0, or -1 on error. */
 int eval_to_schema(mtl_compiler *c, const mtl_expr *e, const param_env *env, mtl_param_id id,
-                   float out[3])
+                   sym out[3])
 {
     const mtl_param_info *info = mtl_param_get(id);
     expect want = {VALUE_FLOAT, info->enumset, NULL};
@@ -526,23 +755,33 @@ int eval_to_schema(mtl_compiler *c, const mtl_expr *e, const param_env *env, mtl
     if (info->type == MTL_TYPE_COLOR) want.type = VALUE_COLOR;
     value v = eval_expr(c, e, env, want);
     if (v.type == VALUE_ERROR) return -1;
-    if (info->type == MTL_TYPE_ENUM) return schema_word(c, v, info, e->span, out);
-    if (!is_numeric(v) || (info->type == MTL_TYPE_FLOAT && v.type == VALUE_COLOR)) {
+    if (info->type == MTL_TYPE_ENUM) {
+        float word[3];
+        if (schema_word(c, v, info, e->span, word) != 0) return -1;
+        for (int i = 0; i < 3; i++) out[i] = sym_const(word[i]);
+        return 0;
+    }
+    if (v.type == VALUE_VEC2 || !is_numeric(v) ||
+        (info->type == MTL_TYPE_FLOAT && v.type == VALUE_COLOR)) {
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span, "'%s' is %s, found %s", info->name,
                         info->type == MTL_TYPE_FLOAT ? "a float" : "a color", type_name(v.type));
         return -1;
     }
     int n = info->type == MTL_TYPE_COLOR ? 3 : 1;
-    if (!schema_hard_ok(c, info, v.v, n, e->span)) return -1;
-    schema_clamp(c, info, v.v, n, e->span);
-    for (int i = 0; i < 3; i++) out[i] = (float)v.v[n == 3 ? i : 0];
+    if (!schema_hard_ok(c, info, &v, n, e->span)) return -1;
+    clamp_channels(c, info->name, info->lo, info->hi, &v, n, e->span);
+    for (int i = 0; i < 3; i++) {
+        sym x = chan(&v, n == 3 ? i : 0);
+        out[i] = x.node ? x : sym_const((float)x.k);
+    }
     return 0;
 }
 
 /* Fold `e` to a float in [0, 1] (`what` names it in messages); outside the
- * range is a warning and clamped. Returns 0, or -1 on error. */
-int eval_unit_float(mtl_compiler *c, const mtl_expr *e, const param_env *env, const char *what,
-                    double *out)
+ * range is a warning and clamped, a varying value is clamped by the program.
+ * Returns 0, or -1 on error. */
+int eval_unit(mtl_compiler *c, const mtl_expr *e, const param_env *env, const char *what,
+              sym *out)
 {
     value v = eval_expr(c, e, env, want_number);
     if (v.type == VALUE_ERROR) return -1;
@@ -551,6 +790,10 @@ int eval_unit_float(mtl_compiler *c, const mtl_expr *e, const param_env *env, co
                         type_name(v.type));
         return -1;
     }
+    if (v.node[0]) {
+        *out = ir_op(c, MTL_OP_CLAMP, chan(&v, 0), sym_const(0), sym_const(1));
+        return 0;
+    }
     double x = v.v[0];
     if (x < 0 || x > 1) {
         if (!c->quiet_warnings)
@@ -558,7 +801,7 @@ int eval_unit_float(mtl_compiler *c, const mtl_expr *e, const param_env *env, co
                             "%s = %g is outside [0, 1]; clamped", what, x);
         x = x < 0 ? 0 : 1;
     }
-    *out = x;
+    *out = sym_const(x);
     return 0;
 }
 
@@ -582,20 +825,8 @@ int coerce_param(mtl_compiler *c, value v, const mtl_param_decl *p, const param_
                         p->name.text);
         return -1;
     }
-    if (want != VALUE_WORD && r && r->present) {
-        int n = want == VALUE_COLOR ? 3 : 1, clamped = 0;
-        double was = 0;
-        for (int i = 0; i < n; i++)
-            if (v.v[i] < r->lo || v.v[i] > r->hi) {
-                if (!clamped) was = v.v[i];
-                clamped = 1;
-                v.v[i] = v.v[i] < r->lo ? r->lo : r->hi;
-            }
-        if (clamped && !c->quiet_warnings)
-            mtl_diag_report(&c->diags, MTL_SEV_WARNING, span,
-                            "'%s' = %g is outside its range [%g, %g]; clamped", p->name.text, was,
-                            r->lo, r->hi);
-    }
+    if (want != VALUE_WORD && r && r->present)
+        clamp_channels(c, p->name.text, r->lo, r->hi, &v, want == VALUE_COLOR ? 3 : 1, span);
     *out = v;
     return 0;
 }

@@ -20,16 +20,35 @@ typedef enum value_type {
     VALUE_FLOAT,
     VALUE_COLOR,
     VALUE_WORD,   /* an enum word */
-    VALUE_STRING
+    VALUE_STRING,
+    VALUE_VEC2    /* a 2-vector: uv and arithmetic on it */
 } value_type;
 
-/* A folded constant. */
+/* A folded value. A channel is a constant, or (node[i] != 0) a node of the
+ * pattern IR: it varies per shading point. A float keeps all three channels
+ * equal, so that it promotes to a grey colour by channel. */
 typedef struct value {
     value_type type;
-    double v[3];       /* FLOAT: v[0]; COLOR: all three */
+    double v[3];       /* FLOAT: v[0] (= v[1] = v[2]); COLOR: all three; VEC2: v[0], v[1] */
+    uint32_t node[3];  /* per channel: 0, the constant v[i]; else its pattern IR node */
     const char *text;  /* WORD / STRING: the text (not NUL-terminated for words) */
     uint32_t length;
 } value;
+
+/* One scalar of the pattern IR: the constant k when node is 0, else a node. */
+typedef struct sym {
+    uint32_t node;
+    double k;
+} sym;
+
+typedef struct pattern_ir pattern_ir;
+
+/* A texture the compile reads (texture() in .mtl). */
+typedef struct compile_texture {
+    const char *path;       /* resolved path, NUL-terminated (arena) */
+    const char *colorspace; /* OCIO colour space of its colour channels */
+    uint32_t channels;      /* channels of the image file, 1..4 */
+} compile_texture;
 
 /* What an expression is expected to produce, for enum words and messages. */
 typedef struct expect {
@@ -89,6 +108,9 @@ struct mtl_compiler {
     uint32_t material_slots, material_count;
     int main_file;            /* index in files, -1 before a load */
     uint32_t quiet_warnings;  /* > 0: warnings are not reported (definition checks) */
+    pattern_ir *ir;           /* what varies per point, made on first use (arena) */
+    compile_texture textures[MTL_PROGRAM_MAX_TEXTURES]; /* texture() files of this compile */
+    uint32_t texture_count;
     mtl_layer_info *layers;   /* of the last compiled surface, bottom to top (arena) */
     uint32_t layer_count;     /* 0: none (before a compile, after a failed one) */
 };
@@ -108,12 +130,27 @@ int resolve_file_materials(mtl_compiler *c, const mtl_file *f);
 /* eval.c */
 value eval_expr(mtl_compiler *c, const mtl_expr *e, const param_env *env, expect want);
 int eval_to_schema(mtl_compiler *c, const mtl_expr *e, const param_env *env, mtl_param_id id,
-                   float out[3]);
-int eval_unit_float(mtl_compiler *c, const mtl_expr *e, const param_env *env, const char *what,
-                    double *out);
+                   sym out[3]);
+int eval_unit(mtl_compiler *c, const mtl_expr *e, const param_env *env, const char *what,
+              sym *out);
+int value_varies(const value *v);
 int coerce_param(mtl_compiler *c, value v, const mtl_param_decl *p, const param_range *r,
                  mtl_span span, value *out);
 int env_build(mtl_compiler *c, material_sym *m, const mtl_layer *layer, param_env *env);
+
+/* pattern_ir.c: scalar operations that fold constants, simplify identities
+ * and share equal subexpressions; see the file's comment. */
+sym sym_const(double k);
+sym ir_input(mtl_compiler *c, int reg);
+sym ir_op(mtl_compiler *c, mtl_opcode op, sym a, sym b, sym t);
+sym ir_op1(mtl_compiler *c, mtl_opcode op, sym a);
+sym ir_op2(mtl_compiler *c, mtl_opcode op, sym a, sym b);
+uint32_t ir_texture(mtl_compiler *c, uint32_t texture, int first, int count, sym s, sym t,
+                    double ks, double kt);
+sym ir_channel(mtl_compiler *c, uint32_t tex, int k);
+/* The program storing every slot of `slots` (MTL_PARAM_SLOTS of them) that is
+ * a node, into out->program; 0, or -1 after a diagnostic. */
+int ir_emit(mtl_compiler *c, const sym *slots, mtl_block *out);
 
 /* lower.c */
 /* Flatten surface s into *out and record its layers in c->layers (arena).

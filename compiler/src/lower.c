@@ -7,6 +7,11 @@
  * below the bottom layer. Every other blendable parameter mixes with
  * w = a / A' in its blend domain (schema.h). Surface-wide enums are not
  * blended: the layers that set one must agree.
+ *
+ * Every slot is a sym: a constant, folded in double exactly as a constant
+ * stack always was, or a pattern IR node when a mask, presence or value
+ * varies over the surface; the blends of varying values are IR operations
+ * (pattern_ir.c), which the surface's block stores through its program.
  */
 #include <math.h>
 #include <string.h>
@@ -17,8 +22,9 @@
 #define LOG_DOMAIN_FLOOR 1e-6
 
 typedef struct stack {
-    mtl_params params;
-    double coverage[MTL_LOBE_COUNT];
+    mtl_params params;               /* the surface-wide enum choices */
+    sym slot[MTL_PARAM_SLOTS];       /* every numeric slot's value */
+    sym coverage[MTL_LOBE_COUNT];
     const mtl_binding *enum_setter[MTL_PARAM_COUNT]; /* who set a surface-wide choice */
     const mtl_layer *enum_layer[MTL_PARAM_COUNT];
     uint8_t lobe_params[MTL_LOBE_COUNT][MTL_PARAM_COUNT]; /* param ids of each lobe */
@@ -56,6 +62,29 @@ static float blend(mtl_blend domain, double below, double up, double a, double w
     }
 }
 
+static int same_sym(sym x, sym y) { return x.node == y.node && (x.node || x.k == y.k); }
+
+/* blend() of syms: the constant formula when nothing varies, else the same
+ * formula as pattern operations (WEIGHT a v_up + (1 - a) v_below is
+ * mix(v_below, v_up, a); the VM's LOG has the same 1e-6 floor). */
+static sym blend_sym(mtl_compiler *c, mtl_blend domain, sym below, sym up, sym a, sym w)
+{
+    if (!below.node && !up.node && !a.node && !w.node)
+        return sym_const(blend(domain, below.k, up.k, a.k, w.k));
+    switch (domain) {
+    case MTL_BLEND_WEIGHT: return ir_op(c, MTL_OP_MIX, below, up, a);
+    case MTL_BLEND_LINEAR: return ir_op(c, MTL_OP_MIX, below, up, w);
+    case MTL_BLEND_ALPHA:
+        return ir_op1(c, MTL_OP_SQRT, ir_op(c, MTL_OP_MIX, ir_op2(c, MTL_OP_MUL, below, below),
+                                            ir_op2(c, MTL_OP_MUL, up, up), w));
+    case MTL_BLEND_LOG:
+        if (same_sym(below, up)) return below;
+        return ir_op1(c, MTL_OP_EXP, ir_op(c, MTL_OP_MIX, ir_op1(c, MTL_OP_LOG, below),
+                                           ir_op1(c, MTL_OP_LOG, up), w));
+    default: return up;
+    }
+}
+
 /* -------------------------------------------------------------- spans -- */
 
 static void record_span(mtl_compiler *c, mtl_block *out, mtl_param_id id, mtl_span span)
@@ -86,8 +115,9 @@ static void enum_word_text(const mtl_param_info *info, float index, char *buf, s
 }
 
 static int set_surface_wide(mtl_compiler *c, stack *st, mtl_param_id id, const mtl_binding *b,
-                            const mtl_layer *layer, float choice)
+                            const mtl_layer *layer, sym word)
 {
+    float choice = (float)word.k; /* an enum word is always a constant */
     float now[3];
     mtl_params_get(&st->params, id, now);
     const mtl_param_info *info = mtl_param_get(id);
@@ -113,46 +143,69 @@ static int set_surface_wide(mtl_compiler *c, stack *st, mtl_param_id id, const m
 
 /* The layer's own value of parameter id: its binding folded, or the schema default. */
 static int layer_value(mtl_compiler *c, const material_sym *m, const param_env *env,
-                       mtl_param_id id, float out[3])
+                       mtl_param_id id, sym out[3])
 {
     const mtl_param_info *info = mtl_param_get(id);
     if (!m->binding[id]) {
-        for (int i = 0; i < 3; i++) out[i] = info->def[info->slots == 3 ? i : 0];
+        for (int i = 0; i < 3; i++) out[i] = sym_const(info->def[info->slots == 3 ? i : 0]);
         return 0;
     }
-    return eval_to_schema(c, m->binding[id]->value, env, id, out);
+    if (eval_to_schema(c, m->binding[id]->value, env, id, out) != 0) return -1;
+    if (info->blend == MTL_BLEND_NONE && out[0].node) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, m->binding[id]->value->span,
+                        "'%s' is a surface-wide choice: it cannot vary over the surface",
+                        info->name);
+        return -1;
+    }
+    return 0;
 }
 
 typedef struct layer_ctx {
     const material_sym *m;
     const param_env *env;
     const mtl_layer *layer;
-    double mask;
+    sym mask;
 } layer_ctx;
 
-static void blend_param(stack *st, mtl_param_id id, const float up[3], double a, double w)
+static void blend_param(mtl_compiler *c, stack *st, mtl_param_id id, const sym up[3], sym a,
+                        sym w)
 {
     const mtl_param_info *info = mtl_param_get(id);
-    float below[3], v[3];
-    mtl_params_get(&st->params, id, below);
-    for (uint32_t i = 0; i < info->slots; i++) v[i] = blend(info->blend, below[i], up[i], a, w);
-    mtl_params_set(&st->params, id, v);
+    for (uint32_t i = 0; i < info->slots; i++) {
+        sym *v = &st->slot[info->slot + i];
+        *v = blend_sym(c, info->blend, *v, up[i], a, w);
+    }
+}
+
+/* The coverage a' = a + (1 - a) A after a layer of coverage a, and the weight
+ * w = a / A' (0 where A' is 0), exactly as constants when nothing varies. */
+static void cover_sym(mtl_compiler *c, sym a, sym below, sym *cover, sym *w)
+{
+    if (!a.node && !below.node) {
+        double A = a.k + (1 - a.k) * below.k;
+        *cover = sym_const(A);
+        *w = sym_const(A > 0 ? a.k / A : 0);
+        return;
+    }
+    *cover = ir_op(c, MTL_OP_MIX, below, sym_const(1), a);
+    *w = ir_op2(c, MTL_OP_DIV, a, *cover);
 }
 
 static int lower_lobe(mtl_compiler *c, stack *st, const layer_ctx *lc, mtl_lobe lobe,
                       mtl_block *out)
 {
-    double presence = 1;
+    sym presence = sym_const(1), cover, w;
     if (lc->m->presence[lobe] &&
-        eval_unit_float(c, lc->m->presence[lobe]->value, lc->env, "presence", &presence) != 0)
+        eval_unit(c, lc->m->presence[lobe]->value, lc->env, "presence", &presence) != 0)
         return -1;
-    double a = lc->mask * presence, below = st->coverage[lobe];
-    double cover = a + (1 - a) * below, w = cover > 0 ? a / cover : 0;
+    sym a = lc->mask.node || presence.node ? ir_op2(c, MTL_OP_MUL, lc->mask, presence)
+                                           : sym_const(lc->mask.k * presence.k);
+    cover_sym(c, a, st->coverage[lobe], &cover, &w);
     int status = 0;
     for (uint32_t k = 0; k < st->lobe_param_count[lobe]; k++) {
         mtl_param_id id = (mtl_param_id)st->lobe_params[lobe][k];
         const mtl_param_info *info = mtl_param_get(id);
-        float up[3];
+        sym up[3];
         if (layer_value(c, lc->m, lc->env, id, up) != 0) {
             status = -1;
             continue;
@@ -163,8 +216,8 @@ static int lower_lobe(mtl_compiler *c, stack *st, const layer_ctx *lc, mtl_lobe 
             if (b) record_span(c, out, id, b->span);
             continue;
         }
-        blend_param(st, id, up, a, w);
-        if (a > 0) record_span(c, out, id, b ? b->span : lc->layer->span);
+        blend_param(c, st, id, up, a, w);
+        if (a.node || a.k > 0) record_span(c, out, id, b ? b->span : lc->layer->span);
     }
     st->coverage[lobe] = cover;
     return status;
@@ -190,12 +243,12 @@ static material_sym *layer_material(mtl_compiler *c, const mtl_layer *layer)
 }
 
 /* What mtl_compiler_layer_info reports of a layer whose mask folded to `mask`. */
-static void record_layer(mtl_compiler *c, const mtl_layer *layer, double mask,
+static void record_layer(mtl_compiler *c, const mtl_layer *layer, sym mask,
                          mtl_layer_info *info)
 {
     mtl_span at = layer->material.span;
     info->material = layer->material.text;
-    info->mask = (float)mask;
+    info->mask = mask.node ? -1.0f : (float)mask.k;
     info->file = c->sources.items[at.source].path;
     mtl_sources_position(&c->sources, at.source, at.offset, &info->line, &info->column);
 }
@@ -206,9 +259,9 @@ static int lower_layer(mtl_compiler *c, stack *st, const mtl_layer *layer, mtl_b
     material_sym *m = layer_material(c, layer);
     if (!m || resolve_material(c, m) != 0) return -1;
     param_env env;
-    layer_ctx lc = {m, &env, layer, 1.0};
+    layer_ctx lc = {m, &env, layer, sym_const(1.0)};
     int status = env_build(c, m, layer, &env);
-    if (layer->mask && eval_unit_float(c, layer->mask, NULL, "mask", &lc.mask) != 0) status = -1;
+    if (layer->mask && eval_unit(c, layer->mask, NULL, "mask", &lc.mask) != 0) status = -1;
     record_layer(c, layer, lc.mask, info);
     if (status != 0) return -1;
     for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++)
@@ -231,8 +284,12 @@ static void stack_init(stack *st)
         st->lobe_params[info->lobe][st->lobe_param_count[info->lobe]++] = (uint8_t)id;
         if (info->blend == MTL_BLEND_WEIGHT && info->lobe != MTL_LOBE_GLOBAL)
             mtl_params_set(&st->params, (mtl_param_id)id, zero);
+        float v[3];
+        mtl_params_get(&st->params, (mtl_param_id)id, v);
+        for (uint32_t i = 0; i < info->slots; i++) st->slot[info->slot + i] = sym_const(v[i]);
     }
-    st->coverage[MTL_LOBE_GLOBAL] = 1;
+    for (int l = 0; l < MTL_LOBE_COUNT; l++) st->coverage[l] = sym_const(0);
+    st->coverage[MTL_LOBE_GLOBAL] = sym_const(1);
 }
 
 static int surface_header(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
@@ -270,6 +327,45 @@ static void snap_to_ranges(mtl_params *p)
     }
 }
 
+/* The constants into st->params; a varying slot gets its parameter's default
+ * there, or its largest value (hi) when `as_high`, which makes a lobe active
+ * whenever some point can make it so. */
+static void constants_into(const stack *st, int as_high, mtl_params *p)
+{
+    *p = st->params;
+    for (int id = 0; id < MTL_PARAM_COUNT; id++) {
+        const mtl_param_info *info = mtl_param_get((mtl_param_id)id);
+        if (info->type == MTL_TYPE_ENUM) continue;
+        float v[3];
+        for (uint32_t i = 0; i < info->slots; i++) {
+            sym x = st->slot[info->slot + i];
+            v[i] = !x.node ? (float)x.k : as_high ? info->hi : info->def[info->slots == 3 ? i : 0];
+        }
+        mtl_params_set(p, (mtl_param_id)id, v);
+    }
+}
+
+/* The stack into the block: constants in params, the varying slots of lobes
+ * that can be active into the program; a varying slot of a lobe that is off
+ * everywhere is dropped (its lobe is never set up). */
+static int finish_block(mtl_compiler *c, stack *st, mtl_block *out)
+{
+    mtl_params high;
+    constants_into(st, 1, &high);
+    uint32_t can_be_active = mtl_block_compute_active(&high);
+    for (int s = 0; s < MTL_PARAM_SLOTS; s++) {
+        const mtl_param_info *info = mtl_param_get((mtl_param_id)mtl_param_of_slot((uint32_t)s));
+        if (st->slot[s].node && info->lobe != MTL_LOBE_GLOBAL &&
+            !(can_be_active & (1u << info->lobe)))
+            st->slot[s] = sym_const(info->def[info->slots == 3 ? (uint32_t)s - info->slot : 0]);
+    }
+    constants_into(st, 0, &out->params);
+    snap_to_ranges(&out->params);
+    int status = ir_emit(c, st->slot, out);
+    out->active_lobes = mtl_block_compute_active(&out->params) | mtl_program_lobes(&out->program);
+    return status;
+}
+
 /* Flatten surface s into *out and record its layers. Returns 0, or -1 after
  * diagnostics. */
 int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
@@ -286,8 +382,9 @@ int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
         if (lower_layer(c, st, &s->layers[i], out, &layers[i]) != 0) status = -1;
     c->layers = layers;
     c->layer_count = s->layer_count;
-    snap_to_ranges(&st->params);
-    out->params = st->params;
+    if (status == 0) return finish_block(c, st, out);
+    constants_into(st, 0, &out->params); /* what was folded, for callers that look */
+    snap_to_ranges(&out->params);
     out->active_lobes = mtl_block_compute_active(&out->params);
     return status;
 }

@@ -34,6 +34,11 @@ static int range_bound(mtl_compiler *c, const mtl_expr *e, double *out)
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span, "a range bound must be a float");
         return -1;
     }
+    if (value_varies(&v)) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span,
+                        "a range bound must be a constant, not vary over the surface");
+        return -1;
+    }
     *out = v.v[0];
     return 0;
 }
@@ -197,8 +202,7 @@ static int check_bindings_fold(mtl_compiler *c, material_sym *m)
     param_env env;
     if (env_build(c, m, NULL, &env) != 0) return -1;
     int status = 0;
-    float scratch[3];
-    double unit;
+    sym scratch[3], unit;
     c->quiet_warnings++;
     for (int id = 0; id < MTL_PARAM_COUNT; id++)
         if (m->binding[id] &&
@@ -206,7 +210,7 @@ static int check_bindings_fold(mtl_compiler *c, material_sym *m)
             status = -1;
     for (int l = 0; l < MTL_LOBE_COUNT; l++)
         if (m->presence[l] &&
-            eval_unit_float(c, m->presence[l]->value, &env, "presence", &unit) != 0)
+            eval_unit(c, m->presence[l]->value, &env, "presence", &unit) != 0)
             status = -1;
     c->quiet_warnings--;
     return status;

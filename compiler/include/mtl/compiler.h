@@ -38,7 +38,8 @@ typedef struct mtl_layer_info {
     const char *material;  /* the layer's material name, NUL-terminated; for a file with no
                               surface, its single material */
     float mask;            /* the layer's constant mask, folded and clamped to [0, 1]; 1 when
-                              the layer has no `mask` */
+                              the layer has no `mask`; -1 when the mask varies over the
+                              surface (uv, textures: the block's pattern program computes it) */
     uint32_t line, column; /* 1-based line and byte column of the layer's material name in
                               `file` */
     const char *file;      /* the source the layer is written in: its path as given or
