@@ -400,6 +400,10 @@ static int name_layer_masks(const mtl_compiler *c, mask_list *m)
         mtl_compiler_layer_info(c, i, &info);
         int rc = layer_mask_name(c, i, &info, m->names[i]);
         if (rc != CLI_EXIT_OK) return rc;
+        if (info.mask < 0)
+            return cli_input_error("--aov mask: the mask of layer '%s' (%s:%u:%u) varies over "
+                                   "the surface; mask AOVs are rendered for constant masks "
+                                   "only", info.material, info.file, info.line, info.column);
         m->items[i].name = m->names[i];
         m->items[i].value = info.mask;
         m->count = i + 1;

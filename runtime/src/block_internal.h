@@ -10,7 +10,4 @@
  * message naming the first bad op, register, slot or texture. */
 int program_validate(const mtl_block *b, mtl_error *err);
 
-/* Number of source registers opcode `code` reads; 0 for an unknown one. */
-int program_op_sources(uint32_t code);
-
 #endif /* MTL_BLOCK_INTERNAL_H */

@@ -278,7 +278,7 @@ static void op_text(const mtl_program *pr, const mtl_program_op *op, char *buf, 
                  first + last);
     } else {
         int n = snprintf(buf, cap, "r%u = %s", op->dst, name);
-        for (int k = 0; k < program_op_sources(op->code) && n > 0 && (size_t)n < cap; k++)
+        for (int k = 0; k < mtl_opcode_sources(op->code) && n > 0 && (size_t)n < cap; k++)
             n += snprintf(buf + n, cap - (size_t)n, " %s", src[k]);
     }
 }

@@ -41,7 +41,7 @@ const char *mtl_opcode_name(uint32_t code)
 }
 
 /* Number of source registers an opcode reads (0 for an unknown one). */
-int program_op_sources(uint32_t code)
+int mtl_opcode_sources(uint32_t code)
 {
     return code < MTL_OP_COUNT ? op_sources[code] : 0;
 }

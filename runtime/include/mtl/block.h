@@ -161,6 +161,9 @@ typedef struct mtl_program {
 /* The spelling of an opcode in listings ("add"), or NULL. */
 const char *mtl_opcode_name(uint32_t code);
 
+/* Number of source registers an opcode reads (src[0..n)); 0 for an unknown one. */
+int mtl_opcode_sources(uint32_t code);
+
 /* The lobes whose parameter slots the program stores into (bit per mtl_lobe). */
 uint32_t mtl_program_lobes(const mtl_program *p);
 

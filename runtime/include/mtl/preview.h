@@ -126,7 +126,10 @@ typedef struct mtl_preview_options {
     mtl_bsdf_options bsdf; /* the ball's BSDF options: lobe selection strategy and
                               one-sample MIS on or off (all zero: Fresnel-estimate
                               selection with MIS, the default); `mode` is ignored,
-                              the preview traces radiance */
+                              the preview traces radiance; `textures` serves the
+                              pattern programs of every block (their uv is the ball's
+                              azimuth / 2 pi and polar angle / pi, with a footprint
+                              from each pixel's ray cone) */
 
     volatile sig_atomic_t *cancel; /* non-NULL: checked before each tile; when it becomes
                                       non-zero the render stops and returns

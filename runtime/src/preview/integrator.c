@@ -25,6 +25,10 @@
 
 static const float inv_pi = 0.318309886183791f;
 static const float two_pi = 6.28318530717959f;
+static const float pi = 3.14159265358979f;
+/* Smallest sin(theta) the ball's du footprint divides by: at the poles u
+ * wraps around a point and its derivative has no useful bound. */
+#define FOOTPRINT_MIN_SIN 1e-3f
 
 typedef mtl_rgb rgb;
 
@@ -68,8 +72,25 @@ typedef struct surface {
  * outward normal to tell entering from leaving); otherwise it is a thin
  * two-sided shell, whose shading normal faces the viewer, so that the inside
  * seen through a cut-out is shaded rather than black. */
+/* The uv derivatives of a footprint `width` (scene units, the ray cone's
+ * width at the hit) on the ball or the ground, axis-aligned: image x along u,
+ * y along v. On the unit ball u = azimuth / 2 pi changes by 1 / (2 pi sin
+ * theta) per unit length, v = polar angle / pi by 1 / pi; the ground's uv is
+ * its (x, z). An isotropic estimate: the footprint is not projected on the
+ * surface, which the texture filter's anisotropy would need. */
+static void uv_footprint(const hit *h, float width, mtl_shading_point *sp)
+{
+    if (h->kind == HIT_GROUND) {
+        sp->dudx = width, sp->dvdy = width;
+        return;
+    }
+    float sin_theta = sqrtf(fmaxf(0.0f, 1.0f - h->normal.y * h->normal.y));
+    sp->dudx = width / (two_pi * fmaxf(sin_theta, FOOTPRINT_MIN_SIN));
+    sp->dvdy = width / pi;
+}
+
 static void surface_setup(surface *s, hit *h, const mtl_block *block, const mtl_bsdf *prepared,
-                          vec3 wo, const mtl_bsdf_options *opt)
+                          vec3 wo, const mtl_bsdf_options *opt, float width)
 {
     scene_shading_frame(h);
     s->at = h;
@@ -81,7 +102,8 @@ static void surface_setup(surface *s, hit *h, const mtl_block *block, const mtl_
     vec3 n = h->normal;
     int solid = (block->active_lobes & (1u << MTL_LOBE_GLASS)) != 0;
     if (!solid && vec3_dot(n, wo) < 0) n = vec3_scale(n, -1.0f);
-    mtl_shading_point sp = {n, h->tangent, h->u, h->v, 0};
+    mtl_shading_point sp = {n, h->tangent, h->u, h->v, width, 0, 0, 0, 0};
+    uv_footprint(h, width, &sp);
     if (prepared)
         (void)mtl_bsdf_setup_from(&s->bsdf, prepared, &sp);
     else
@@ -133,10 +155,24 @@ static int surface_sample(const surface *s, vec3 wo, pcg32 *rng, mtl_bsdf_sample
     return s->is_ball ? mtl_bsdf_sample(&s->bsdf, wo, u, out) : ground_sample(s, wo, u, out);
 }
 
-/* Whether a ray that hit the ball skips it: with probability 1 - presence. */
-static int passes_through(const mtl_block *block, pcg32 *rng)
+/* The ball's presence at hit h: the block's, or what its pattern program
+ * gives there (the textures of `opt`). */
+static float presence_at(const mtl_block *block, const hit *h, const mtl_bsdf_options *opt)
 {
-    float presence = block->params.presence;
+    if (block->program.op_count == 0) return block->params.presence;
+    hit at = *h;
+    scene_shading_frame(&at);
+    mtl_shading_point sp = {at.normal, at.tangent, at.u, at.v, 0, 0, 0, 0, 0};
+    mtl_params p;
+    (void)mtl_pattern_run(block, &sp, opt->textures, &p);
+    return p.presence;
+}
+
+/* Whether a ray that hit the ball skips it: with probability 1 - presence. */
+static int passes_through(const mtl_block *block, const hit *h, const mtl_bsdf_options *opt,
+                          pcg32 *rng)
+{
+    float presence = presence_at(block, h, opt);
     return presence < 1.0f && pcg32_float(rng) >= presence;
 }
 
@@ -150,7 +186,7 @@ static float transmittance(const integrator *it, const mtl_block *block, const h
         hit h = scene_intersect(it->world, &r, RAY_TMAX);
         if (h.kind == HIT_NONE) return t;
         if (h.kind == HIT_GROUND) return 0;
-        t *= 1.0f - block->params.presence;
+        t *= 1.0f - presence_at(block, &h, &it->bsdf);
         if (!(t > 0)) return 0;
         r = scene_spawn(&h, wi);
     }
@@ -229,14 +265,15 @@ static rgb radiance(const integrator *it, const mtl_block *block, const mtl_bsdf
 {
     rgb sum = {0, 0, 0}, beta = {1, 1, 1};
     int after_delta = 1, passes = 0;
-    float bsdf_pdf = 0;
+    float bsdf_pdf = 0, travelled = 0; /* path length from the camera: the ray cone's width */
     for (uint32_t depth = 0;;) {
         hit h = scene_intersect(it->world, &r, RAY_TMAX);
         if (h.kind == HIT_NONE) {
             sum = rgb_add(sum, rgb_mul(beta, escaped(it, r.dir, after_delta, bsdf_pdf)));
             break;
         }
-        if (h.kind == HIT_BALL && passes < MAX_PASSES && passes_through(block, rng)) {
+        travelled += h.t;
+        if (h.kind == HIT_BALL && passes < MAX_PASSES && passes_through(block, &h, &it->bsdf, rng)) {
             passes++;
             r = scene_spawn(&h, r.dir);
             continue;
@@ -244,7 +281,7 @@ static rgb radiance(const integrator *it, const mtl_block *block, const mtl_bsdf
         if (depth >= it->max_depth) break;
         surface s;
         vec3 wo = vec3_scale(r.dir, -1.0f);
-        surface_setup(&s, &h, block, prepared, wo, &it->bsdf);
+        surface_setup(&s, &h, block, prepared, wo, &it->bsdf, travelled * it->pixel_spread);
         if (depth == 0) aov->on_ball = s.is_ball;
         int primary = depth == 0 && aov->lobes && s.is_ball;
         sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
@@ -337,7 +374,9 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
     int cell = scene_cell_of(&it->world->grid, x, y, &cx, &cy);
     if (cell < 0) return;
     const mtl_block *block = it->world->blocks[cell];
-    const mtl_bsdf *prepared = it->prepared ? &it->prepared[cell] : NULL;
+    /* a block with a pattern program varies per point: set up at every hit */
+    const mtl_bsdf *prepared =
+        it->prepared && block->program.op_count == 0 ? &it->prepared[cell] : NULL;
     pcg32 rng;
     pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
     pixel_sums ps;

@@ -31,6 +31,8 @@ typedef struct integrator {
     const mtl_bsdf *prepared; /* per block (world->blocks order): its BSDF set up once
                                  with these options, copied at every hit
                                  (mtl_bsdf_setup_from); NULL: set up at each hit */
+    float pixel_spread; /* width of a pixel's ray cone per unit distance from the camera
+                           (the uv footprint of pattern programs); 0: point samples */
     volatile sig_atomic_t *cancel; /* non-NULL: a pixel stops early once it is set (the
                                       render is then thrown away) */
 } integrator;

@@ -387,8 +387,10 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     up.normal.z = 1.0f, up.tangent.x = 1.0f;
     for (uint32_t i = 0; i < block_count; i++)
         (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &bsdf);
+    /* the camera's up axis is scaled by tan(half fov): a cell's height spans 2 |up| */
+    float spread = 2.0f * sqrtf(vec3_dot(world.cam.up, world.cam.up)) / (float)world.grid.cell_h;
     integrator it = {&world, env, r.o.spp, r.o.max_depth, r.o.seed, r.o.aov_lobes != 0,
-                     bsdf, prepared, r.o.cancel};
+                     bsdf, prepared, spread, r.o.cancel};
     int rc = alloc_image(&r, out, err);
     if (rc == 0) rc = place_labels(&r, &world.grid, out, err);
     if (rc == 0) rc = render_image(&it, &r, out, err);
