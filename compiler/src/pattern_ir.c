@@ -4,8 +4,10 @@
  *
  * Nodes are hash-consed as they are made, so equal subexpressions are one
  * node (common-subexpression elimination); an operation on constants folds
- * at once and the identities x + 0, x * 1, x * 0, mix(a, b, 0 or 1) and
- * mix(a, a, t) simplify (constant folding). Operands always have smaller ids
+ * at once and the identities x + 0, x * 1, x * 0, mix(a, b, 0 or 1),
+ * mix(a, a, t), mix(0, 1, t), sqrt(x)^2 for x >= 0, and a clamp of a value
+ * already inside its bounds simplify (constant folding; every node carries
+ * interval bounds of its values for the last two). Operands always have smaller ids
  * than the nodes that use them, so ids are a topological order: emission
  * walks them once to find what the stored slots need (dead-code
  * elimination), then once to allocate registers by last use and write the ops.
@@ -235,6 +237,9 @@ static int simplify(const pattern_ir *ir, mtl_opcode op, sym a, sym b, sym t, sy
     case MTL_OP_SUB: return is_k(b, 0) ? (*out = a, 1) : 0;
     case MTL_OP_MUL:
         if (is_k(a, 0) || is_k(b, 0)) return *out = sym_const(0), 1;
+        if (a.node && a.node == b.node && ir->nodes[a.node].op == MTL_OP_SQRT &&
+            ir->nodes[ir->nodes[a.node].arg[0]].lo >= 0) /* sqrt(x)^2 = x for x >= 0 */
+            return *out = sym_node(ir->nodes[a.node].arg[0]), 1;
         if (is_k(a, 1)) return *out = b, 1;
         if (is_k(b, 1)) return *out = a, 1;
         return 0;
