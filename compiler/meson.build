@@ -4,9 +4,12 @@ mtl_compiler_sources = files(
   'src/eval.c',
   'src/lower.c',
   'src/pattern_ir.c',
+  'src/texture.c',
 )
+# texture.c reads image headers through the runtime's OpenImageIO module
+# (runtime/src/preview/image_io.h, an internal header).
 mtl_compiler_lib = library('mtl_compiler', mtl_compiler_sources,
-  include_directories : inc_compiler,
+  include_directories : [inc_compiler, include_directories('../runtime/src/preview')],
   c_args : common_defines,
   dependencies : [mtl_lang_dep, mtl_runtime_dep],
   install : true)

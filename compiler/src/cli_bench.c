@@ -9,7 +9,12 @@
  * and the work of one path vertex (setup + one sample + one eval), plainly
  * and with mtl_bsdf_set_wo first (vertex+wo), which lets the sample and the
  * eval share what depends on wo alone, and that with the set-up copied from a
- * BSDF prepared once (vertex+from, mtl_bsdf_setup_from).
+ * BSDF prepared once (vertex+from, mtl_bsdf_setup_from; not for a block with a
+ * pattern program, which varies per point: "-"); and mtl_pattern_run alone
+ * (pattern: the block's program at one shading point, its uv drawn uniformly
+ * in [0, 1)^2; for a block with an empty program only the parameter copy),
+ * with the program's instruction count (ops). mtl_bsdf_setup runs a program
+ * only when the block has one: the setup column of a constant block runs none.
  *
  * Method: the inputs (shading frames, directions, uniform numbers) are drawn
  * once before any timing, so the random-number cost is not measured; each
@@ -54,11 +59,12 @@ typedef enum measure {
     MEASURE_VERTEX,
     MEASURE_VERTEX_WO,
     MEASURE_VERTEX_FROM,
+    MEASURE_PATTERN,
     MEASURE_COUNT
 } measure;
 
-static const char *const measure_names[MEASURE_COUNT] = {"setup", "eval", "sample", "pdf",
-                                                         "vertex", "vertex+wo", "vertex+from"};
+static const char *const measure_names[MEASURE_COUNT] = {
+    "setup", "eval", "sample", "pdf", "vertex", "vertex+wo", "vertex+from", "pattern"};
 
 /* The inputs every case is timed with. eval, sample and pdf use the frame
  * normal +z, tangent +x with wo and wi; setup and the vertex use the random
@@ -206,6 +212,15 @@ static void make_inputs(bench_inputs *in)
                            vscale(n, in->wi[i].z));
         for (int k = 0; k < 3; k++) in->u[i][k] = cli_rng_float(&rng);
     }
+    /* uv and a footprint from a stream of their own: the frames and directions
+     * are the ones every earlier version timed */
+    cli_rng uv;
+    cli_rng_seed(&uv, BENCH_SEED, 1);
+    for (uint32_t i = 0; i < BENCH_INPUTS; i++) {
+        in->sp[i].u = (float)cli_rng_float(&uv);
+        in->sp[i].v = (float)cli_rng_float(&uv);
+        in->sp[i].dudx = in->sp[i].dvdy = 1e-3f;
+    }
 }
 
 /* ------------------------------------------------------------ timing -- */
@@ -324,6 +339,23 @@ static double run_vertex(const mtl_block *blk, const mtl_bsdf *prepared, vertex_
     return (t1 - t0) / calls;
 }
 
+/* The block's pattern program at each input point (mtl_pattern_run). */
+static double run_pattern(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_params p;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        mtl_pattern_run(blk, &in->sp[i & BENCH_INPUT_MASK], NULL, &p);
+        acc += p.diffuseGain + p.specularRoughness;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
 static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
                        const bench_inputs *in, uint32_t calls)
 {
@@ -335,6 +367,7 @@ static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
     case MEASURE_VERTEX: return run_vertex(blk, b, VERTEX_PLAIN, in, calls);
     case MEASURE_VERTEX_WO: return run_vertex(blk, b, VERTEX_WO, in, calls);
     case MEASURE_VERTEX_FROM: return run_vertex(blk, b, VERTEX_FROM, in, calls);
+    case MEASURE_PATTERN: return run_pattern(blk, in, calls);
     default: return 0;
     }
 }
@@ -362,7 +395,9 @@ static void time_case(bench_case *c, const bench_inputs *in, uint32_t repeat, do
     mtl_bsdf b;
     c->lobes = mtl_bsdf_setup(&b, &c->block, &sp, NULL);
     for (int m = 0; m < MEASURE_COUNT; m++)
-        c->ns[m] = time_measure((measure)m, &c->block, &b, in, repeat, runs);
+        c->ns[m] = m == MEASURE_VERTEX_FROM && c->block.program.op_count
+                       ? -1 /* a prepared BSDF does not hold for a varying block */
+                       : time_measure((measure)m, &c->block, &b, in, repeat, runs);
 }
 
 /* ------------------------------------------------------------- cases -- */
@@ -463,8 +498,11 @@ static int build_cases(bench_set *set, const char *stdlib_dir)
     }
     int rc = add_material_cases(set, stdlib_dir);
     if (rc != CLI_EXIT_OK) return rc;
-    return add_compiled_case(set, "surface", "McQueen (examples/mcqueen.mtl)",
-                             MTL_SOURCE_DIR "/examples/mcqueen.mtl", stdlib_dir);
+    rc = add_compiled_case(set, "surface", "McQueen (examples/mcqueen.mtl)",
+                           MTL_SOURCE_DIR "/examples/mcqueen.mtl", stdlib_dir);
+    if (rc != CLI_EXIT_OK) return rc;
+    return add_compiled_case(set, "pattern", "PatternedPaint (patterned_paint)",
+                             MTL_SOURCE_DIR "/examples/patterned_paint.mtl", stdlib_dir);
 }
 
 /* ------------------------------------------------------------ output -- */
@@ -518,17 +556,28 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
     printf("\nns per call, single thread, median of %u runs of %u calls; wo, wi\n"
            "cosine-distributed over the upper hemisphere; vertex = setup + sample + eval;\n"
            "vertex+wo = the same with mtl_bsdf_set_wo after the setup;\n"
-           "vertex+from = vertex+wo with mtl_bsdf_setup_from a BSDF prepared once\n\n",
+           "vertex+from = vertex+wo with mtl_bsdf_setup_from a BSDF prepared once\n"
+           "(- for a block with a pattern program); ops = pattern program instructions,\n"
+           "pattern = mtl_pattern_run per shading point, uv uniform in [0, 1)^2\n\n",
            repeat, BENCH_CALLS);
-    printf("%-9s %-34s %5s", "kind", "case", "lobes");
+    printf("%-9s %-34s %5s %4s", "kind", "case", "lobes", "ops");
     for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);
     putchar('\n');
+    int constant = 0;
     for (int i = 0; i < set->count; i++) {
         const bench_case *c = &set->cases[i];
-        printf("%-9s %-34s %5d", c->kind, c->name, c->lobes);
-        for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8.1f", c->ns[m]);
+        constant += c->block.program.op_count == 0;
+        printf("%-9s %-34s %5d %4u", c->kind, c->name, c->lobes, c->block.program.op_count);
+        for (int m = 0; m < MEASURE_COUNT; m++) {
+            if (c->ns[m] < 0)
+                printf(" %8s", "-");
+            else
+                printf(" %8.1f", c->ns[m]);
+        }
         putchar('\n');
     }
+    printf("\n%d of %d cases have an empty pattern program (0 ops): mtl_bsdf_setup runs no "
+           "program for them.\n", constant, set->count);
 }
 
 static void print_json(const bench_set *set, const cli_args *args, const char *cpu,
@@ -546,8 +595,13 @@ static void print_json(const bench_set *set, const cli_args *args, const char *c
         const bench_case *c = &set->cases[i];
         printf("%s\n  {\"kind\": \"%s\", \"name\": ", i ? "," : "", c->kind);
         print_json_text(c->name);
-        printf(", \"lobes\": %d", c->lobes);
-        for (int m = 0; m < MEASURE_COUNT; m++) printf(", \"%s\": %.3f", measure_names[m], c->ns[m]);
+        printf(", \"lobes\": %d, \"ops\": %u", c->lobes, c->block.program.op_count);
+        for (int m = 0; m < MEASURE_COUNT; m++) {
+            if (c->ns[m] < 0)
+                printf(", \"%s\": null", measure_names[m]);
+            else
+                printf(", \"%s\": %.3f", measure_names[m], c->ns[m]);
+        }
         putchar('}');
     }
     printf("\n]}\n");

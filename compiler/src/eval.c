@@ -545,10 +545,11 @@ static const builtin *find_builtin(const mtl_name *n)
 
 static value unknown_function(mtl_compiler *c, const mtl_name *n)
 {
-    const char *cands[BUILTIN_COUNT + 1];
+    const char *cands[BUILTIN_COUNT + 2];
     for (size_t i = 0; i < BUILTIN_COUNT; i++) cands[i] = builtins[i].name;
     cands[BUILTIN_COUNT] = "select";
-    const char *hint = compiler_suggest(n->text, n->length, cands, BUILTIN_COUNT + 1);
+    cands[BUILTIN_COUNT + 1] = "texture";
+    const char *hint = compiler_suggest(n->text, n->length, cands, BUILTIN_COUNT + 2);
     if (hint)
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, n->span,
                         "unknown function '%s'; did you mean '%s'?", n->text, hint);
@@ -561,6 +562,7 @@ static value eval_call(mtl_compiler *c, const mtl_expr *e, const param_env *env,
 {
     const mtl_name *n = &e->u.call.callee;
     if (strcmp(n->text, "select") == 0) return eval_select(c, e, env, want);
+    if (strcmp(n->text, "texture") == 0) return eval_texture(c, e, env);
     const builtin *b = find_builtin(n);
     if (!b) return unknown_function(c, n);
     uint32_t argc = e->u.call.arg_count;

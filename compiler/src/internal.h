@@ -134,6 +134,9 @@ int eval_to_schema(mtl_compiler *c, const mtl_expr *e, const param_env *env, mtl
 int eval_unit(mtl_compiler *c, const mtl_expr *e, const param_env *env, const char *what,
               sym *out);
 int value_varies(const value *v);
+
+/* texture.c: texture("file", ...) as a varying float or colour. */
+value eval_texture(mtl_compiler *c, const mtl_expr *e, const param_env *env);
 int coerce_param(mtl_compiler *c, value v, const mtl_param_decl *p, const param_range *r,
                  mtl_span span, value *out);
 int env_build(mtl_compiler *c, material_sym *m, const mtl_layer *layer, param_env *env);

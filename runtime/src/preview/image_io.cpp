@@ -286,6 +286,36 @@ int module_read_layer(const char *path, const char *layer, image_rgb *out, mtl_e
     }
 }
 
+// The size and channel count of an image, from its header; see image_io.h.
+int module_info(const char *path, uint32_t *channels, uint32_t *width, uint32_t *height,
+                mtl_error *err)
+{
+    if (!path || !path[0])
+        return mtl_error_set(err, "image_info got no file name");
+    try {
+        auto in = OIIO::ImageInput::open(path);
+        if (!in)
+            return mtl_error_set(err, "cannot read image '%s': %s", path, oiio_error().c_str());
+        const OIIO::ImageSpec &spec = in->spec();
+        if (spec.deep || spec.depth > 1)
+            return mtl_error_set(err, "image '%s' is deep or a volume; a flat 2-D image is "
+                                 "needed", path);
+        if (check_size(path, spec.width, spec.height, err) != 0)
+            return -1;
+        if (channels)
+            *channels = uint32_t(spec.nchannels);
+        if (width)
+            *width = uint32_t(spec.width);
+        if (height)
+            *height = uint32_t(spec.height);
+        return 0;
+    } catch (const std::exception &e) {
+        return mtl_error_set(err, "cannot read image '%s': %s", path, e.what());
+    } catch (...) {
+        return mtl_error_set(err, "cannot read image '%s': unknown error", path);
+    }
+}
+
 // Write a multi-layer float EXR atomically; see image_io.h.
 int module_write_exr(const char *path, uint32_t width, uint32_t height,
                     const image_layer *layers, uint32_t layer_count, mtl_error *err)
@@ -371,7 +401,7 @@ extern "C" __attribute__((visibility("default"))) const image_io_api *mtl_image_
 {
     static const image_io_api api = {
         MTL_IMAGE_IO_API_VERSION, module_read_layer, module_write_exr, module_write_display,
-        module_draw_text, module_free,
+        module_draw_text, module_free, module_info,
     };
     return &api;
 }

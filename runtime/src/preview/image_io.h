@@ -59,6 +59,12 @@ int image_write_display(const char *path, uint32_t width, uint32_t height, const
 int image_draw_text(float *pixels, uint32_t width, uint32_t height, int x, int y,
                     const char *text, int size, const float rgb[3]);
 
+/* The channel count, width and height of the image at `path`, from its
+ * header (the pixels are not read); any output may be NULL. Returns 0, or -1
+ * with a message naming the file. */
+int image_info(const char *path, uint32_t *channels, uint32_t *width, uint32_t *height,
+               mtl_error *err);
+
 /* Free the pixels of an image from image_read and zero *img (NULL: no-op). */
 void image_free(image_rgb *img);
 
@@ -68,7 +74,7 @@ void image_free(image_rgb *img);
  * tree's. Linking OpenImageIO costs every program about 0.3 s of start-up, so
  * `mtl check` and `mtl compile` never load it. The module exports one symbol,
  * MTL_IMAGE_IO_ENTRY, returning this table. */
-#define MTL_IMAGE_IO_API_VERSION 1u
+#define MTL_IMAGE_IO_API_VERSION 2u
 #define MTL_IMAGE_IO_ENTRY "mtl_image_io_api"
 
 typedef struct image_io_api {
@@ -81,6 +87,8 @@ typedef struct image_io_api {
     int (*draw_text)(float *pixels, uint32_t width, uint32_t height, int x, int y,
                      const char *text, int size, const float rgb[3]);
     void (*free_image)(image_rgb *img);
+    int (*info)(const char *path, uint32_t *channels, uint32_t *width, uint32_t *height,
+                mtl_error *err); /* since version 2 */
 } image_io_api;
 
 #ifdef __cplusplus

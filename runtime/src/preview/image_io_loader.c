@@ -119,6 +119,14 @@ int image_draw_text(float *pixels, uint32_t width, uint32_t height, int x, int y
     return a ? a->draw_text(pixels, width, height, x, y, text, size, rgb) : -1;
 }
 
+/* An image's channel count and size from its header; see image_io.h. */
+int image_info(const char *path, uint32_t *channels, uint32_t *width, uint32_t *height,
+               mtl_error *err)
+{
+    const image_io_api *a = api(err);
+    return a ? a->info(path, channels, width, height, err) : -1;
+}
+
 /* Free an image from image_read; see image_io.h. */
 void image_free(image_rgb *img)
 {
