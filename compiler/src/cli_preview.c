@@ -646,8 +646,14 @@ static int render_and_write(preview_request *r, const block_list *l, const mtl_c
         free(ptrs), free(labels);
         return cli_input_error("out of memory");
     }
-    for (uint32_t i = 0; i < l->count; i++)
+    for (uint32_t i = 0; i < l->count; i++) {
         ptrs[i] = &l->blocks[i], labels[i] = l->blocks[i].surface;
+        uint32_t textures = l->blocks[i].program.texture_count;
+        if (textures && !r->opt.bsdf.textures) /* one warning per block, not per lookup */
+            fprintf(stderr, "mtl: warning: '%s' reads %u texture%s and this preview has no "
+                    "texture sampler: texture colours render magenta (1, 0, 1) and texture "
+                    "channels 1\n", l->blocks[i].surface, textures, textures == 1 ? "" : "s");
+    }
     int last_percent = -1, tty = isatty(2);
     r->opt.labels = labels;
     r->opt.cancel = &interrupted;
