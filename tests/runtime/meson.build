@@ -23,6 +23,7 @@ if get_option('fuzzers') and cc.get_id() == 'clang'
   executable('fuzz_block_decode', 'fuzz_block_decode.c',
     files('../../runtime/src/error.c', '../../runtime/src/schema.c',
           '../../runtime/src/block.c', '../../runtime/src/block_io.c',
+          '../../runtime/src/block_program.c',
           '../../runtime/src/block_json.c'),
     include_directories : inc_runtime,
     c_args : ['-fsanitize=fuzzer'],
