@@ -500,16 +500,16 @@ static void emit_node(emitter *em, uint32_t n, mtl_block *out)
 int ir_emit(mtl_compiler *c, const sym *slots, mtl_block *out)
 {
     memset(&out->program, 0, sizeof out->program);
-    int any = 0;
-    for (int s = 0; s < MTL_PARAM_SLOTS; s++) any |= slots[s].node != 0;
-    if (!any) return 0;
     pattern_ir *ir = c->ir;
-    if (!ir || ir->full) {
+    if (ir && ir->full) { /* a node that could not be made read as 0: nothing is trusted */
         mtl_diag_report_nospan(&c->diags, MTL_SEV_ERROR,
-                               "the surface's expressions need more than %u pattern nodes",
-                               IR_MAX_NODES);
+                               "the expressions of this compile need more than %u pattern "
+                               "nodes; simplify them", IR_MAX_NODES);
         return -1;
     }
+    int any = 0;
+    for (int s = 0; s < MTL_PARAM_SLOTS; s++) any |= slots[s].node != 0;
+    if (!any || !ir) return 0;
     emitter *em = mtl_arena_alloc(&c->arena, sizeof *em);
     if (!em) return -1;
     em->c = c;

@@ -263,6 +263,46 @@ static void test_errors(void)
     CHECK(has_message("luminance() takes a color, found a 2-vector (uv)"));
 }
 
+/* A sum of `terms` distinct products of uv.x, as text. */
+static void long_sum(char *buf, size_t cap, int terms, int salt)
+{
+    size_t n = (size_t)snprintf(buf, cap, "0");
+    for (int i = 0; i < terms && n < cap; i++)
+        n += (size_t)snprintf(buf + n, cap - n, " + uv.x * %d.%d", salt, i + 1);
+}
+
+/* Programs past the VM's bounds are compile errors, not truncated programs. */
+static void test_limits(void)
+{
+    static char expr[64 * 1024], text[11 * 64 * 1024];
+    mtl_block b;
+    long_sum(expr, sizeof expr, 600, 1); /* 600 distinct constants */
+    snprintf(text, sizeof text, "material M { diffuse { diffuseGain = %s; } }", expr);
+    CHECK(compile(text, &b) != 0);
+    CHECK(has_message("the surface's pattern program needs 193 constants; the limit is 192"));
+    /* two chains of 600 multiplies of uv: few constants, 1200 operations */
+    size_t n = (size_t)snprintf(text, sizeof text, "material M { diffuse { diffuseGain = uv.x");
+    for (int i = 0; i < 600; i++) n += (size_t)snprintf(text + n, sizeof text - n, " * uv.y");
+    n += (size_t)snprintf(text + n, sizeof text - n, "; diffuseRoughness = uv.y");
+    for (int i = 0; i < 600; i++) n += (size_t)snprintf(text + n, sizeof text - n, " * uv.x");
+    snprintf(text + n, sizeof text - n, "; } }");
+    CHECK(compile(text, &b) != 0);
+    CHECK(has_message("operations; the limit is 1024"));
+    n = (size_t)snprintf(text, sizeof text, "material M {");
+    static const char *const lobes[] = {"diffuse { diffuseGain", "backDiffuse { diffuseBackGain",
+                                        "iridescence { iridescenceFaceGain",
+                                        "fuzz { fuzzGain", "subsurface { subsurfaceGain",
+                                        "singleScatter { singlescatterGain",
+                                        "glass { reflectionGain", "global { presence"};
+    for (int k = 0; k < 8; k++) { /* about 8 x 2000 nodes */
+        long_sum(expr, sizeof expr, 1000, k + 2);
+        n += (size_t)snprintf(text + n, sizeof text - n, " %s = %s; }", lobes[k], expr);
+    }
+    snprintf(text + n, sizeof text - n, " }");
+    CHECK(compile(text, &b) != 0);
+    CHECK(has_message("pattern nodes; simplify them"));
+}
+
 /* mtl_bsdf_setup on the compiled block: a mask = uv.x stack is the bottom
  * layer at u = 0 and the top layer at u = 1. */
 static void test_setup_follows_mask(void)
@@ -305,6 +345,7 @@ int main(void)
     test_ranges();
     test_errors();
     test_setup_follows_mask();
+    test_limits();
     mtl_compiler_destroy(&cc);
     return test_summary("test_pattern_lower");
 }
