@@ -174,6 +174,13 @@ static int check_op(const mtl_program *p, uint32_t i, uint8_t *defined, mtl_erro
     const mtl_program_op *op = &p->ops[i];
     if (op->code >= MTL_OP_COUNT)
         return mtl_error_set(err, "op %lu has the unknown opcode %u", (unsigned long)i, op->code);
+    for (int s = op_sources[op->code]; s < 4; s++)
+        if (op->src[s] != 0)
+            return mtl_error_set(err, "op %lu (%s) has an unused source %d that is not 0",
+                                 (unsigned long)i, op_names[op->code], s);
+    if (op->code != MTL_OP_TEX && (op->texture != 0 || op->channels != 0))
+        return mtl_error_set(err, "op %lu (%s) has texture fields but is no texture lookup",
+                             (unsigned long)i, op_names[op->code]);
     for (int s = 0; s < op_sources[op->code]; s++)
         if (op->src[s] >= p->register_count)
             return mtl_error_set(err, "op %lu (%s) reads register %u; the program has %lu",

@@ -42,9 +42,8 @@ static uint8_t op(builder *g, mtl_opcode code, uint8_t a, uint8_t b, uint8_t c)
     memset(o, 0, sizeof *o);
     o->code = (uint8_t)code;
     o->dst = (uint8_t)g->next++;
-    o->src[0] = a;
-    o->src[1] = b;
-    o->src[2] = c;
+    uint8_t src[3] = {a, b, c};
+    for (int k = 0; k < mtl_opcode_sources(code) && k < 3; k++) o->src[k] = src[k];
     return o->dst;
 }
 
@@ -320,6 +319,8 @@ static void too_many_ops(mtl_block *b) { b->program.op_count = MTL_PROGRAM_MAX_O
 static void overwrite_constant(mtl_block *b) { b->program.ops[0].dst = MTL_PROGRAM_INPUTS; }
 static void bad_texture_path(mtl_block *b) { b->program.textures[0].path = 4000; }
 static void wrong_active(mtl_block *b) { b->active_lobes = 0; }
+static void unused_source(mtl_block *b) { b->program.ops[0].src[3] = 1; }
+static void stray_texture(mtl_block *b) { b->program.ops[0].channels = 1; }
 
 static void test_validation(void)
 {
@@ -336,6 +337,8 @@ static void test_validation(void)
     expect_refused(overwrite_constant, "overwrites input or constant register 6");
     expect_refused(bad_texture_path, "texture 0 has no path in the string pool");
     expect_refused(wrong_active, "marks lobe 'diffuse' inactive");
+    expect_refused(unused_source, "op 0 (mul) has an unused source 3 that is not 0");
+    expect_refused(stray_texture, "op 0 (mul) has texture fields but is no texture lookup");
 }
 
 /* A decoded file with a bad op is refused with the file's name. */
