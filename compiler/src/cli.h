@@ -49,7 +49,8 @@ enum {
     X(THREADS, "threads", 0, "N", "render threads (default: the online CPUs)")             \
     X(VIEW, "view", 0, "DISPLAY/VIEW", "OCIO display and view (default sRGB/Standard)")    \
     X(AOV, "aov", 0, "AOV,...", "AOV images: lobe names, mask, mask.NAME, or all")          \
-    X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")
+    X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")      \
+    X(UV, "uv", 0, "U,V", "surface coordinates a pattern program sees (default 0,0)")
 
 typedef enum cli_option_id {
 #define CLI_X_(id, ...) CLI_OPT_##id,

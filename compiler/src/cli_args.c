@@ -167,7 +167,8 @@ static int apply(parser *p, const cli_option *o, const char *value)
     case CLI_OPT_SEED:
     case CLI_OPT_ESTIMATOR:
     case CLI_OPT_REPEAT:
-    case CLI_OPT_FILTER: break; /* read from a->value by the command */
+    case CLI_OPT_FILTER:
+    case CLI_OPT_UV: break; /* read from a->value by the command */
     case CLI_OPT_EXR:
     case CLI_OPT_SIZE:
     case CLI_OPT_SPP:

@@ -107,13 +107,33 @@ static void print_triple(double a, double b, double c, int json)
 static void print_vec(mtl_vec3 v, int json) { print_triple(v.x, v.y, v.z, json); }
 static void print_rgb(mtl_rgb c, int json) { print_triple(c.r, c.g, c.b, json); }
 
-/* The BSDF at the local frame of the command line: normal +z, tangent +x. */
-static int setup_local(mtl_bsdf *b, const mtl_block *block)
+/* --uv U,V (default 0,0): the surface coordinates of the shading point. */
+static int parse_uv(const cli_command *cmd, const cli_args *args, float uv[2])
+{
+    uv[0] = uv[1] = 0.0f;
+    const char *text = args->value[CLI_OPT_UV];
+    if (!text) return CLI_EXIT_OK;
+    const char *p = text;
+    for (int i = 0; i < 2; i++) {
+        char *end = NULL;
+        double x = strtod(p, &end);
+        if (end == p || *end != (i == 0 ? ',' : 0) || !isfinite(x) || fabs(x) > 1e30)
+            return cli_usage_error(cmd, "--uv expects U,V (two finite numbers), got '%s'", text);
+        uv[i] = (float)x;
+        p = end + 1;
+    }
+    return CLI_EXIT_OK;
+}
+
+/* The BSDF at the local frame of the command line: normal +z, tangent +x,
+ * at surface coordinates uv (what a pattern program sees). */
+static int setup_local(mtl_bsdf *b, const mtl_block *block, const float uv[2])
 {
     mtl_shading_point sp;
     memset(&sp, 0, sizeof sp);
     sp.normal.z = 1.0f;
     sp.tangent.x = 1.0f;
+    sp.u = uv[0], sp.v = uv[1];
     return mtl_bsdf_setup(b, block, &sp, NULL);
 }
 
@@ -170,12 +190,14 @@ int cli_run_eval(const cli_command *cmd, const cli_args *args)
     if (rc == CLI_EXIT_OK) rc = required(cmd, args, CLI_OPT_WI, "wi");
     if (rc == CLI_EXIT_OK) rc = parse_direction(cmd, "wo", args->value[CLI_OPT_WO], &wo);
     if (rc == CLI_EXIT_OK) rc = parse_direction(cmd, "wi", args->value[CLI_OPT_WI], &wi);
+    float uv[2];
+    if (rc == CLI_EXIT_OK) rc = parse_uv(cmd, args, uv);
     if (rc != CLI_EXIT_OK) return rc;
     mtl_block block;
     rc = cli_load_block(args, args->files[0], &block);
     if (rc != CLI_EXIT_OK) return rc;
     mtl_bsdf bsdf;
-    setup_local(&bsdf, &block);
+    setup_local(&bsdf, &block, uv);
     mtl_bsdf_eval_result r;
     mtl_rgb lobe[MTL_LOBE_REAL_COUNT];
     mtl_bsdf_eval_lobes(&bsdf, wo, wi, &r, lobe);
@@ -352,12 +374,14 @@ int cli_run_albedo(const cli_command *cmd, const cli_args *args)
 {
     albedo_options o;
     int rc = parse_albedo_options(cmd, args, &o);
+    float uv[2];
+    if (rc == CLI_EXIT_OK) rc = parse_uv(cmd, args, uv);
     if (rc != CLI_EXIT_OK) return rc;
     mtl_block block;
     rc = cli_load_block(args, args->files[0], &block);
     if (rc != CLI_EXIT_OK) return rc;
     mtl_bsdf bsdf;
-    setup_local(&bsdf, &block);
+    setup_local(&bsdf, &block, uv);
     mtl_vec3 wo = {(float)sqrt(fmax(0.0, 1.0 - o.mu * o.mu)), 0.0f, (float)o.mu};
     albedo_result r;
     run_albedo(&bsdf, &o, wo, &r);

@@ -32,7 +32,7 @@
 /* Options of the commands that load a block and evaluate it. */
 #define EVAL_INPUT_OPTIONS                                                               \
     (COMPILE_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_SURFACE) | CLI_OPT_BIT(CLI_OPT_SET) |     \
-     CLI_OPT_BIT(CLI_OPT_JSON))
+     CLI_OPT_BIT(CLI_OPT_JSON) | CLI_OPT_BIT(CLI_OPT_UV))
 
 static const cli_command command_table[] = {
     {"check", "parse and check files, lowering every surface", "FILE... [options]",

@@ -182,6 +182,23 @@ run 2 "albedo with an eval option" albedo lambert.mtl --mu 0.5 --wo 0,0,1
 run 2 "albedo misspelt option" albedo lambert.mtl --mu 0.5 --sample 10
 run 1 "albedo a missing file" albedo missing.mtl --mu 0.5
 
+# ------------------------------------------------------------------ --uv --
+
+# A pattern program sees --uv: a diffuse gain of uv.x is 0 at u = 0 and the
+# white Lambert's value at u = 1.
+cat >"$work/fade.mtl" <<'EOF'
+material Fade { diffuse { diffuseColor = rgb(1); diffuseGain = uv.x; } }
+EOF
+if run 0 "eval --uv 1,0 of a uv pattern" eval fade.mtl --wo 0,0,1 --wi 0,0,1 --uv 1,0; then
+    has "$logs/out" "value        0.318309873 0.318309873 0.318309873" "uv.x = 1: the white Lambert"
+fi
+if run 0 "eval --uv 0,0 of a uv pattern" eval fade.mtl --wo 0,0,1 --wi 0,0,1 --uv 0,0; then
+    has "$logs/out" "value        0 0 0" "uv.x = 0: black"
+fi
+run 2 "eval --uv with one number" eval fade.mtl --wo 0,0,1 --wi 0,0,1 --uv 0.5
+run 2 "eval --uv not a number" eval fade.mtl --wo 0,0,1 --wi 0,0,1 --uv a,b
+run 2 "bench --uv" bench --uv 0,0
+
 # ---------------------------------------------------------------- bench --
 
 run 2 "bench with an operand" bench lambert.mtl
