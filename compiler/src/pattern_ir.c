@@ -494,6 +494,21 @@ static void emit_node(emitter *em, uint32_t n, mtl_block *out)
     }
 }
 
+/* An emitter over the IR's nodes (arena), or NULL when out of memory. */
+static emitter *emitter_new(mtl_compiler *c, const pattern_ir *ir, mtl_program *prog)
+{
+    emitter *em = mtl_arena_alloc(&c->arena, sizeof *em);
+    if (!em) return NULL;
+    em->c = c;
+    em->nodes = ir->nodes;
+    em->count = ir->count;
+    em->prog = prog;
+    em->live = mtl_arena_alloc(&c->arena, ir->count);
+    em->last_use = mtl_arena_alloc(&c->arena, ir->count * sizeof *em->last_use);
+    em->reg = mtl_arena_alloc(&c->arena, ir->count * sizeof *em->reg);
+    return em->live && em->last_use && em->reg ? em : NULL;
+}
+
 /* Write the program that stores every slot whose value in `slots` is a node
  * (slots of lobes that can never be active must already be constants) into
  * out->program. Returns 0, or -1 after a diagnostic. */
@@ -510,16 +525,8 @@ int ir_emit(mtl_compiler *c, const sym *slots, mtl_block *out)
     int any = 0;
     for (int s = 0; s < MTL_PARAM_SLOTS; s++) any |= slots[s].node != 0;
     if (!any || !ir) return 0;
-    emitter *em = mtl_arena_alloc(&c->arena, sizeof *em);
+    emitter *em = emitter_new(c, ir, &out->program);
     if (!em) return -1;
-    em->c = c;
-    em->nodes = ir->nodes;
-    em->count = ir->count;
-    em->prog = &out->program;
-    em->live = mtl_arena_alloc(&c->arena, ir->count);
-    em->last_use = mtl_arena_alloc(&c->arena, ir->count * sizeof *em->last_use);
-    em->reg = mtl_arena_alloc(&c->arena, ir->count * sizeof *em->reg);
-    if (!em->live || !em->last_use || !em->reg) return -1;
     mark_live(em, slots);
     place_fixed(em);
     for (uint32_t n = 1; n < em->count && !em->failed; n++) {

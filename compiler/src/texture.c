@@ -213,6 +213,47 @@ static int texture_index(mtl_compiler *c, const char *path, const char *space, u
     return (int)c->texture_count++;
 }
 
+/* The lookup of `count` channels from `first` of compile texture `index` at
+ * uv * scale + offset, as a float (count 1) or colour value. */
+static value lookup_value(mtl_compiler *c, const mtl_expr *e, int index, int first, int count,
+                          double scale, double offset)
+{
+    sym s = ir_op2(c, MTL_OP_ADD, ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_U), sym_const(scale)),
+                   sym_const(offset));
+    sym t = ir_op2(c, MTL_OP_ADD, ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_V), sym_const(scale)),
+                   sym_const(offset));
+    uint32_t tex = ir_texture(c, (uint32_t)index, first, count, s, t, scale, scale);
+    value out = tex_error();
+    out.type = count == 3 ? VALUE_COLOR : VALUE_FLOAT;
+    for (int i = 0; i < 3; i++) out.node[i] = ir_channel(c, tex, count == 3 ? i : 0).node;
+    if (!out.node[0]) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span,
+                        "the surface's expressions are too many for one pattern program");
+        return tex_error();
+    }
+    return out;
+}
+
+/* The image's channel count, and `channel` checked against it; -1 after an error. */
+static int image_channels(mtl_compiler *c, const texture_args *t, const char *path, int channel)
+{
+    uint32_t channels = 0;
+    mtl_error err = {{0}};
+    if (image_info(path, &channels, NULL, NULL, &err) != 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t->path->span, "cannot read texture: %s",
+                        err.message);
+        return -1;
+    }
+    if (channel >= (int)channels) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t->channel->value->span,
+                        "texture '%s' has %u channel%s; it has no channel %d ('%c')",
+                        t->path->u.string.text, channels, channels == 1 ? "" : "s", channel,
+                        texture_channel_names[channel]);
+        return -1;
+    }
+    return (int)channels;
+}
+
 /* texture(...): a float or colour that varies per shading point. */
 value eval_texture(mtl_compiler *c, const mtl_expr *e, const param_env *env)
 {
@@ -224,39 +265,12 @@ value eval_texture(mtl_compiler *c, const mtl_expr *e, const param_env *env)
     int options = constant_option(c, t.scale, env, 1, &scale) |
                   constant_option(c, t.offset, env, 0, &offset);
     if (!path || channel == -2 || options) return tex_error();
-    uint32_t channels = 0;
-    mtl_error err = {{0}};
-    if (image_info(path, &channels, NULL, NULL, &err) != 0) {
-        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t.path->span, "cannot read texture: %s",
-                        err.message);
-        return tex_error();
-    }
-    if (channel >= (int)channels) {
-        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t.channel->value->span,
-                        "texture '%s' has %u channel%s; it has no channel %d ('%c')",
-                        t.path->u.string.text, channels, channels == 1 ? "" : "s", channel,
-                        texture_channel_names[channel]);
-        return tex_error();
-    }
+    int channels = image_channels(c, &t, path, channel);
+    if (channels < 0) return tex_error();
     int colour = channel < 0 && channels >= 3;
     const char *space = colorspace_option(c, e, t.colorspace, colour);
     if (!space) return tex_error();
-    int index = texture_index(c, path, space, channels > 4 ? 4 : channels, e->span);
+    int index = texture_index(c, path, space, channels > 4 ? 4u : (uint32_t)channels, e->span);
     if (index < 0) return tex_error();
-    sym s = ir_op2(c, MTL_OP_ADD, ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_U), sym_const(scale)),
-                   sym_const(offset));
-    sym tt = ir_op2(c, MTL_OP_ADD,
-                    ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_V), sym_const(scale)),
-                    sym_const(offset));
-    int first = channel < 0 ? 0 : channel, count = colour ? 3 : 1;
-    uint32_t tex = ir_texture(c, (uint32_t)index, first, count, s, tt, scale, scale);
-    value out = tex_error();
-    out.type = colour ? VALUE_COLOR : VALUE_FLOAT;
-    for (int i = 0; i < 3; i++) out.node[i] = ir_channel(c, tex, colour ? i : 0).node;
-    if (!out.node[0]) {
-        mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span,
-                        "the surface's expressions are too many for one pattern program");
-        return tex_error();
-    }
-    return out;
+    return lookup_value(c, e, index, channel < 0 ? 0 : channel, colour ? 3 : 1, scale, offset);
 }
