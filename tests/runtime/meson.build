@@ -1,6 +1,8 @@
 # Runtime tests: schema table, block record and file form, JSON form, colour.
 # test_bsdf_wo_cache: mtl_bsdf_set_wo changes no result of the public BSDF calls.
-foreach t : ['test_schema', 'test_block', 'test_json', 'test_color', 'test_bsdf_wo_cache']
+# test_pattern: the pattern VM, programs in the file form, set-up of a block with one.
+foreach t : ['test_schema', 'test_block', 'test_json', 'test_color', 'test_bsdf_wo_cache',
+    'test_pattern']
   exe = executable(t, t + '.c',
     include_directories : inc_tests,
     c_args : common_defines,
@@ -21,6 +23,7 @@ if get_option('fuzzers') and cc.get_id() == 'clang'
   executable('fuzz_block_decode', 'fuzz_block_decode.c',
     files('../../runtime/src/error.c', '../../runtime/src/schema.c',
           '../../runtime/src/block.c', '../../runtime/src/block_io.c',
+          '../../runtime/src/block_program.c',
           '../../runtime/src/block_json.c'),
     include_directories : inc_runtime,
     c_args : ['-fsanitize=fuzzer'],
