@@ -89,25 +89,16 @@ void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const
                             0, 1));
 }
 
-/* How strongly the coat reflects against the dielectric of its IOR: the
- * artistic coat of the course notes (F0 0.04 at IOR 1.5) is close to 1, a
- * dulled or faint coat counts correspondingly less. */
-static float coat_strength(const specular_state *coat)
-{
-    float favg = energy_favg_dielectric(coat->coat_eta);
-    return favg > 0 ? clampf(rgb_luminance(specular_average_fresnel(coat)) / favg, 0, 1) : 0;
-}
-
 void layer_under_coat(const specular_state *coat, specular_state *lobe)
 {
     if (!(coat->coat_eta > 1)) return;
-    lobe->under_coat = coat_strength(coat) * clampf(coat->atten, 0, 1);
-    lobe->under_coat_eta = coat->coat_eta;
+    lobe->under_coat = coat->coat_strength * clampf(coat->atten, 0, 1);
+    lobe->under_coat_inv_eta2 = 1 / (coat->coat_eta * coat->coat_eta);
 }
 
 void layer_trap_row(const specular_state *coat, const microfacet *m, float *row)
 {
-    float eta = coat->coat_eta, w = coat_strength(coat);
+    float eta = coat->coat_eta, w = coat->coat_strength;
     energy_trap_row(m->ndf, sqrtf(m->alpha_x * m->alpha_y), eta, row);
     const double rho = ENERGY_TRAP_RHO;
     for (int i = 0; i < ENERGY_N_MU; i++) {

@@ -298,7 +298,10 @@ typedef struct specular_state {
      * beneath a real coat (the refracted cosine never drops below the
      * critical angle's). */
     float under_coat;  /* blend weight in [0, 1] of the refracted cosine */
-    float under_coat_eta; /* the coat's IOR, > 1 when under_coat > 0 */
+    float under_coat_inv_eta2; /* 1 / eta^2 of the coat's IOR (1 when not beneath one) */
+    float coat_strength; /* clearcoat with atten > 0: how strongly it reflects against
+                          the dielectric of its IOR, lum(Favg) / Favg(coat_eta) in [0, 1]
+                          (layering.c); 0 otherwise */
 } specular_state;
 
 typedef enum specular_family {

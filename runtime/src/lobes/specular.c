@@ -272,6 +272,12 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
     rgb ms_avg = rgb_scale(s->ms_color, s->ms_norm > 0 ? 1 - eavg : 0);
     float n = table_eta(s);
     s->k_rough = family == SPECULAR_CLEARCOAT ? coat_internal_reflectance(s, favg) : 0;
+    if (family == SPECULAR_CLEARCOAT) {
+        /* Favg of the smooth dielectric: the alpha = 0 row of the coat's
+         * averages (a table lookup, not energy_favg_dielectric's quadrature) */
+        float fd = energy_coat_reflected_avg(MTL_NDF_GGX, 0, s->coat_eta);
+        s->coat_strength = fd > 0 ? clampf(rgb_luminance(favg) / fd, 0, 1) : 0;
+    }
     if (s->is_delta) {
         s->energy_avg = rgb_unit_clamp(favg);
     } else if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC) {
@@ -301,7 +307,8 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
 {
     specular_params q = family_params(p, family);
     s->under_coat = 0;
-    s->under_coat_eta = 1;
+    s->under_coat_inv_eta2 = 1;
+    s->coat_strength = 0;
     s->mf = microfacet_make(q.ndf, q.roughness, q.anisotropy, &s->is_delta);
     s->fresnel_mode = q.mode == MTL_FRESNEL_PHYSICAL ? MTL_FRESNEL_PHYSICAL : MTL_FRESNEL_ARTISTIC;
     s->face = rgb_clamp_nan(q.face, 0, 1, 0);
@@ -339,7 +346,7 @@ static inline rgb specular_artistic(const specular_state *s, float c)
 static rgb specular_fresnel(const specular_state *s, float c)
 {
     if (s->under_coat > 0) {
-        float e = s->under_coat_eta, in = safe_sqrtf(1 - (1 - c * c) / (e * e));
+        float in = safe_sqrtf(1 - (1 - c * c) * s->under_coat_inv_eta2);
         c += s->under_coat * (in - c);
     }
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
