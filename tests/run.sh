@@ -1,7 +1,8 @@
 #!/bin/sh
 # Run the whole mtl test suite: install missing packages, build, run every
-# meson suite in a normal build and in an AddressSanitizer + UBSan build, and
-# print a closing line "N passed, N failed".
+# meson suite in a normal build and in an AddressSanitizer + UBSan build, the
+# shared-block thread test under ThreadSanitizer, and print a closing line
+# "N passed, N failed".
 #   tests/run.sh              both builds
 #   tests/run.sh --quick      the normal build only
 set -eu
@@ -52,6 +53,22 @@ PY
     failed=$((failed + $2))
     skipped=$((skipped + $3))
 done
+# ThreadSanitizer: the shared-block stress test (tests/concurrency) in a
+# build of its own; only that test's target is built there.
+if [ "${1:-}" != "--quick" ]; then
+    [ -f build-tsan/build.ninja ] ||
+        meson setup build-tsan -Db_sanitize=thread -Db_lundef=false >/dev/null
+    ninja -C build-tsan tests/concurrency/test_threads >/dev/null
+    if TSAN_OPTIONS="halt_on_error=1" build-tsan/tests/concurrency/test_threads \
+        >build-tsan/test_threads.log 2>&1; then
+        echo "tsan / test_threads OK"
+        passed=$((passed + 1))
+    else
+        cat build-tsan/test_threads.log
+        echo "tsan / test_threads FAIL"
+        failed=$((failed + 1))
+    fi
+fi
 # Skips are reported on their own line: the closing line is always the
 # "N passed, N failed" that CI reads.
 if [ "$skipped" -gt 0 ]; then
