@@ -136,18 +136,17 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int lambert;                     /* the only lobe is a Lambert diffuse */
     int layer_count;                 /* attenuating layers (specular atten > 0) */
     int layer[MAX_LAYERS];           /* their lobe indices, clearcoat first */
-    rgb layer_nodes[MAX_LAYERS][ENERGY_N_TRANSFER_NODES]; /* 1 - E of each layer at the
-                                        transfer nodes (layer_transfer_node_mu) */
-    int scaling_count;               /* rows of scaling in use */
-    rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
-                                        layer (layer_solve_scaling) */
+    int scaling_count;               /* rows of scaling (and trap) in use */
+    rgb lambert_value;               /* its value, sanitised */
     int trapped[MAX_SCALINGS];       /* trap[s] is in use: scaling row s is a glossy lobe
                                         with an albedo beneath the (darkening) clearcoat */
-    float trap[MAX_SCALINGS][ENERGY_N_MU]; /* its coat darkening K at the table nodes of
-                                        mu (layer_trap_row) */
-    rgb lambert_value;               /* its value, sanitised */
-    bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
     int layer_rowed[MAX_LAYERS];     /* layer_row[j] holds layer j's energy row */
+    /* From here on, mtl_bsdf_setup_from copies only the rows in use. */
+    bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
+    rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
+                                        layer (layer_solve_scaling) */
+    float trap[MAX_SCALINGS][ENERGY_N_MU]; /* its coat darkening K at the table nodes of
+                                        mu (layer_trap_row), when trapped */
     rgb layer_row[MAX_LAYERS][ENERGY_N_MU]; /* 1 - specular_energy of layer j at the table
                                         nodes (specular_energy_row), when layer_rowed[j] */
     wo_cache cache;                  /* last: mtl_bsdf_setup_from does not copy it */
@@ -664,6 +663,9 @@ static void find_layers(bsdf_impl *d)
                 d->layer[d->layer_count++] = k;
     if (d->layer_count == 0) return; /* compensation off: nothing below costs anything */
     int needs_nodes[MAX_LAYERS] = {0, 0, 0};
+    /* 1 - E of each layer at the transfer nodes (layer_transfer_node_mu): the
+     * solve's input, needed at setup only */
+    rgb layer_nodes[MAX_LAYERS][ENERGY_N_TRANSFER_NODES];
     for (int k = 0; k < d->count; k++) {
         bsdf_lobe *l = &d->lobes[k];
         int darkened = 0;
@@ -693,7 +695,7 @@ static void find_layers(bsdf_impl *d)
         for (int i = 0; d->layer_rowed[j] && i < ENERGY_N_MU; i++)
             row[i] = rgb_make(1 - row[i].r, 1 - row[i].g, 1 - row[i].b);
         for (int n = 0; needs_nodes[j] && n < ENERGY_N_TRANSFER_NODES; n++)
-            d->layer_nodes[j][n] = layer_out_at(d, j, layer_transfer_node_mu(n));
+            layer_nodes[j][n] = layer_out_at(d, j, layer_transfer_node_mu(n));
     }
     d->scaling_count = 0;
     for (int k = 0; k < d->count; k++) {
@@ -705,7 +707,7 @@ static void find_layers(bsdf_impl *d)
                 continue;
             int slot = d->scaling_count++;
             l->g_slot[j] = (signed char)slot;
-            layer_solve_scaling(&l->transfer, d->layer_nodes[j], d->scaling[slot]);
+            layer_solve_scaling(&l->transfer, layer_nodes[j], d->scaling[slot]);
             const specular_state *coat = &d->lobes[d->layer[j]].state.specular;
             const microfacet *m = lobe_microfacet(l);
             d->trapped[slot] = l->has_albedo && coat->k_rough > 0 && m;
@@ -728,6 +730,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->diffuse = d->eon = -1;
     d->lambert = 0;
     d->layer_count = 0;
+    d->scaling_count = 0;
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
@@ -763,8 +766,9 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     const bsdf_impl *p = impl_const(prepared);
     if (d != p) {
         memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
-        memcpy(d->layer_rowed, p->layer_rowed, sizeof d->layer_rowed);
         memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
+        memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
+        memcpy(d->trap, p->trap, (size_t)p->scaling_count * sizeof d->trap[0]);
     }
     d->cache.valid = 0;
     if (!build_frame(d, sp)) {
