@@ -51,6 +51,9 @@ struct mtl_texture_system {
     char warnings[WARNING_QUEUE][MTL_ERROR_MAX];
     int warn_first, warn_count;
     unsigned warn_dropped;
+    uint64_t failed_binds[WARNING_QUEUE]; /* hashes of (path, space) whose bind failed and
+                                             was warned about (under warn_lock) */
+    int failed_bind_count;
 };
 
 /* ------------------------------------------------------------ hashing -- */
@@ -404,6 +407,76 @@ int mtl_texture_lookup(const mtl_texture_system *ts, int handle, float s, float 
         return error_color(channels, out);
     }
     return 0;
+}
+
+/* ------------------------------------------------------------ binding -- */
+
+/* The sampler's lookup: table entry `texture` of the bound block. */
+static int binding_lookup(void *user, uint32_t texture, float s, float t, float dsdx,
+                          float dtdx, float dsdy, float dtdy, int first_channel, int channels,
+                          float *out)
+{
+    const mtl_texture_binding *b = user;
+    if (texture >= b->count || b->handles[texture] < 0)
+        return -1;
+    return mtl_texture_lookup(b->system, b->handles[texture], s, t, dsdx, dtdx, dsdy, dtdy,
+                              first_channel, channels, out) == 0 ? 0 : -1;
+}
+
+/* Whether (path, space) is a bind failure not warned about yet; marks it. */
+static int first_bind_failure(mtl_texture_system *ts, const char *path, const char *space)
+{
+    uint64_t h = hash_text(hash_text(0x6d746c62696e64ull, path), space);
+    int first = 1;
+    pthread_mutex_lock(&ts->warn_lock);
+    for (int i = 0; i < ts->failed_bind_count && first; i++)
+        first = ts->failed_binds[i] != h;
+    if (first && ts->failed_bind_count < WARNING_QUEUE)
+        ts->failed_binds[ts->failed_bind_count++] = h;
+    pthread_mutex_unlock(&ts->warn_lock);
+    return first;
+}
+
+/* Open table entry `ref` of block; the handle, or -1 with a message. */
+static int bind_entry(mtl_texture_system *ts, const mtl_block *block, const mtl_texture_ref *ref,
+                      mtl_error *err)
+{
+    const char *path = mtl_block_string(block, ref->path);
+    const char *space = mtl_block_string(block, ref->colorspace);
+    int channels = 0;
+    int h = mtl_texture_open(ts, path, space, &channels, err);
+    if (h >= 0 && channels < (int)ref->channels) {
+        mtl_error_set(err, "texture '%s' has %d channel%s; the block was compiled when it had "
+                      "%u", path, channels, channels == 1 ? "" : "s", ref->channels);
+        h = -1;
+    }
+    if (h < 0 && first_bind_failure(ts, path ? path : "", space ? space : ""))
+        push_warning(ts, "%.400s; its lookups show the error colour%s", err->message,
+                     " (magenta colours, masks 1)");
+    return h;
+}
+
+/* Bind a block's textures; see mtl/texture.h. */
+int mtl_texture_bind(mtl_texture_system *ts, const mtl_block *block, mtl_texture_binding *out,
+                     mtl_error *err)
+{
+    if (!out)
+        return mtl_error_set(err, "mtl_texture_bind needs a binding to fill");
+    memset(out, 0, sizeof *out);
+    if (!ts || !block)
+        return mtl_error_set(err, "mtl_texture_bind needs a texture system and a block");
+    out->sampler.user = out;
+    out->sampler.lookup = binding_lookup;
+    out->system = ts;
+    out->count = block->program.texture_count;
+    int failed = 0;
+    for (uint32_t i = 0; i < out->count; i++) {
+        mtl_error why = {{0}};
+        out->handles[i] = bind_entry(ts, block, &block->program.textures[i], &why);
+        if (out->handles[i] < 0 && failed++ == 0 && err)
+            *err = why;
+    }
+    return failed;
 }
 
 /* Describe a texture; see mtl/texture.h. */

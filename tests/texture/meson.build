@@ -33,3 +33,13 @@ test_b2r_math_exe = executable('test_b2r_math', 'test_b2r_math.c',
   c_args : common_defines,
   dependencies : [mtl_runtime_dep])
 test('test_b2r_math', test_b2r_math_exe, suite : 'texture', timeout : 60)
+
+# mtl_texture_bind: a compiled block's texture table opened in a texture
+# system, evaluated per uv, and a texture deleted after compilation.
+test_texture_bind_exe = executable('test_texture_bind', 'test_texture_bind.c',
+  include_directories : [inc_tests],
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep])
+test('test_texture_bind', test_texture_bind_exe,
+  args : [meson.current_build_dir() / 'bind-work'],
+  env : texture_cache_env, suite : 'texture', timeout : 60)

@@ -40,7 +40,9 @@
 #ifndef MTL_TEXTURE_H
 #define MTL_TEXTURE_H
 
+#include "mtl/block.h"
 #include "mtl/error.h"
+#include "mtl/pattern.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -114,6 +116,40 @@ int mtl_texture_info_get(const mtl_texture_system *ts, int handle, mtl_texture_i
  * empty). The queue keeps the first 64 warnings; later ones are counted and
  * reported by one final "N more texture warnings" entry. */
 int mtl_texture_system_take_warning(mtl_texture_system *ts, mtl_error *out);
+
+/* ---------------------------------------------------- block binding -- */
+
+/* The textures of one block's pattern program (mtl_program.textures), opened
+ * in a texture system, and the sampler (mtl/pattern.h) that serves them:
+ * pass &binding.sampler as mtl_bsdf_options.textures or to mtl_pattern_run.
+ * Its lookup calls mtl_texture_lookup with the handle of the table entry, so
+ * lookups wrap periodically in s and t (the texture system's wrap) and filter
+ * with the footprint the program passes. sampler.user points at the binding
+ * itself: do not copy or move a binding once bound. Zero-filled: no entries
+ * (every lookup fails). Thread safety: after mtl_texture_bind returns, any
+ * number of threads may look up through it at once. */
+typedef struct mtl_texture_binding {
+    mtl_texture_sampler sampler;      /* what the pattern VM calls */
+    const mtl_texture_system *system; /* the system the handles belong to */
+    uint32_t count;                   /* entries: the block's texture_count */
+    int handles[MTL_PROGRAM_MAX_TEXTURES]; /* per table entry: its handle, or -1 when it
+                                             could not be opened (its lookups then fail
+                                             and read the error value, mtl/pattern.h) */
+} mtl_texture_binding;
+
+/* Open every entry of block->program.textures in `ts`, each with its colour
+ * space (its path and colour space from the block's string pool), and fill
+ * *out with the handles and the sampler. An entry that cannot be opened (the
+ * file is missing or unreadable since the block was compiled, an unknown
+ * colour space, or fewer channels than the block was compiled for) gets
+ * handle -1 and records one warning naming the file in the system's queue
+ * (mtl_texture_system_take_warning; the same failure of the same file, from
+ * any block, is recorded once); the binding is usable all the same, that
+ * entry's lookups reading the error value. Returns the number of entries that
+ * could not be opened (0: all were), with the first one's message (naming the
+ * file) in *err; or -1 with a message when ts, block or out is NULL. */
+int mtl_texture_bind(mtl_texture_system *ts, const mtl_block *block, mtl_texture_binding *out,
+                     mtl_error *err);
 
 /* ------------------------------------------------------- image files -- */
 /* N-channel float image files through OpenImageIO, for the texture tools
