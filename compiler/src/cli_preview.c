@@ -21,6 +21,7 @@
 #include "mtl/color.h"
 #include "mtl/compiler.h"
 #include "mtl/preview.h"
+#include "mtl/texture.h"
 
 /* Exit status after Ctrl-C: 128 + SIGINT, as shells report it. */
 #define CLI_EXIT_INTERRUPTED 130
@@ -638,24 +639,85 @@ static void aov_all_lobes(const block_list *l, preview_request *r)
         r->opt.aov_lobes |= l->blocks[i].active_lobes & ((1u << MTL_LOBE_REAL_COUNT) - 1u);
 }
 
+/* ----------------------------------------------------------- textures -- */
+
+/* The texture system of a preview and one binding per block that reads
+ * textures (mtl_texture_bind: a block's texture indices are its own). */
+typedef struct preview_textures {
+    mtl_texture_system *system;            /* NULL: no block reads textures */
+    mtl_texture_binding *bindings;         /* per block */
+    const mtl_texture_sampler **samplers;  /* per block: &bindings[i].sampler, or NULL */
+} preview_textures;
+
+/* Print the texture system's queued warnings, each once. */
+static void print_texture_warnings(mtl_texture_system *ts)
+{
+    mtl_error w;
+    while (mtl_texture_system_take_warning(ts, &w))
+        fprintf(stderr, "mtl: warning: %s\n", w.message);
+}
+
+/* Without a texture system, every texture reads the error value: say so
+ * once per block. */
+static void warn_no_textures(const block_list *l, const char *why)
+{
+    for (uint32_t i = 0; i < l->count; i++) {
+        uint32_t n = l->blocks[i].program.texture_count;
+        if (n)
+            fprintf(stderr, "mtl: warning: '%s' reads %u texture%s and no texture system is "
+                    "available (%s): texture colours render magenta (1, 0, 1) and texture "
+                    "channels 1\n", l->blocks[i].surface, n, n == 1 ? "" : "s", why);
+    }
+}
+
+/* One texture system when any block reads textures, a binding per block;
+ * the files that cannot be opened are warned about here, once each. */
+static int bind_textures(const block_list *l, preview_textures *t)
+{
+    memset(t, 0, sizeof *t);
+    uint32_t any = 0;
+    for (uint32_t i = 0; i < l->count; i++) any |= l->blocks[i].program.texture_count;
+    if (!any) return CLI_EXIT_OK;
+    t->bindings = calloc(l->count, sizeof *t->bindings);
+    t->samplers = calloc(l->count, sizeof *t->samplers);
+    if (!t->bindings || !t->samplers) return cli_input_error("out of memory");
+    mtl_error err = {{0}};
+    t->system = mtl_texture_system_create(NULL, &err);
+    if (!t->system) {
+        warn_no_textures(l, err.message);
+        return CLI_EXIT_OK;
+    }
+    for (uint32_t i = 0; i < l->count; i++) {
+        if (!l->blocks[i].program.texture_count) continue;
+        (void)mtl_texture_bind(t->system, &l->blocks[i], &t->bindings[i], &err);
+        t->samplers[i] = &t->bindings[i].sampler;
+    }
+    print_texture_warnings(t->system);
+    return CLI_EXIT_OK;
+}
+
+static void free_textures(preview_textures *t)
+{
+    mtl_texture_system_destroy(t->system);
+    free(t->bindings), free(t->samplers);
+    memset(t, 0, sizeof *t);
+}
+
 static int render_and_write(preview_request *r, const block_list *l, const mtl_color_config *cfg)
 {
     const mtl_block **ptrs = malloc(l->count * sizeof *ptrs);
     const char **labels = malloc(l->count * sizeof *labels);
-    if (!ptrs || !labels) {
-        free(ptrs), free(labels);
-        return cli_input_error("out of memory");
+    preview_textures tex = {NULL, NULL, NULL};
+    int rc = !ptrs || !labels ? cli_input_error("out of memory") : bind_textures(l, &tex);
+    if (rc != CLI_EXIT_OK) {
+        free(ptrs), free(labels), free_textures(&tex);
+        return rc;
     }
-    for (uint32_t i = 0; i < l->count; i++) {
+    for (uint32_t i = 0; i < l->count; i++)
         ptrs[i] = &l->blocks[i], labels[i] = l->blocks[i].surface;
-        uint32_t textures = l->blocks[i].program.texture_count;
-        if (textures && !r->opt.bsdf.textures) /* one warning per block, not per lookup */
-            fprintf(stderr, "mtl: warning: '%s' reads %u texture%s and this preview has no "
-                    "texture sampler: texture colours render magenta (1, 0, 1) and texture "
-                    "channels 1\n", l->blocks[i].surface, textures, textures == 1 ? "" : "s");
-    }
     int last_percent = -1, tty = isatty(2);
     r->opt.labels = labels;
+    r->opt.block_textures = tex.samplers;
     r->opt.cancel = &interrupted;
     r->opt.progress = tty ? draw_progress : NULL;
     r->opt.progress_user = &last_percent;
@@ -663,10 +725,13 @@ static int render_and_write(preview_request *r, const block_list *l, const mtl_c
     catch_interrupt(&old);
     mtl_preview_image img;
     mtl_error err = {{0}};
-    int rc = mtl_preview_render(ptrs, l->count, &r->opt, &img, &err);
+    rc = mtl_preview_render(ptrs, l->count, &r->opt, &img, &err);
     sigaction(SIGINT, &old, NULL);
     if (tty && r->opt.progress) fprintf(stderr, "\r%*s\r", PROGRESS_WIDTH + 24, "");
     free(ptrs), free(labels);
+    if (tex.system) print_texture_warnings(tex.system); /* lookups that failed while rendering */
+    free_textures(&tex);
+    r->opt.block_textures = NULL;
     if (rc == MTL_PREVIEW_CANCELLED) {
         fputs("mtl: interrupted; nothing written\n", stderr);
         return CLI_EXIT_INTERRUPTED;

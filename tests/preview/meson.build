@@ -25,3 +25,15 @@ test('test_preview_cli', find_program('sh'),
   args : [files('test_preview_cli.sh'), mtl_exe.full_path(), meson.project_source_root()],
   depends : mtl_exe,
   suite : 'preview', timeout : 120)
+
+# Textured materials: per-block texture bindings in the library and in
+# `mtl preview`, and a texture deleted after compilation (one warning, magenta).
+test_preview_textures_exe = executable('test_preview_textures', 'test_preview_textures.c',
+  include_directories : [inc_tests, inc_preview],
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep])
+test('test_preview_textures', test_preview_textures_exe,
+  args : [mtl_exe.full_path(), meson.current_build_dir() / 'textures-work'],
+  depends : mtl_exe,
+  env : ['MTL_TEXTURE_CACHE=' + meson.current_build_dir() / 'textures-cache'],
+  suite : 'preview', timeout : 120)

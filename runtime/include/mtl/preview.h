@@ -127,9 +127,15 @@ typedef struct mtl_preview_options {
                               one-sample MIS on or off (all zero: Fresnel-estimate
                               selection with MIS, the default); `mode` is ignored,
                               the preview traces radiance; `textures` serves the
-                              pattern programs of every block (their uv is the ball's
-                              azimuth / 2 pi and polar angle / pi, with a footprint
-                              from each pixel's ray cone) */
+                              pattern programs of every block that block_textures
+                              does not serve (their uv is the ball's azimuth / 2 pi
+                              and polar angle / pi, with a footprint from each
+                              pixel's ray cone) */
+    const mtl_texture_sampler *const *block_textures; /* NULL, or one entry per block
+                              (in the order of the blocks): the sampler of that block's
+                              pattern program, whose texture indices are the block's
+                              own (mtl_texture_bind, mtl/texture.h); a NULL entry
+                              takes bsdf.textures */
 
     volatile sig_atomic_t *cancel; /* non-NULL: checked before each tile; when it becomes
                                       non-zero the render stops and returns

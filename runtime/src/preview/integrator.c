@@ -59,6 +59,14 @@ static float power_heuristic(float pdf_a, float pdf_b)
     return 1.0f / (1.0f + r * r);
 }
 
+/* What a cell's ball is made of: its block, the BSDF prepared for it (NULL:
+ * set up at each hit) and its options (with the block's texture sampler). */
+typedef struct material {
+    const mtl_block *block;
+    const mtl_bsdf *prepared;
+    const mtl_bsdf_options *opt;
+} material;
+
 /* The material at a hit: the block's BSDF on a ball, the checker Lambert on
  * the ground. */
 typedef struct surface {
@@ -178,7 +186,7 @@ static int passes_through(const mtl_block *block, const hit *h, const mtl_bsdf_o
 
 /* Visibility of the environment from hit `from` along wi: 0 behind the
  * ground or an opaque ball, times 1 - presence per cut-out surface crossed. */
-static float transmittance(const integrator *it, const mtl_block *block, const hit *from, vec3 wi)
+static float transmittance(const integrator *it, const material *m, const hit *from, vec3 wi)
 {
     ray r = scene_spawn(from, wi);
     float t = 1.0f;
@@ -186,7 +194,7 @@ static float transmittance(const integrator *it, const mtl_block *block, const h
         hit h = scene_intersect(it->world, &r, RAY_TMAX);
         if (h.kind == HIT_NONE) return t;
         if (h.kind == HIT_GROUND) return 0;
-        t *= 1.0f - presence_at(block, &h, &it->bsdf);
+        t *= 1.0f - presence_at(m->block, &h, m->opt);
         if (!(t > 0)) return 0;
         r = scene_spawn(&h, wi);
     }
@@ -195,7 +203,7 @@ static float transmittance(const integrator *it, const mtl_block *block, const h
 
 /* Light sampling at surface s: one environment sample, weighted against the
  * BSDF's pdf. `lobes` (NULL: not wanted) receives each lobe's share. */
-static rgb direct_light(const integrator *it, const mtl_block *block, const surface *s, vec3 wo,
+static rgb direct_light(const integrator *it, const material *m, const surface *s, vec3 wo,
                         pcg32 *rng, rgb *lobes)
 {
     rgb none = {0, 0, 0};
@@ -207,7 +215,7 @@ static rgb direct_light(const integrator *it, const mtl_block *block, const surf
     rgb lobe_value[MTL_LOBE_REAL_COUNT];
     surface_eval(s, wo, wi, &ev, lobes ? lobe_value : NULL);
     if (rgb_is_black(ev.value)) return none;
-    float vis = transmittance(it, block, s->at, wi);
+    float vis = transmittance(it, m, s->at, wi);
     if (!(vis > 0)) return none;
     float cos_i = fabsf(vec3_dot(s->at->normal, wi));
     float scale = cos_i * vis * power_heuristic(pdf_light, ev.pdf) / pdf_light;
@@ -259,9 +267,8 @@ static int roulette(rgb *beta, pcg32 *rng)
     return 1;
 }
 
-/* Radiance along camera ray r in the cell of `block`. */
-static rgb radiance(const integrator *it, const mtl_block *block, const mtl_bsdf *prepared, ray r,
-                    pcg32 *rng, path_aov *aov)
+/* Radiance along camera ray r in the cell of material m. */
+static rgb radiance(const integrator *it, const material *m, ray r, pcg32 *rng, path_aov *aov)
 {
     rgb sum = {0, 0, 0}, beta = {1, 1, 1};
     int after_delta = 1, passes = 0;
@@ -273,7 +280,8 @@ static rgb radiance(const integrator *it, const mtl_block *block, const mtl_bsdf
             break;
         }
         travelled += h.t;
-        if (h.kind == HIT_BALL && passes < MAX_PASSES && passes_through(block, &h, &it->bsdf, rng)) {
+        if (h.kind == HIT_BALL && passes < MAX_PASSES &&
+            passes_through(m->block, &h, m->opt, rng)) {
             passes++;
             r = scene_spawn(&h, r.dir);
             continue;
@@ -281,10 +289,10 @@ static rgb radiance(const integrator *it, const mtl_block *block, const mtl_bsdf
         if (depth >= it->max_depth) break;
         surface s;
         vec3 wo = vec3_scale(r.dir, -1.0f);
-        surface_setup(&s, &h, block, prepared, wo, &it->bsdf, travelled * it->pixel_spread);
+        surface_setup(&s, &h, m->block, m->prepared, wo, m->opt, travelled * it->pixel_spread);
         if (depth == 0) aov->on_ball = s.is_ball;
         int primary = depth == 0 && aov->lobes && s.is_ball;
-        sum = rgb_add(sum, rgb_mul(beta, direct_light(it, block, &s, wo, rng,
+        sum = rgb_add(sum, rgb_mul(beta, direct_light(it, m, &s, wo, rng,
                                                       primary ? aov->lobes : NULL)));
         mtl_bsdf_sample_result sm;
         if (!surface_sample(&s, wo, rng, &sm) || !(sm.pdf > 0)) break;
@@ -373,10 +381,9 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
     uint32_t cx, cy;
     int cell = scene_cell_of(&it->world->grid, x, y, &cx, &cy);
     if (cell < 0) return;
-    const mtl_block *block = it->world->blocks[cell];
+    material m = {it->world->blocks[cell], NULL, &it->block_bsdf[cell]};
     /* a block with a pattern program varies per point: set up at every hit */
-    const mtl_bsdf *prepared =
-        it->prepared && block->program.op_count == 0 ? &it->prepared[cell] : NULL;
+    if (it->prepared && m.block->program.op_count == 0) m.prepared = &it->prepared[cell];
     pcg32 rng;
     pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
     pixel_sums ps;
@@ -388,8 +395,7 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
         path_aov aov = {it->want_aovs ? lobes : NULL, 0, 0, {{0, 0, 0}}, {0, 0, 0}};
         if (aov.lobes) memset(lobes, 0, sizeof lobes);
         float jx = pcg32_float(&rng), jy = pcg32_float(&rng);
-        rgb l = radiance(it, block, prepared, scene_camera_ray(it->world, cx, cy, jx, jy), &rng,
-                         &aov);
+        rgb l = radiance(it, &m, scene_camera_ray(it->world, cx, cy, jx, jy), &rng, &aov);
         add_sample(&ps, &aov, l);
     }
     finish_pixel(&ps, it->spp, it->want_aovs, out);

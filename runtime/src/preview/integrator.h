@@ -28,6 +28,8 @@ typedef struct integrator {
     uint64_t seed;
     int want_aovs; /* non-zero: fill pixel_result.lobe */
     mtl_bsdf_options bsdf; /* the ball's BSDF options (mtl_preview_options.bsdf) */
+    const mtl_bsdf_options *block_bsdf; /* per block (world->blocks order): bsdf with the
+                                           block's own texture sampler */
     const mtl_bsdf *prepared; /* per block (world->blocks order): its BSDF set up once
                                  with these options, copied at every hit
                                  (mtl_bsdf_setup_from); NULL: set up at each hit */

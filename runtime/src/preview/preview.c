@@ -378,23 +378,29 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
      * point) and copied at every hit: identical results, and the set-up of
      * a coated material is most of a hit's shading cost. */
     mtl_bsdf *prepared = malloc((size_t)block_count * sizeof *prepared);
-    if (!prepared) {
+    mtl_bsdf_options *block_bsdf = malloc((size_t)block_count * sizeof *block_bsdf);
+    if (!prepared || !block_bsdf) {
+        free(prepared), free(block_bsdf);
         envmap_destroy(&env);
         return mtl_error_set(err, "preview: out of memory for %u materials", block_count);
     }
     mtl_shading_point up;
     memset(&up, 0, sizeof up);
     up.normal.z = 1.0f, up.tangent.x = 1.0f;
-    for (uint32_t i = 0; i < block_count; i++)
-        (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &bsdf);
+    for (uint32_t i = 0; i < block_count; i++) {
+        block_bsdf[i] = bsdf;
+        if (r.o.block_textures && r.o.block_textures[i])
+            block_bsdf[i].textures = r.o.block_textures[i];
+        (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &block_bsdf[i]);
+    }
     /* the camera's up axis is scaled by tan(half fov): a cell's height spans 2 |up| */
     float spread = 2.0f * sqrtf(vec3_dot(world.cam.up, world.cam.up)) / (float)world.grid.cell_h;
     integrator it = {&world, env, r.o.spp, r.o.max_depth, r.o.seed, r.o.aov_lobes != 0,
-                     bsdf, prepared, spread, r.o.cancel};
+                     bsdf, block_bsdf, prepared, spread, r.o.cancel};
     int rc = alloc_image(&r, out, err);
     if (rc == 0) rc = place_labels(&r, &world.grid, out, err);
     if (rc == 0) rc = render_image(&it, &r, out, err);
-    free(prepared);
+    free(prepared), free(block_bsdf);
     envmap_destroy(&env);
     if (rc != 0) mtl_preview_image_free(out);
     return rc;
