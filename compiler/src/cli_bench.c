@@ -5,7 +5,7 @@
  * Cases: each lobe alone (blocks built in code: mtl_block_init, the default
  * diffuse turned off, then mtl_block_set_param turns one lobe on), each
  * standard material (the .mtl files of stdlib_materials compiled), and the McQueen car
- * paint of examples/mcqueen.mtl. For each case: setup, eval, sample and pdf,
+ * paint of examples/mcqueen_constant.mtl. For each case: setup, eval, sample and pdf,
  * and the work of one path vertex (setup + one sample + one eval), plainly
  * and with mtl_bsdf_set_wo first (vertex+wo), which lets the sample and the
  * eval share what depends on wo alone, and that with the set-up copied from a
@@ -15,6 +15,13 @@
  * in [0, 1)^2; for a block with an empty program only the parameter copy),
  * with the program's instruction count (ops). mtl_bsdf_setup runs a program
  * only when the block has one: the setup column of a constant block runs none.
+ * The textured McQueen (examples/mcqueen.mtl) reads its real textures through
+ * OpenImageIO: its blocks' textures are bound to one texture system
+ * (mtl_texture_bind) and every call gets that sampler, with a footprint of
+ * 1e-3 in u and v (a filtered lookup across MIP levels). Its textures are
+ * made by examples/mcqueen_textures.sh (examples/mcqueen.sh runs it); when
+ * they are missing the case is left out with a note, never timed on the
+ * error path.
  *
  * Method: the inputs (shading frames, directions, uniform numbers) are drawn
  * once before any timing, so the random-number cost is not measured; each
@@ -31,6 +38,7 @@
 
 #include "cli.h"
 #include "mtl/bsdf.h"
+#include "mtl/texture.h"
 
 #ifndef MTL_SOURCE_DIR
 #define MTL_SOURCE_DIR "."
@@ -78,8 +86,9 @@ typedef struct bench_inputs {
 
 typedef struct bench_case {
     char name[80];
-    const char *kind; /* "lobe", "material" or "surface" */
+    const char *kind; /* "lobe", "material", "surface", "pattern" or "textured" */
     mtl_block block;
+    mtl_bsdf_options opt; /* every call's options: the block's texture sampler, if any */
     int lobes;        /* lobes set up */
     double ns[MEASURE_COUNT];
 } bench_case;
@@ -87,6 +96,10 @@ typedef struct bench_case {
 typedef struct bench_set {
     bench_case cases[BENCH_MAX_CASES];
     int count;
+    mtl_texture_system *textures;  /* NULL: no case reads textures */
+    mtl_texture_binding binding;   /* of the textured case (here, not in the case: cases are
+                                      copied by filter_cases, the sampler points at it) */
+    char note[512];                /* a case left out, and why; "" when none */
 } bench_set;
 
 /* A lobe alone (or, last, all ten at once): its name and the --set
@@ -240,14 +253,15 @@ static void up_frame(mtl_shading_point *sp)
 }
 
 /* One timed run of `calls` calls of measure m; returns ns per call. */
-static double run_setup(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+static double run_setup(const mtl_block *blk, const mtl_bsdf_options *opt,
+                        const bench_inputs *in, uint32_t calls)
 {
     volatile float sink = 0;
     mtl_bsdf b;
     float acc = 0;
     double t0 = now_ns();
     for (uint32_t i = 0; i < calls; i++)
-        acc += (float)mtl_bsdf_setup(&b, blk, &in->sp[i & BENCH_INPUT_MASK], NULL);
+        acc += (float)mtl_bsdf_setup(&b, blk, &in->sp[i & BENCH_INPUT_MASK], opt);
     double t1 = now_ns();
     sink = acc;
     (void)sink;
@@ -313,8 +327,9 @@ typedef enum vertex_mode {
 /* A path vertex: set up at a new point, sample the next direction, and
  * evaluate the BSDF toward a light sample. Every mode gives the same results;
  * `prepared` (VERTEX_FROM) is the case's BSDF at the reference frame. */
-static double run_vertex(const mtl_block *blk, const mtl_bsdf *prepared, vertex_mode mode,
-                         const bench_inputs *in, uint32_t calls)
+static double run_vertex(const mtl_block *blk, const mtl_bsdf_options *opt,
+                         const mtl_bsdf *prepared, vertex_mode mode, const bench_inputs *in,
+                         uint32_t calls)
 {
     volatile float sink = 0;
     mtl_bsdf b;
@@ -327,7 +342,7 @@ static double run_vertex(const mtl_block *blk, const mtl_bsdf *prepared, vertex_
         if (mode == VERTEX_FROM)
             mtl_bsdf_setup_from(&b, prepared, &in->sp[j]);
         else
-            mtl_bsdf_setup(&b, blk, &in->sp[j], NULL);
+            mtl_bsdf_setup(&b, blk, &in->sp[j], opt);
         if (mode != VERTEX_PLAIN) mtl_bsdf_set_wo(&b, in->vwo[j]);
         mtl_bsdf_sample(&b, in->vwo[j], in->u[j], &s);
         mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
@@ -340,14 +355,15 @@ static double run_vertex(const mtl_block *blk, const mtl_bsdf *prepared, vertex_
 }
 
 /* The block's pattern program at each input point (mtl_pattern_run). */
-static double run_pattern(const mtl_block *blk, const bench_inputs *in, uint32_t calls)
+static double run_pattern(const mtl_block *blk, const mtl_bsdf_options *opt,
+                          const bench_inputs *in, uint32_t calls)
 {
     volatile float sink = 0;
     mtl_params p;
     float acc = 0;
     double t0 = now_ns();
     for (uint32_t i = 0; i < calls; i++) {
-        mtl_pattern_run(blk, &in->sp[i & BENCH_INPUT_MASK], NULL, &p);
+        mtl_pattern_run(blk, &in->sp[i & BENCH_INPUT_MASK], opt->textures, &p);
         acc += p.diffuseGain + p.specularRoughness;
     }
     double t1 = now_ns();
@@ -356,18 +372,20 @@ static double run_pattern(const mtl_block *blk, const bench_inputs *in, uint32_t
     return (t1 - t0) / calls;
 }
 
-static double run_once(measure m, const mtl_block *blk, const mtl_bsdf *b,
+static double run_once(measure m, const bench_case *c, const mtl_bsdf *b,
                        const bench_inputs *in, uint32_t calls)
 {
+    const mtl_block *blk = &c->block;
+    const mtl_bsdf_options *opt = &c->opt;
     switch (m) {
-    case MEASURE_SETUP: return run_setup(blk, in, calls);
+    case MEASURE_SETUP: return run_setup(blk, opt, in, calls);
     case MEASURE_EVAL: return run_eval(b, in, calls);
     case MEASURE_SAMPLE: return run_sample(b, in, calls);
     case MEASURE_PDF: return run_pdf(b, in, calls);
-    case MEASURE_VERTEX: return run_vertex(blk, b, VERTEX_PLAIN, in, calls);
-    case MEASURE_VERTEX_WO: return run_vertex(blk, b, VERTEX_WO, in, calls);
-    case MEASURE_VERTEX_FROM: return run_vertex(blk, b, VERTEX_FROM, in, calls);
-    case MEASURE_PATTERN: return run_pattern(blk, in, calls);
+    case MEASURE_VERTEX: return run_vertex(blk, opt, b, VERTEX_PLAIN, in, calls);
+    case MEASURE_VERTEX_WO: return run_vertex(blk, opt, b, VERTEX_WO, in, calls);
+    case MEASURE_VERTEX_FROM: return run_vertex(blk, opt, b, VERTEX_FROM, in, calls);
+    case MEASURE_PATTERN: return run_pattern(blk, opt, in, calls);
     default: return 0;
     }
 }
@@ -379,11 +397,11 @@ static int compare_doubles(const void *a, const void *b)
 }
 
 /* Median ns per call of `repeat` timed runs, after a warm-up run. */
-static double time_measure(measure m, const mtl_block *blk, const mtl_bsdf *b,
+static double time_measure(measure m, const bench_case *c, const mtl_bsdf *b,
                            const bench_inputs *in, uint32_t repeat, double *runs)
 {
-    run_once(m, blk, b, in, BENCH_INPUTS);
-    for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, blk, b, in, BENCH_CALLS);
+    run_once(m, c, b, in, BENCH_INPUTS);
+    for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, c, b, in, BENCH_CALLS);
     qsort(runs, repeat, sizeof *runs, compare_doubles);
     return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
 }
@@ -393,11 +411,11 @@ static void time_case(bench_case *c, const bench_inputs *in, uint32_t repeat, do
     mtl_shading_point sp;
     up_frame(&sp);
     mtl_bsdf b;
-    c->lobes = mtl_bsdf_setup(&b, &c->block, &sp, NULL);
+    c->lobes = mtl_bsdf_setup(&b, &c->block, &sp, &c->opt);
     for (int m = 0; m < MEASURE_COUNT; m++)
         c->ns[m] = m == MEASURE_VERTEX_FROM && c->block.program.op_count
                        ? -1 /* a prepared BSDF does not hold for a varying block */
-                       : time_measure((measure)m, &c->block, &b, in, repeat, runs);
+                       : time_measure((measure)m, c, &b, in, repeat, runs);
 }
 
 /* ------------------------------------------------------------- cases -- */
@@ -447,6 +465,51 @@ static int add_compiled_case(bench_set *set, const char *kind, const char *name,
     return rc;
 }
 
+/* Texture lookups (TEX operations) of a block's program. */
+static uint32_t texture_lookups(const mtl_block *b)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < b->program.op_count; i++) n += b->program.ops[i].code == MTL_OP_TEX;
+    return n;
+}
+
+/* Failed lookups of the case's program over every input point. */
+static int failed_lookups(const bench_case *c, const bench_inputs *in)
+{
+    int failed = 0;
+    mtl_params p;
+    for (uint32_t i = 0; i < BENCH_INPUTS; i++)
+        failed += mtl_pattern_run(&c->block, &in->sp[i], c->opt.textures, &p);
+    return failed;
+}
+
+/* The textured McQueen with its real textures bound through OIIO; left out
+ * with a note in set->note when it does not compile (its textures missing)
+ * or its textures cannot be opened. */
+static int add_textured_case(bench_set *set, const char *path, const char *stdlib_dir)
+{
+    bench_case *c = new_case(set, "textured", "McQueen (mcqueen.mtl), textured");
+    if (!c) return cli_input_error("too many benchmark cases");
+    cli_args a;
+    memset(&a, 0, sizeof a);
+    a.stdlib_dir = stdlib_dir;
+    if (cli_load_block(&a, path, &c->block) != CLI_EXIT_OK) {
+        snprintf(set->note, sizeof set->note, "%s left out: it does not compile (make its "
+                 "textures: sh examples/mcqueen_textures.sh build/compiler/mtl build/textures)",
+                 path);
+        return CLI_EXIT_OK;
+    }
+    mtl_error err = {{0}};
+    if (!set->textures) set->textures = mtl_texture_system_create(NULL, &err);
+    if (!set->textures || mtl_texture_bind(set->textures, &c->block, &set->binding, &err) != 0) {
+        snprintf(set->note, sizeof set->note, "%s left out: %.400s", path, err.message);
+        return CLI_EXIT_OK;
+    }
+    c->opt.textures = &set->binding.sampler;
+    set->count++;
+    return CLI_EXIT_OK;
+}
+
 static int compare_names(const void *a, const void *b)
 {
     return strcmp(*(char *const *)a, *(char *const *)b);
@@ -492,17 +555,21 @@ static int add_material_cases(bench_set *set, const char *dir)
 static int build_cases(bench_set *set, const char *stdlib_dir)
 {
     set->count = 0;
+    set->textures = NULL;
+    set->note[0] = 0;
     for (size_t i = 0; i < LOBE_PRESET_COUNT; i++) {
         int rc = add_lobe_case(set, &lobe_presets[i]);
         if (rc != CLI_EXIT_OK) return rc;
     }
     int rc = add_material_cases(set, stdlib_dir);
     if (rc != CLI_EXIT_OK) return rc;
-    rc = add_compiled_case(set, "surface", "McQueen (examples/mcqueen.mtl)",
-                           MTL_SOURCE_DIR "/examples/mcqueen.mtl", stdlib_dir);
+    rc = add_compiled_case(set, "surface", "McQueen (mcqueen_constant.mtl)",
+                           MTL_SOURCE_DIR "/examples/mcqueen_constant.mtl", stdlib_dir);
     if (rc != CLI_EXIT_OK) return rc;
-    return add_compiled_case(set, "pattern", "PatternedPaint (patterned_paint)",
-                             MTL_SOURCE_DIR "/examples/patterned_paint.mtl", stdlib_dir);
+    rc = add_compiled_case(set, "pattern", "PatternedPaint (patterned_paint)",
+                           MTL_SOURCE_DIR "/examples/patterned_paint.mtl", stdlib_dir);
+    if (rc != CLI_EXIT_OK) return rc;
+    return add_textured_case(set, MTL_SOURCE_DIR "/examples/mcqueen.mtl", stdlib_dir);
 }
 
 /* ------------------------------------------------------------ output -- */
@@ -578,6 +645,14 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
     }
     printf("\n%d of %d cases have an empty pattern program (0 ops): mtl_bsdf_setup runs no "
            "program for them.\n", constant, set->count);
+    for (int i = 0; i < set->count; i++) {
+        const bench_case *c = &set->cases[i];
+        if (c->opt.textures)
+            printf("%s: %u texture lookups per shading point through OpenImageIO "
+                   "(mtl_texture_lookup, footprint 1e-3 in u and v), all of them answered.\n",
+                   c->name, texture_lookups(&c->block));
+    }
+    if (set->note[0]) printf("note: %s\n", set->note);
 }
 
 static void print_json(const bench_set *set, const cli_args *args, const char *cpu,
@@ -595,7 +670,8 @@ static void print_json(const bench_set *set, const cli_args *args, const char *c
         const bench_case *c = &set->cases[i];
         printf("%s\n  {\"kind\": \"%s\", \"name\": ", i ? "," : "", c->kind);
         print_json_text(c->name);
-        printf(", \"lobes\": %d, \"ops\": %u", c->lobes, c->block.program.op_count);
+        printf(", \"lobes\": %d, \"ops\": %u, \"texture_lookups\": %u", c->lobes,
+               c->block.program.op_count, texture_lookups(&c->block));
         for (int m = 0; m < MEASURE_COUNT; m++) {
             if (c->ns[m] < 0)
                 printf(", \"%s\": null", measure_names[m]);
@@ -604,7 +680,9 @@ static void print_json(const bench_set *set, const cli_args *args, const char *c
         }
         putchar('}');
     }
-    printf("\n]}\n");
+    printf("\n], \"note\": ");
+    print_json_text(set->note);
+    printf("}\n");
 }
 
 /* Keep only the cases whose name contains `filter` (NULL: all). */
@@ -617,12 +695,30 @@ static void filter_cases(bench_set *set, const char *filter)
     set->count = kept;
 }
 
+/* Leave out (with a note) a textured case whose lookups fail: its timing
+ * would be the error path's. */
+static void drop_failing_lookups(bench_set *set, const bench_inputs *in)
+{
+    int kept = 0;
+    for (int i = 0; i < set->count; i++) {
+        const bench_case *c = &set->cases[i];
+        int failed = c->opt.textures ? failed_lookups(c, in) : 0;
+        if (failed)
+            snprintf(set->note, sizeof set->note, "%s left out: %d of its %u texture lookups "
+                     "failed", c->name, failed, BENCH_INPUTS * texture_lookups(&c->block));
+        else
+            set->cases[kept++] = set->cases[i];
+    }
+    set->count = kept;
+}
+
 /* Time every case and print the table (or JSON) with the machine. */
 static void time_and_print(bench_set *set, bench_inputs *in, const cli_args *args,
                            uint32_t repeat, double *runs)
 {
     filter_cases(set, args->value[CLI_OPT_FILTER]);
     make_inputs(in);
+    drop_failing_lookups(set, in);
     for (int i = 0; i < set->count; i++) time_case(&set->cases[i], in, repeat, runs);
     struct utsname u;
     char cpu[256];
@@ -649,8 +745,10 @@ int cli_run_bench(const cli_command *cmd, const cli_args *args)
     bench_set *set = malloc(sizeof *set);
     bench_inputs *in = malloc(sizeof *in);
     double *runs = malloc((size_t)repeat * sizeof *runs);
+    if (set) set->textures = NULL;
     int rc = set && in && runs ? build_cases(set, stdlib_dir) : cli_input_error("out of memory");
     if (rc == CLI_EXIT_OK) time_and_print(set, in, args, (uint32_t)repeat, runs);
+    if (set) mtl_texture_system_destroy(set->textures);
     free(runs);
     free(in);
     free(set);

@@ -5,7 +5,7 @@
  *   bench_compile [--json] [--repeat N] [--batch N] [--max-layers N] [ROOT]
  *
  * ROOT is the repository (default: the source tree this was built from).
- * 1. examples/mcqueen.mtl: N compiles with mtl_compiler_reset between them,
+ * 1. examples/mcqueen_constant.mtl: N compiles with mtl_compiler_reset between them,
  *    timed in batches with CLOCK_MONOTONIC; median, p90 and minimum of the
  *    per-compile time of each batch, in microseconds. Every compile reads the
  *    file and its imports again (from the page cache).
@@ -359,7 +359,7 @@ static void print_table(const char *command, const mcqueen_result *m, const stac
                         size_t count)
 {
     printf("# command: %s\n# built with %s, %s\n", command, BUILT_WITH, BUILT_OPTIMISED);
-    printf("\nexamples/mcqueen.mtl: %u compiles in %u batches of %u\n", m->compiles,
+    printf("\nexamples/mcqueen_constant.mtl: %u compiles in %u batches of %u\n", m->compiles,
            m->batches, m->batch_size);
     printf("  per compile: median %.1f us, p90 %.1f us, min %.1f us\n", m->median_us,
            m->p90_us, m->min_us);
@@ -424,7 +424,7 @@ static void usage(FILE *out)
 {
     fputs("usage: bench_compile [--json] [--repeat N] [--batch N] [--max-layers N] [ROOT]\n"
           "  ROOT        repository root (default: " MTL_SOURCE_DIR ")\n"
-          "  --repeat N  compiles of examples/mcqueen.mtl (default 2000)\n"
+          "  --repeat N  compiles of examples/mcqueen_constant.mtl (default 2000)\n"
           "  --batch N   compiles per timed batch (default 100)\n"
           "  --max-layers N  largest synthetic stack (default 10000)\n"
           "  --json      machine-readable output\n",
@@ -472,7 +472,7 @@ int main(int argc, char **argv)
     char path[4096];
     mtl_compiler *c = create_compiler(&o);
     if (!c) return fprintf(stderr, "bench_compile: out of memory\n"), 1;
-    snprintf(path, sizeof path, "%s/examples/mcqueen.mtl", o.root);
+    snprintf(path, sizeof path, "%s/examples/mcqueen_constant.mtl", o.root);
     mcqueen_result m = {0};
     stack_result s[STACK_SIZE_COUNT];
     size_t count = 0;

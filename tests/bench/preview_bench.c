@@ -1,6 +1,6 @@
 /*
  * preview_bench.c - camera samples per second of the preview renderer for
- * the McQueen ball (examples/mcqueen.mtl, surface McQueen) at 256 x 256 in the
+ * the McQueen ball (examples/mcqueen_constant.mtl, surface McQueen) at 256 x 256 in the
  * studio environment, depth up to 8 with Russian roulette, with 1 and 2
  * threads, and the scaling between them. Not a test: it prints numbers.
  *
@@ -24,7 +24,7 @@ static int compile_mcqueen(mtl_block *b)
 {
     mtl_compiler *c = mtl_compiler_create(NULL);
     if (!c) return -1;
-    int rc = mtl_compiler_compile(c, MTL_SOURCE_DIR "/examples/mcqueen.mtl", "McQueen", b);
+    int rc = mtl_compiler_compile(c, MTL_SOURCE_DIR "/examples/mcqueen_constant.mtl", "McQueen", b);
     if (rc != 0) mtl_diags_print(mtl_compiler_diags(c), mtl_compiler_sources(c), stderr);
     mtl_compiler_destroy(&c);
     return rc;

@@ -206,12 +206,20 @@ run 2 "bench --repeat 0" bench --repeat 0
 run 2 "bench --repeat not a number" bench --repeat many
 run 2 "bench with an eval option" bench --wo 0,0,1
 run 1 "bench with a missing stdlib" bench --stdlib "$work/nowhere"
+# The textured McQueen reads the textures examples/mcqueen.sh makes: make them
+# (when missing) where examples/mcqueen.mtl looks, so that bench times it.
+sh "$ROOT/examples/mcqueen_textures.sh" "$MTL" "$ROOT/build/textures" 2>/dev/null ||
+    fail "cannot make the textures of examples/mcqueen.mtl"
 if run 0 "bench --repeat 1 --json" bench --repeat 1 --json --stdlib "$ROOT/stdlib_materials"; then
     has "$logs/out" '"machine": {"arch": ' "bench names the machine"
     has "$logs/out" '"command": "mtl bench --repeat 1 --json' "bench echoes its command line"
     has "$logs/out" '"name": "diffuse (Lambert)", "lobes": 1' "bench times the Lambert"
     has "$logs/out" '"kind": "material", "name": "Plastic"' "bench times the Plastic"
     has "$logs/out" '"name": "McQueen' "bench times McQueen"
+    has "$logs/out" '"kind": "textured", "name": "McQueen (mcqueen.mtl), textured", "lobes": 3, "ops": ' \
+        "bench times the textured McQueen"
+    has "$logs/out" '"texture_lookups": 2' "the textured McQueen looks up 2 textures"
+    has "$logs/out" '"note": ""' "bench left no case out"
 fi
 
 printf '%d cases, %d failed\n' "$cases" "$failures"

@@ -311,11 +311,11 @@ if [ -w /dev/full ]; then
     [ "$status" -eq 1 ] || fail "JSON to a full disk: exit status $status, expected 1"
 fi
 
-if [ -f "$ROOT/examples/mcqueen.mtl" ]; then
-    run 0 "compile examples/mcqueen.mtl" compile "$ROOT/examples/mcqueen.mtl" \
+if [ -f "$ROOT/examples/mcqueen_constant.mtl" ]; then
+    run 0 "compile examples/mcqueen_constant.mtl" compile "$ROOT/examples/mcqueen_constant.mtl" \
         --stdlib "$ROOT/stdlib_materials" && has "$logs/out" "McQueen" "mcqueen"
 else
-    echo "note: $ROOT/examples/mcqueen.mtl not found; skipped"
+    echo "note: $ROOT/examples/mcqueen_constant.mtl not found; skipped"
 fi
 
 echo "cli: $cases cases, $failures failed"

@@ -26,7 +26,7 @@ libs=$(PKG_CONFIG_PATH=$(dirname "$pc") $pcx --libs mtl)
 cc -std=c11 $EXTRA -o "$tmp/batch" "$SRC/examples/batch_compile.c" $cflags $libs ||
     { echo "FAIL: examples/batch_compile.c does not build against the installed package"; exit 1; }
 mkdir "$tmp/out"
-OCIO=$(find "$tmp/root" -name config.ocio | head -n 1) MTL_STDLIB_DIR=$(dirname "$stdlib") "$tmp/batch" "$tmp/out" "$SRC/examples/mcqueen.mtl" \
+OCIO=$(find "$tmp/root" -name config.ocio | head -n 1) MTL_STDLIB_DIR=$(dirname "$stdlib") "$tmp/batch" "$tmp/out" "$SRC/examples/mcqueen_constant.mtl" \
     "$SRC/stdlib_materials/Plastic.mtl" >"$tmp/run.log" 2>&1 ||
     { cat "$tmp/run.log"; exit 1; }
 [ -s "$tmp/out/McQueen.mtlb" ] && [ -s "$tmp/out/Plastic.mtlb" ] ||

@@ -18,8 +18,11 @@ golden_name() { # stdlib_materials/Metal.mtl -> tests/golden/stdlib_materials-Me
     echo "tests/golden/$(dirname "$1" | tr / -)-$(basename "$1" .mtl).json"
 }
 
+# The texture paths a block records are absolute: print them from the root.
+HERE=$(pwd -P)
 run_json() { # FILE OUT
-    "$MTL" compile "$1" --json --stdlib stdlib_materials >"$2" 2>"$2.err"
+    "$MTL" compile "$1" --json --stdlib stdlib_materials >"$2.raw" 2>"$2.err" || return 1
+    sed "s|$HERE/||g" "$2.raw" >"$2"
 }
 
 run_bad() { # FILE OUT: stderr of mtl check, then the exit code
@@ -40,6 +43,9 @@ compare() { # EXPECTED ACTUAL NAME
 }
 
 if [ "$MODE" = json ] || [ "$MODE" = update ]; then
+    # examples/mcqueen.mtl reads textures that mtl texgen makes in build/textures
+    sh examples/mcqueen_textures.sh "$MTL" build/textures 2>/dev/null ||
+        { echo "FAIL: cannot make the textures of examples/mcqueen.mtl"; fails=$((fails + 1)); }
     for f in stdlib_materials/*.mtl examples/*.mtl; do
         out=$tmp/out.json
         if ! run_json "$f" "$out"; then

@@ -128,7 +128,7 @@ static void test_matches_constant_stack(void)
 /* Every example and standard material is constant: an empty program. */
 static void test_constant_files_have_no_program(void)
 {
-    const char *files[] = {MTL_SOURCE_DIR "/examples/mcqueen.mtl",
+    const char *files[] = {MTL_SOURCE_DIR "/examples/mcqueen_constant.mtl",
                            MTL_SOURCE_DIR "/examples/skin_dirt.mtl",
                            MTL_SOURCE_DIR "/stdlib_materials/CarPaint.mtl",
                            MTL_SOURCE_DIR "/stdlib_materials/Glass.mtl"};

@@ -59,7 +59,7 @@ absent() {
 
 clean() { (cd "$work" && rm -f ./*.png ./*.exr ./.*.tmp* 2>/dev/null); }
 
-mcq=$ROOT/examples/mcqueen.mtl
+mcq=$ROOT/examples/mcqueen_constant.mtl
 small="--size 24x20 --spp 2"
 cat >"$work/white.mtl" <<'MTL'
 material White { diffuse { diffuseGain = 1; diffuseColor = rgb(1); } }

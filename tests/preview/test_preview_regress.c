@@ -69,7 +69,7 @@ static const regress_case cases[] = {
     {"glass", "stdlib_materials/Glass.mtl", NULL},
     {"velvet", "stdlib_materials/Velvet.mtl", NULL},
     {"skin", "stdlib_materials/Skin.mtl", NULL},
-    {"mcqueen", "examples/mcqueen.mtl", "McQueen"},
+    {"mcqueen", "examples/mcqueen_constant.mtl", "McQueen"},
 };
 #define CASE_COUNT (sizeof cases / sizeof cases[0])
 

@@ -2,7 +2,7 @@
  * tools/study/chart4.c - chart 4 of issue 5: lobe-selection strategies
  * (MTL_SELECT_UNIFORM, _ALBEDO, _FRESNEL), each with and without one-sample
  * MIS (mtl_bsdf_options.no_mis): relative RMSE of a McQueen ball
- * (examples/mcqueen.mtl, surface McQueen) against a high-sample reference,
+ * (examples/mcqueen_constant.mtl, surface McQueen) against a high-sample reference,
  * against render time (the course notes' Figure 6 study).
  *
  * Every image is rendered by the real preview, mtl_preview_render: the ball
@@ -185,7 +185,7 @@ static double reference_noise(const reference *ref)
 
 static int compile_mcqueen(mtl_block *out)
 {
-    const char *path = MTL_SOURCE_DIR "/examples/mcqueen.mtl";
+    const char *path = MTL_SOURCE_DIR "/examples/mcqueen_constant.mtl";
     mtl_compiler *c = mtl_compiler_create(NULL);
     if (!c) return -1;
     int rc = mtl_compiler_compile(c, path, "McQueen", out);
