@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "mtl/texture.h"
 #include "mtl/bsdf.h"
 
 #define PI_D 3.14159265358979323846
@@ -126,7 +127,10 @@ static int parse_uv(const cli_command *cmd, const cli_args *args, float uv[2])
 }
 
 /* The BSDF at the local frame of the command line: normal +z, tangent +x,
- * at surface coordinates uv (what a pattern program sees). */
+ * at surface coordinates uv (what a pattern program sees), with a point
+ * sample of the block's textures (bound to a texture system of its own; a
+ * texture that cannot be read is warned about once and reads the error
+ * value). */
 static int setup_local(mtl_bsdf *b, const mtl_block *block, const float uv[2])
 {
     mtl_shading_point sp;
@@ -134,7 +138,23 @@ static int setup_local(mtl_bsdf *b, const mtl_block *block, const float uv[2])
     sp.normal.z = 1.0f;
     sp.tangent.x = 1.0f;
     sp.u = uv[0], sp.v = uv[1];
-    return mtl_bsdf_setup(b, block, &sp, NULL);
+    if (block->program.texture_count == 0) return mtl_bsdf_setup(b, block, &sp, NULL);
+    mtl_error err = {{0}};
+    mtl_texture_system *ts = mtl_texture_system_create(NULL, &err);
+    mtl_texture_binding bind;
+    mtl_bsdf_options opt;
+    memset(&opt, 0, sizeof opt);
+    if (!ts)
+        fprintf(stderr, "mtl: warning: no texture system (%s): textures read the error value\n",
+                err.message);
+    else if (mtl_texture_bind(ts, block, &bind, &err) >= 0)
+        opt.textures = &bind.sampler;
+    int lobes = mtl_bsdf_setup(b, block, &sp, &opt);
+    mtl_error w;
+    while (ts && mtl_texture_system_take_warning(ts, &w))
+        fprintf(stderr, "mtl: warning: %s\n", w.message);
+    mtl_texture_system_destroy(ts);
+    return lobes;
 }
 
 /* -------------------------------------------------------------- eval -- */

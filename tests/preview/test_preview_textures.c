@@ -10,7 +10,9 @@
  *  - `mtl preview` of the same .mtl file shows the same split, with no
  *    warning;
  *  - `mtl preview` of a block whose colour texture was deleted after it was
- *    compiled prints exactly one warning naming the file and renders magenta.
+ *    compiled prints exactly one warning naming the file and renders magenta;
+ *  - `mtl eval --uv` reads the texture where it is asked (and the deleted one
+ *    as magenta, with one warning).
  *
  * Usage: test_preview_textures MTL_EXE WORK_DIR ($MTL_TEXTURE_CACHE is set by meson).
  */
@@ -196,6 +198,46 @@ static int read_exr(const char *name, mtl_texture_image *img)
     return rc == 0 && img->width == SIZE && img->channels == 3 ? 0 : -1;
 }
 
+/* The "value" of `mtl eval --json` in WORK/out. */
+static int eval_value(float rgb[3])
+{
+    char path[1200], text[4096];
+    snprintf(path, sizeof path, "%s/out", work);
+    FILE *f = fopen(path, "r");
+    size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+    if (f) fclose(f);
+    text[n] = 0;
+    const char *v = strstr(text, "\"value\": [");
+    int ok = v && sscanf(v, "\"value\": [%f, %f, %f]", &rgb[0], &rgb[1], &rgb[2]) == 3;
+    CHECK_MSG(ok, "no value in: %s", text);
+    return ok ? 0 : -1;
+}
+
+/* `mtl eval` and `mtl albedo` bind the block's textures too. */
+static void test_eval_cli(void)
+{
+    static const char eval[] = "eval halves.mtl --surface Halves --wo 0,0,1 --wi 0.5,0,0.8660254 "
+                               "--json --uv ";
+    char args[512];
+    float left[3] = {0}, right[3] = {0}, gone[3] = {0};
+    snprintf(args, sizeof args, "%s0.0625,0.5", eval); /* texel 0: mask 0, Red */
+    CHECK_EQ_INT(run_mtl(args), 0);
+    (void)eval_value(left);
+    snprintf(args, sizeof args, "%s0.3125,0.5", eval); /* texel 2: mask 1, Blue */
+    CHECK_EQ_INT(run_mtl(args), 0);
+    (void)eval_value(right);
+    printf("mtl eval: uv 0.0625 -> %.5f %.5f %.5f, uv 0.3125 -> %.5f %.5f %.5f\n", left[0],
+           left[1], left[2], right[0], right[1], right[2]);
+    CHECK_NEAR(left[0], 0.8 / 3.14159265358979, 1e-6); /* Lambert: the colour / pi */
+    CHECK_NEAR(right[2], 0.8 / 3.14159265358979, 1e-6);
+    CHECK_NEAR(left[2], 0.05 / 3.14159265358979, 1e-6);
+    /* the block whose texture was deleted: one warning, magenta / pi */
+    CHECK_EQ_INT(run_mtl("eval gone.mtlb --wo 0,0,1 --wi 0,0,1 --json"), 0);
+    CHECK_EQ_INT(err_lines("warning"), 1);
+    (void)eval_value(gone);
+    CHECK(gone[0] > 0.3f && gone[1] == 0 && gone[2] == gone[0]);
+}
+
 static void test_cli(void)
 {
     CHECK_EQ_INT(run_mtl("preview halves.mtl --surface Halves --size 48x48 --spp 16 "
@@ -223,10 +265,10 @@ static void test_cli(void)
                            "texture(\"gone.png\", colorspace: \"srgb_texture\"); } }\n");
     CHECK_EQ_INT(run_mtl("compile gone.mtl -o gone.mtlb"), 0);
     CHECK_EQ_INT(unlink(path), 0);
-    CHECK_EQ_INT(run_mtl("preview gone.mtlb --size 48x48 --spp 16 --threads 2 -o gone.png "
+    CHECK_EQ_INT(run_mtl("preview gone.mtlb --size 48x48 --spp 16 --threads 2 -o shown.png "
                          "--exr gone.exr"), 0);
     CHECK_EQ_INT(err_lines("warning"), 1);
-    CHECK_EQ_INT(err_lines("gone.png"), 1);
+    CHECK_EQ_INT(err_lines("textures-work/gone.png"), 1);
     if (read_exr("gone.exr", &img) == 0) {
         double r, g, b;
         side_means(img.pixels, SIZE, SIZE / 3, 2 * SIZE / 3, &r, &g, &b);
@@ -257,5 +299,6 @@ int main(int argc, char **argv)
     test_library(ts);
     mtl_texture_system_destroy(ts);
     test_cli();
+    test_eval_cli();
     return test_summary("test_preview_textures");
 }
