@@ -4,9 +4,9 @@
  * of the same blocks at the same time, each on its share of a fixed list of
  * shading points and directions, and every result must equal, bit for bit,
  * what one thread computes alone. The blocks are the McQueen car paint
- * (constant, clearcoat compensation on; also set up from one shared BSDF
- * prepared once, mtl_bsdf_setup_from) and the patterned paint (a pattern
- * program run at every set-up). Built with -Db_sanitize=thread (tests/run.sh
+ * (examples/mcqueen_constant.mtl, clearcoat compensation on; also set up
+ * from one shared BSDF prepared once, mtl_bsdf_setup_from) and the
+ * patterned paint (a pattern program run at every set-up). Built with -Db_sanitize=thread (tests/run.sh
  * does, for this test), ThreadSanitizer also reports any data race.
  */
 #include <math.h>
@@ -149,7 +149,7 @@ int main(void)
     mtl_compiler *c = mtl_compiler_create(NULL);
     if (!c) return 1;
     mtl_block mcqueen, patterned;
-    int ok_m = compile(c, "mcqueen.mtl", "McQueen", &mcqueen) == 0;
+    int ok_m = compile(c, "mcqueen_constant.mtl", "McQueen", &mcqueen) == 0;
     int ok_p = compile(c, "patterned_paint.mtl", NULL, &patterned) == 0;
     mtl_compiler_destroy(&c);
     if (ok_m) {
