@@ -19,6 +19,10 @@ mtl_runtime_sources = files(
   'src/lobes/single_scatter.c',
   'src/lobes/energy.c', 'src/lobes/energy_tables.c',
   'src/lobes/layering.c',
+  'src/subsurface/bssrdf.c',
+  'src/subsurface/profiles.c',
+  'src/subsurface/walk.c',
+  'src/subsurface/walk_table.c',
   'src/preview/image_io_loader.c',
   'src/preview/envmap.c',
   'src/preview/scene.c',
@@ -50,6 +54,7 @@ mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   include_directories : inc_runtime,
   dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
-  'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h', subdir : 'mtl')
+  'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h',
+  'include/mtl/bssrdf.h', subdir : 'mtl')
 install_headers('include/mtl/preview.h', subdir : 'mtl')
 install_data('config.ocio', install_dir : get_option('datadir') / 'mtl')

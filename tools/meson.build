@@ -2,3 +2,4 @@
 # fitter (fit/) and the accuracy-against-cost study (study/).
 subdir('fit')
 subdir('study')
+subdir('sss')

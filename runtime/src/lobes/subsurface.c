@@ -5,10 +5,11 @@
  *
  * This is what a subsurface whose mean free path is below the pixel footprint
  * becomes (DESIGN.md, "model no more than a scene needs"). The diffusion
- * profiles (Jensen, d'Eon, Burley; REFERENCES.md sec. 11.1-11.3) and the
- * path-traced random walk (sec. 11.4-11.5) come later; until then every
- * subsurfaceType renders as this Lambert equivalent, and subsurfaceDmfp,
- * subsurfaceDirectionality, subsurfaceBleed and subsurfaceIor are unused.
+ * profiles (Jensen, d'Eon, Burley), the random walk and the LOD blend are the
+ * BSSRDF of mtl/bssrdf.h (runtime/src/subsurface/, docs/subsurface.md); the
+ * BSDF does not call it yet, so here every subsurfaceType is still this
+ * Lambert equivalent (mtl_bssrdf_lambert_albedo gives the share a renderer
+ * that traces the BSSRDF should leave to this lobe).
  */
 #include "lobe.h"
 
