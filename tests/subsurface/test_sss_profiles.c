@@ -102,10 +102,11 @@ static double chi2_one(int m, float A, float ld, long n, uint64_t seed, int *dof
     }
     double exp_[NBINS], chi2 = 0, eo = 0, ee = 0;
     int dof = 0;
+    double far = 400.0 * ld + 40.0 * b.ch[0].rmax; /* the dipoles' tail reaches ~rmax / A */
     for (int k = 0; k < NBINS; k++) {
-        double lo = bin_edge(ld, k), hi = fmin(bin_edge(ld, k + 1), 400.0 * ld);
+        double lo = bin_edge(ld, k), hi = fmin(bin_edge(ld, k + 1), far);
         exp_[k] = n * (lo == 0 ? radial_integral(pdf_density, &ctx, 1e-6 * hi, hi, 8)
-                               : interval_integral(pdf_density, &ctx, lo, hi, 4));
+                               : interval_integral(pdf_density, &ctx, lo, hi, k == NBINS - 1 ? 200 : 4));
     }
     /* merge bins with an expectation below 5 into their neighbour */
     for (int k = 0; k < NBINS; k++) {
@@ -131,6 +132,9 @@ static void test_chi2(void)
             int dof;
             double chi2 = chi2_one(m, As[ia], 2.0f, n, 1234 + 17 * ia + 101 * m, &dof);
             double p = stat_chi2_pvalue(chi2, dof);
+            if (p < worst_p)
+                printf("  chi-square %s A %g: %.1f with %d dof, p %.3g\n", model_name[m], As[ia], chi2,
+                       dof, p);
             worst_p = fmin(worst_p, p);
             CHECK_MSG(p >= alpha, "%s A %g: chi2 %.1f dof %d p %.3g < %.3g", model_name[m], As[ia],
                       chi2, dof, p, alpha);

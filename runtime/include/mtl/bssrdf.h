@@ -24,10 +24,10 @@
  *   the walk sigma_t (1 - g alpha) = 1/l_d, and Burley d = l_d / s(A)
  *   (Christensen & Burley 2015, the diffuse-surface-transmission fit), which
  *   the project measured to match the walk of that medium (radial L1 error
- *   about 0.03 of A, `mtl_sss chart`); so one l_d gives about the same width in
- *   every model. (Reading l_d as the diffusion length 1/sigma_tr would model a
- *   medium with a 1.3 to 5.8 times shorter mean free path at albedos 0.34 to
- *   0.79.)
+ *   0.02 to 0.04 of A, `mtl_sss chart`, docs/subsurface.md); so one l_d gives
+ *   about the same width in every model. (Reading l_d as the diffusion length
+ *   1/sigma_tr would model a medium whose mean free path differs by a factor
+ *   0.8 to 5.8 at albedos 0.15 to 0.79.)
  * - Local frame: +z is the normal at the entry point, x and y the tangents;
  *   the medium is at z < 0.
  *
