@@ -108,10 +108,11 @@ static double chi2_one(int m, float A, float ld, long n, uint64_t seed, int *dof
         exp_[k] = n * (lo == 0 ? radial_integral(pdf_density, &ctx, 1e-6 * hi, hi, 8)
                                : interval_integral(pdf_density, &ctx, lo, hi, k == NBINS - 1 ? 200 : 4));
     }
-    /* merge bins with an expectation below 5 into their neighbour */
+    /* merge bins with an expectation below 20 into their neighbour (the chi-square
+     * law of the statistic needs well-filled bins at small sample counts) */
     for (int k = 0; k < NBINS; k++) {
         eo += obs[k], ee += exp_[k];
-        if (ee >= 5 || k == NBINS - 1) {
+        if (ee >= 20 || k == NBINS - 1) {
             chi2 += (eo - ee) * (eo - ee) / fmax(ee, 1e-300);
             dof++;
             eo = ee = 0;

@@ -57,8 +57,8 @@ static void test_round_trip(int shard, int nshards)
     int idx = 0, ran = 0;
     for (int ig = 0; ig < NGB; ig++)
         for (int ia = 0; ia < 7; ia++, idx++) {
-            if (idx % nshards != shard - 1 || idx % stride != 0)
-                continue;
+            if (idx % nshards != shard - 1 || (idx / nshards) % stride != 0)
+                continue; /* every shard keeps its first case */
             float A = As[ia];
             mtl_bssrdf_params p = {.model = MTL_SSS_PATH_TRACED, .albedo = {A, 0, 0},
                                    .dmfp = {1, 0, 0}, .gain = 1, .directionality = gb[ig][0],
