@@ -5,6 +5,7 @@ mtl_compiler_sources = files(
   'src/lower.c',
   'src/pattern_ir.c',
   'src/texture.c',
+  'src/sandbox.c',
 )
 # texture.c reads image headers through the runtime's OpenImageIO module
 # (runtime/src/preview/image_io.h, an internal header).
@@ -20,7 +21,8 @@ install_headers('include/mtl/compiler.h', subdir : 'mtl')
 
 mtl_exe = executable('mtl', files('src/main.c', 'src/cli_args.c', 'src/cli_commands.c',
                                   'src/cli_eval.c', 'src/cli_bench.c',
-                                  'src/cli_preview.c', 'src/cli_texgen.c', 'src/cli_b2r.c'),
+                                  'src/cli_preview.c', 'src/cli_texgen.c', 'src/cli_b2r.c',
+                                  'src/cli_sandbox.c'),
   c_args : common_defines + ['-DMTL_VERSION="' + meson.project_version() + '"'],
   dependencies : [mtl_compiler_dep],
   install : true)

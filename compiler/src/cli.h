@@ -50,7 +50,8 @@ enum {
     X(VIEW, "view", 0, "DISPLAY/VIEW", "OCIO display and view (default sRGB/Standard)")    \
     X(AOV, "aov", 0, "AOV,...", "AOV images: lobe names, mask, mask.NAME, or all")          \
     X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")      \
-    X(UV, "uv", 0, "U,V", "surface coordinates a pattern program sees (default 0,0)")
+    X(UV, "uv", 0, "U,V", "surface coordinates a pattern program sees (default 0,0)")     \
+    X(SANDBOX, "sandbox", 0, "DIR", "read imports and textures only from inside DIR (repeatable)")
 
 typedef enum cli_option_id {
 #define CLI_X_(id, ...) CLI_OPT_##id,
@@ -68,6 +69,8 @@ typedef struct cli_args {
     uint32_t file_count;
     const char **import_dirs; /* every -I, in order */
     uint32_t import_dir_count;
+    const char **sandbox_dirs; /* every --sandbox DIR, in order (each an existing folder) */
+    uint32_t sandbox_dir_count;
     const char **sets;        /* every --set NAME=VALUE, in order */
     uint32_t set_count;
     const char *surface;      /* --surface; NULL: the file's default */
@@ -156,6 +159,12 @@ int cli_load_block(const cli_args *args, const char *path, mtl_block *out);
  * mtl_compiler_destroy. (cli_commands.c) */
 int cli_load_block_keep(const cli_args *args, const char *path, mtl_block *out,
                         mtl_compiler **keep);
+
+/* With --sandbox: refuse a block whose texture table names a file outside
+ * every --sandbox folder (after symbolic links). Returns CLI_EXIT_OK, or
+ * CLI_EXIT_INPUT after printing "mtl: error: PATH: texture ... is outside the
+ * sandbox". (cli_sandbox.c) */
+int cli_sandbox_check_block(const cli_args *args, const char *path, const mtl_block *b);
 
 /* Parse `text`, the value of option --`option`, as a whole number in [lo, hi]
  * (decimal, or a float such as 1e6 that is a whole number). Returns

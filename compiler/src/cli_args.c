@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 #include "mtl/suggest.h"
@@ -143,6 +144,12 @@ static int check_set(const cli_command *cmd, const char *value)
     return CLI_EXIT_OK;
 }
 
+static int is_folder(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
 /* Store an option's effect in the parsed arguments. */
 static int apply(parser *p, const cli_option *o, const char *value)
 {
@@ -160,6 +167,11 @@ static int apply(parser *p, const cli_option *o, const char *value)
         a->sets[a->set_count++] = value;
         break;
     case CLI_OPT_WERROR: a->warnings_as_errors = 1; break;
+    case CLI_OPT_SANDBOX:
+        if (!is_folder(value))
+            return cli_usage_error(p->cmd, "--sandbox '%s' is not a folder", value);
+        a->sandbox_dirs[a->sandbox_dir_count++] = value;
+        break;
     case CLI_OPT_WO:
     case CLI_OPT_WI:
     case CLI_OPT_MU:
@@ -245,7 +257,8 @@ static int alloc_args(cli_args *a, int argc)
     a->files = calloc(n, sizeof *a->files);
     a->import_dirs = calloc(n, sizeof *a->import_dirs);
     a->sets = calloc(n, sizeof *a->sets);
-    return a->files && a->import_dirs && a->sets ? 0 : -1;
+    a->sandbox_dirs = calloc(n, sizeof *a->sandbox_dirs);
+    return a->files && a->import_dirs && a->sets && a->sandbox_dirs ? 0 : -1;
 }
 
 /* Parse argv[first..argc) for `cmd`; see cli.h. */
@@ -279,6 +292,7 @@ void cli_args_free(cli_args *a)
     free(a->files);
     free(a->import_dirs);
     free(a->sets);
+    free(a->sandbox_dirs);
     memset(a, 0, sizeof *a);
 }
 

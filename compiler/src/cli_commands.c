@@ -24,6 +24,8 @@ static mtl_compiler *create_compiler(const cli_args *a)
     opt.import_dir_count = a->import_dir_count;
     opt.stdlib_dir = a->stdlib_dir;
     opt.warnings_as_errors = a->warnings_as_errors;
+    opt.sandbox_dirs = a->sandbox_dirs;
+    opt.sandbox_dir_count = a->sandbox_dir_count;
     return mtl_compiler_create(&opt);
 }
 
@@ -164,6 +166,7 @@ int cli_load_block_keep(const cli_args *args, const char *path, mtl_block *out,
         mtl_error err = {{0}};
         if (mtl_block_read_file(path, out, &err) != 0)
             return cli_input_error("%s", message_or(&err, "cannot read the block file"));
+        if (cli_sandbox_check_block(args, path, out) != CLI_EXIT_OK) return CLI_EXIT_INPUT;
         return apply_sets(args, out);
     }
     mtl_compiler *c = create_compiler(args);

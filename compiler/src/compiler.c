@@ -15,6 +15,11 @@
 
 /* Deepest import chain followed before it is called a runaway. */
 #define IMPORT_MAX_DEPTH 64
+/* Most distinct files one compile loads, the main file included: a bound on
+ * the memory and time an import graph can take. */
+#define IMPORT_MAX_FILES 1024
+
+static const char *stdlib_dir(mtl_compiler *c);
 
 static char *dup_string(const char *s)
 {
@@ -29,6 +34,8 @@ static int copy_options(mtl_compiler *c, const mtl_compile_options *opt)
 {
     if (opt) c->opt = *opt;
     c->opt.import_dirs = NULL;
+    c->opt.sandbox_dirs = NULL; /* canonicalised by sandbox_init, then not kept */
+    if (opt) c->opt.sandbox_dirs = opt->sandbox_dirs;
     if (opt && opt->import_dir_count) {
         c->import_dirs = calloc(opt->import_dir_count, sizeof(char *));
         if (!c->import_dirs) return -1;
@@ -45,10 +52,11 @@ mtl_compiler *mtl_compiler_create(const mtl_compile_options *opt)
 {
     mtl_compiler *c = calloc(1, sizeof *c);
     if (!c) return NULL;
-    if (copy_options(c, opt) != 0) {
+    if (copy_options(c, opt) != 0 || sandbox_init(c, stdlib_dir(c)) != 0) {
         mtl_compiler_destroy(&c);
         return NULL;
     }
+    c->opt.sandbox_dirs = NULL;
     c->diags.max_errors = c->opt.max_errors;
     c->main_file = -1;
     return c;
@@ -93,6 +101,7 @@ void mtl_compiler_destroy(mtl_compiler **cp)
     free(c->import_dirs);
     free(c->stdlib_dir);
     free(c->ocio_config);
+    sandbox_free(c);
     mtl_color_config_destroy(&c->color);
     free(c);
     *cp = NULL;
@@ -296,7 +305,11 @@ static int load_imports(mtl_compiler *c, int index, int depth)
             status = -1;
             continue;
         }
-        if (load_file(c, resolved, imp, depth + 1) < 0) status = -1;
+        char *real = realpath(resolved, NULL);
+        int refused = real && sandbox_check(c, imp->path_span, "import", imp->path, resolved,
+                                            real) != 0;
+        free(real);
+        if (refused || load_file(c, resolved, imp, depth + 1) < 0) status = -1;
     }
     return status;
 }
@@ -350,6 +363,11 @@ static int load_file(mtl_compiler *c, const char *path, const mtl_import *from, 
             return -1;
         }
         return known;
+    }
+    if (from && c->file_count >= IMPORT_MAX_FILES) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, from->path_span,
+                        "too many files imported (limit %d per compile)", IMPORT_MAX_FILES);
+        return -1;
     }
     if (depth > IMPORT_MAX_DEPTH) {
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, from->path_span,

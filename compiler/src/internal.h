@@ -95,6 +95,9 @@ typedef struct loaded_file {
 struct mtl_compiler {
     mtl_compile_options opt;
     char **import_dirs;  /* copies of opt.import_dirs */
+    char **sandbox_roots; /* canonical opt.sandbox_dirs (NULL: does not exist), then the
+                             canonical stdlib folder; sandbox_root_count of them */
+    uint32_t sandbox_root_count; /* 0: no sandbox */
     char *stdlib_dir;
     char *ocio_config;
     mtl_arena arena;
@@ -122,6 +125,17 @@ const char *compiler_suggest(const char *word, uint32_t len, const char *const *
 const char *compiler_suggest_material(mtl_compiler *c, const char *name, uint32_t len);
 const mtl_surface_decl *compiler_find_surface(const mtl_compiler *c, const char *name,
                                               uint32_t len);
+
+/* sandbox.c: containment of imports and textures (mtl_compile_options). */
+int sandbox_init(mtl_compiler *c, const char *stdlib);
+void sandbox_free(mtl_compiler *c);
+/* 0 when `real`, the canonical form of `joined` (the path opened: a search
+ * folder, '/', and `name` as written), may be read, or when there is no
+ * sandbox; else -1 after an error at `span` that says how `name` escaped (an
+ * absolute path, '..', a symbolic link, or a search folder outside the
+ * roots). `what` is "import" or "texture". */
+int sandbox_check(mtl_compiler *c, mtl_span span, const char *what, const char *name,
+                  const char *joined, const char *real);
 
 /* resolve.c */
 int resolve_material(mtl_compiler *c, material_sym *m);

@@ -29,7 +29,7 @@
 /* Options every command that compiles text accepts. */
 #define COMPILE_INPUT_OPTIONS                                                        \
     (CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_INCLUDE) | CLI_OPT_BIT(CLI_OPT_STDLIB) | \
-     CLI_OPT_BIT(CLI_OPT_WERROR))
+     CLI_OPT_BIT(CLI_OPT_WERROR) | CLI_OPT_BIT(CLI_OPT_SANDBOX))
 
 /* Options of the commands that load a block and evaluate it. */
 #define EVAL_INPUT_OPTIONS                                                               \

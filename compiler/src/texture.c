@@ -98,6 +98,10 @@ static const char *resolve_path(mtl_compiler *c, const mtl_expr *path)
                         "cannot find texture '%s' (looked for '%s')", name, joined);
         return NULL;
     }
+    if (sandbox_check(c, path->span, "texture", name, joined, real) != 0) {
+        free(real);
+        return NULL;
+    }
     char *kept = mtl_arena_strndup(&c->arena, real, strlen(real));
     free(real);
     return kept;

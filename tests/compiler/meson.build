@@ -21,3 +21,11 @@ test('cli_bsdf', find_program('sh'),
   args : [files('cli_bsdf_test.sh'), mtl_exe.full_path(), meson.project_source_root()],
   depends : mtl_exe,
   suite : 'compiler', timeout : 300)
+
+# --sandbox: imports and textures outside the given folders are refused ('..',
+# absolute paths, symbolic links, -I folders), for check, compile, preview and
+# .mtlb blocks.
+test('sandbox', find_program('sh'),
+  args : [files('sandbox_test.sh'), mtl_exe.full_path(), meson.project_source_root()],
+  depends : mtl_exe,
+  suite : 'compiler', timeout : 120)

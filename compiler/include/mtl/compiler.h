@@ -28,6 +28,13 @@ typedef struct mtl_compile_options {
     const char *ocio_config; /* NULL: $OCIO, else the config.ocio mtl ships */
     uint32_t max_errors;     /* errors kept per compile; 0: 20 */
     int warnings_as_errors;  /* non-zero: a warning fails the compile */
+    /* The sandbox (docs/robustness.md): when sandbox_dir_count > 0, an import or a
+     * texture() file may only resolve, after symbolic links, to a file inside one
+     * of these folders or the stdlib folder; anything else is an error at the
+     * path's span. The main file itself is not checked. A folder that does not
+     * exist admits nothing. 0: no sandbox. */
+    const char *const *sandbox_dirs;
+    uint32_t sandbox_dir_count;
 } mtl_compile_options;
 
 typedef struct mtl_compiler mtl_compiler;
