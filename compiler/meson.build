@@ -6,6 +6,7 @@ mtl_compiler_sources = files(
   'src/pattern_ir.c',
   'src/texture.c',
   'src/sandbox.c',
+  'src/limits.c',
 )
 # texture.c reads image headers through the runtime's OpenImageIO module
 # (runtime/src/preview/image_io.h, an internal header).

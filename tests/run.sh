@@ -1,7 +1,8 @@
 #!/bin/sh
 # Run the whole mtl test suite: install missing packages, build, run every
 # meson suite in a normal build and in an AddressSanitizer + UBSan build, the
-# shared-block thread test under ThreadSanitizer, and print a closing line
+# shared-block thread test under ThreadSanitizer, the fuzz targets for a
+# bounded time (tests/fuzz/run_fuzzers.sh), and print a closing line
 # "N passed, N failed".
 #   tests/run.sh              both builds
 #   tests/run.sh --quick      the normal build only
@@ -68,6 +69,20 @@ if [ "${1:-}" != "--quick" ]; then
         echo "tsan / test_threads FAIL"
         failed=$((failed + 1))
     fi
+fi
+# libFuzzer: each fuzz target for a bounded time (tests/fuzz/run_fuzzers.sh,
+# MTL_FUZZ_SECONDS per target, default 25), in build-fuzz; one test each.
+if [ "${1:-}" != "--quick" ]; then
+    fuzz_log=$(mktemp "${TMPDIR:-/tmp}/mtl-fuzz.XXXXXX")
+    sh tests/fuzz/run_fuzzers.sh "${MTL_FUZZ_SECONDS:-25}" >"$fuzz_log" 2>&1 || true
+    cat "$fuzz_log"
+    ok=$(grep -c '^fuzz / .* OK' "$fuzz_log" || true)
+    bad=$(grep -c '^fuzz / .* FAIL' "$fuzz_log" || true)
+    rm -f "$fuzz_log"
+    # A build or setup failure prints no target line: count it as one failure.
+    [ "$ok" -eq 0 ] && [ "$bad" -eq 0 ] && bad=1
+    passed=$((passed + ok))
+    failed=$((failed + bad))
 fi
 # Skips are reported on their own line: the closing line is always the
 # "N passed, N failed" that CI reads.

@@ -13,11 +13,11 @@
 #include "internal.h"
 #include "mtl/suggest.h"
 
-/* Deepest import chain followed before it is called a runaway. */
-#define IMPORT_MAX_DEPTH 64
-/* Most distinct files one compile loads, the main file included: a bound on
- * the memory and time an import graph can take. */
-#define IMPORT_MAX_FILES 1024
+/* Deepest import chain followed before it is called a runaway, and the most
+ * distinct files one compile loads: bounds on the memory and time an import
+ * graph can take (mtl/compiler.h). */
+#define IMPORT_MAX_DEPTH MTL_COMPILE_MAX_IMPORT_DEPTH
+#define IMPORT_MAX_FILES MTL_COMPILE_MAX_FILES
 
 static const char *stdlib_dir(mtl_compiler *c);
 
@@ -502,6 +502,11 @@ int mtl_compiler_compile_text(mtl_compiler *c, const char *name, const char *tex
                               size_t length, const char *surface, mtl_block *out)
 {
     mtl_compiler_reset(c);
+    if (length > MTL_SOURCE_MAX_BYTES) {
+        mtl_diag_report_nospan(&c->diags, MTL_SEV_ERROR, "'%s' is %zu bytes; the limit is %u",
+                               name, length, MTL_SOURCE_MAX_BYTES);
+        return -1;
+    }
     int source = mtl_sources_add(&c->sources, name, text, length);
     if (source >= 0) load_source(c, name, (uint32_t)source, 0);
     if (source < 0 || c->file_count == 0 || !c->files[0].ast) {

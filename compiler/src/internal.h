@@ -137,6 +137,11 @@ void sandbox_free(mtl_compiler *c);
 int sandbox_check(mtl_compiler *c, mtl_span span, const char *what, const char *name,
                   const char *joined, const char *real);
 
+/* limits.c: the counts of mtl/compiler.h (MTL_COMPILE_MAX_*); 0, or -1 after
+ * an error at the first item past a limit. */
+int limits_check_material(mtl_compiler *c, const mtl_material_decl *m);
+int limits_check_surface(mtl_compiler *c, const mtl_surface_decl *s);
+
 /* resolve.c */
 int resolve_material(mtl_compiler *c, material_sym *m);
 int resolve_file_materials(mtl_compiler *c, const mtl_file *f);

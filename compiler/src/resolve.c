@@ -230,7 +230,7 @@ int resolve_material(mtl_compiler *c, material_sym *m)
 {
     if (m->checked) return m->ok ? 0 : -1;
     m->checked = 1;
-    if (alloc_tables(c, m) != 0) return -1;
+    if (limits_check_material(c, m->decl) != 0 || alloc_tables(c, m) != 0) return -1;
     int status = 0;
     for (uint32_t i = 0; i < m->decl->param_count; i++)
         if (check_param(c, m, i) != 0) status = -1;

@@ -29,3 +29,11 @@ test('sandbox', find_program('sh'),
   args : [files('sandbox_test.sh'), mtl_exe.full_path(), meson.project_source_root()],
   depends : mtl_exe,
   suite : 'compiler', timeout : 120)
+
+# The compile limits (mtl/compiler.h MTL_COMPILE_MAX_*, mtl/lang.h): at each a
+# file compiles, one past it fails with an error naming the limit.
+test_limits_exe = executable('test_limits', 'test_limits.c',
+  include_directories : inc_tests,
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep])
+test('test_limits', test_limits_exe, suite : 'compiler', timeout : 120)

@@ -21,7 +21,7 @@ test('test_lobes_basic', test_lobes_basic_exe, suite : 'runtime', timeout : 120)
 # sources are compiled in, so that the fuzzer sees their coverage.
 if get_option('fuzzers') and cc.get_id() == 'clang'
   executable('fuzz_block_decode', 'fuzz_block_decode.c',
-    files('../../runtime/src/error.c', '../../runtime/src/schema.c',
+    files('../../runtime/src/error.c', '../../runtime/src/schema.c', '../../runtime/src/suggest.c',
           '../../runtime/src/block.c', '../../runtime/src/block_io.c',
           '../../runtime/src/block_program.c',
           '../../runtime/src/block_json.c'),

@@ -19,6 +19,18 @@
 extern "C" {
 #endif
 
+/* Limits of one compile (docs/robustness.md). Past each, the compile fails
+ * with an error at the first construct beyond the limit, so that no input
+ * makes a compile slow or large; with the parser's (mtl/lang.h:
+ * MTL_SOURCE_MAX_BYTES, MTL_PARSE_MAX_DEPTH, MTL_PARSE_MAX_EXPR_HEIGHT) and
+ * the block's (mtl/block.h: MTL_PROGRAM_MAX_OPS ...) they bound its work. */
+#define MTL_COMPILE_MAX_FILES 1024       /* distinct files loaded, the main file included */
+#define MTL_COMPILE_MAX_IMPORT_DEPTH 64  /* length of an import chain */
+#define MTL_COMPILE_MAX_PARAMS 1024      /* parameters of one material */
+#define MTL_COMPILE_MAX_ENUM_WORDS 256   /* words of one enum parameter */
+#define MTL_COMPILE_MAX_LAYERS 1024      /* layers of one surface */
+#define MTL_COMPILE_MAX_OVERRIDES 1024   /* overrides of one layer */
+
 /* Options; all-zero is valid and means the defaults written per field. */
 typedef struct mtl_compile_options {
     const char *const *import_dirs; /* searched after the importing file's folder */
