@@ -322,6 +322,11 @@ static int open_locked(mtl_texture_system *ts, const char *path, const char *spa
     if (e->read_path)
         e->handle = ts->io->ts_open(ts->oiio, e->read_path, &e->channels, &e->width,
                                     &e->height, err);
+    if (e->handle && (e->width > MTL_TEXTURE_MAX_SIDE || e->height > MTL_TEXTURE_MAX_SIDE)) {
+        mtl_error_set(err, "texture '%s' is %u x %u texels; the limit is %d on a side", path,
+                      e->width, e->height, MTL_TEXTURE_MAX_SIDE);
+        e->handle = NULL; /* handles belong to the OIIO system */
+    }
     if (!e->handle) {
         entry_free(e);
         return -1;

@@ -33,3 +33,12 @@ test_b2r_math_exe = executable('test_b2r_math', 'test_b2r_math.c',
   c_args : common_defines,
   dependencies : [mtl_runtime_dep])
 test('test_b2r_math', test_b2r_math_exe, suite : 'texture', timeout : 60)
+
+# mtl_texture_open refuses absurd sizes (a PNG header claiming 200000 x 200000,
+# a MIP texture past MTL_TEXTURE_MAX_SIDE) with a message naming the file.
+test_texture_limits_exe = executable('test_texture_limits', 'test_texture_limits.c',
+  include_directories : inc_tests,
+  c_args : common_defines,
+  dependencies : [mtl_runtime_dep, zlib_dep])
+test('test_texture_limits', test_texture_limits_exe, args : [meson.current_build_dir()],
+  env : texture_cache_env, suite : 'texture', timeout : 120)

@@ -50,6 +50,10 @@ extern "C" {
 #define MTL_TEXTURE_MAX_TEXTURES 4096
 /* Most channels of a texture and of one lookup. */
 #define MTL_TEXTURE_MAX_CHANNELS 16
+/* Widest and tallest texture mtl_texture_open accepts, in texels (level 0).
+ * An image it must read whole to convert (anything but a raw MIP texture) is
+ * also refused beyond 2^28 texels in all, before its pixels are read. */
+#define MTL_TEXTURE_MAX_SIDE 65536
 
 /* The error colour of a failed lookup, by output channel: magenta (1, 0, 1)
  * for RGB, then 1 for every further channel; a one-channel lookup (a mask)
