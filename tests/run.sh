@@ -10,8 +10,11 @@ set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
 sh .ci/deps.sh
+# Kept in a variable: `set -- $counts` below replaces the arguments.
+QUICK=0
+[ "${1:-}" = "--quick" ] && QUICK=1
 BUILDS="build"
-[ "${1:-}" = "--quick" ] || BUILDS="build build-sanitize"
+[ "$QUICK" -eq 1 ] || BUILDS="build build-sanitize"
 passed=0
 failed=0
 skipped=0
@@ -56,7 +59,7 @@ PY
 done
 # ThreadSanitizer: the shared-block stress test (tests/concurrency) in a
 # build of its own; only that test's target is built there.
-if [ "${1:-}" != "--quick" ]; then
+if [ "$QUICK" -eq 0 ]; then
     [ -f build-tsan/build.ninja ] ||
         meson setup build-tsan -Db_sanitize=thread -Db_lundef=false >/dev/null
     ninja -C build-tsan tests/concurrency/test_threads >/dev/null
@@ -72,7 +75,7 @@ if [ "${1:-}" != "--quick" ]; then
 fi
 # libFuzzer: each fuzz target for a bounded time (tests/fuzz/run_fuzzers.sh,
 # MTL_FUZZ_SECONDS per target, default 25), in build-fuzz; one test each.
-if [ "${1:-}" != "--quick" ]; then
+if [ "$QUICK" -eq 0 ]; then
     fuzz_log=$(mktemp "${TMPDIR:-/tmp}/mtl-fuzz.XXXXXX")
     sh tests/fuzz/run_fuzzers.sh "${MTL_FUZZ_SECONDS:-25}" >"$fuzz_log" 2>&1 || true
     cat "$fuzz_log"
