@@ -1,7 +1,8 @@
 #!/bin/sh
 # Run the whole mtl test suite: install missing packages, build, run every
 # meson suite in a normal build and in an AddressSanitizer + UBSan build, the
-# shared-block thread test under ThreadSanitizer, and print a closing line
+# shared-block thread test under ThreadSanitizer, the fuzz targets for a
+# bounded time (tests/fuzz/run_fuzzers.sh), and print a closing line
 # "N passed, N failed".
 #   tests/run.sh              both builds
 #   tests/run.sh --quick      the normal build only
@@ -9,8 +10,11 @@ set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
 sh .ci/deps.sh
+# Kept in a variable: `set -- $counts` below replaces the arguments.
+QUICK=0
+[ "${1:-}" = "--quick" ] && QUICK=1
 BUILDS="build"
-[ "${1:-}" = "--quick" ] || BUILDS="build build-sanitize"
+[ "$QUICK" -eq 1 ] || BUILDS="build build-sanitize"
 passed=0
 failed=0
 skipped=0
@@ -55,7 +59,7 @@ PY
 done
 # ThreadSanitizer: the shared-block stress test (tests/concurrency) in a
 # build of its own; only that test's target is built there.
-if [ "${1:-}" != "--quick" ]; then
+if [ "$QUICK" -eq 0 ]; then
     [ -f build-tsan/build.ninja ] ||
         meson setup build-tsan -Db_sanitize=thread -Db_lundef=false >/dev/null
     ninja -C build-tsan tests/concurrency/test_threads >/dev/null
@@ -68,6 +72,20 @@ if [ "${1:-}" != "--quick" ]; then
         echo "tsan / test_threads FAIL"
         failed=$((failed + 1))
     fi
+fi
+# libFuzzer: each fuzz target for a bounded time (tests/fuzz/run_fuzzers.sh,
+# MTL_FUZZ_SECONDS per target, default 25), in build-fuzz; one test each.
+if [ "$QUICK" -eq 0 ]; then
+    fuzz_log=$(mktemp "${TMPDIR:-/tmp}/mtl-fuzz.XXXXXX")
+    sh tests/fuzz/run_fuzzers.sh "${MTL_FUZZ_SECONDS:-25}" >"$fuzz_log" 2>&1 || true
+    cat "$fuzz_log"
+    ok=$(grep -c '^fuzz / .* OK' "$fuzz_log" || true)
+    bad=$(grep -c '^fuzz / .* FAIL' "$fuzz_log" || true)
+    rm -f "$fuzz_log"
+    # A build or setup failure prints no target line: count it as one failure.
+    [ "$ok" -eq 0 ] && [ "$bad" -eq 0 ] && bad=1
+    passed=$((passed + ok))
+    failed=$((failed + bad))
 fi
 # Skips are reported on their own line: the closing line is always the
 # "N passed, N failed" that CI reads.

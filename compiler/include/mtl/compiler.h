@@ -19,6 +19,18 @@
 extern "C" {
 #endif
 
+/* Limits of one compile (docs/robustness.md). Past each, the compile fails
+ * with an error at the first construct beyond the limit, so that no input
+ * makes a compile slow or large; with the parser's (mtl/lang.h:
+ * MTL_SOURCE_MAX_BYTES, MTL_PARSE_MAX_DEPTH, MTL_PARSE_MAX_EXPR_HEIGHT) and
+ * the block's (mtl/block.h: MTL_PROGRAM_MAX_OPS ...) they bound its work. */
+#define MTL_COMPILE_MAX_FILES 1024       /* distinct files loaded, the main file included */
+#define MTL_COMPILE_MAX_IMPORT_DEPTH 64  /* length of an import chain */
+#define MTL_COMPILE_MAX_PARAMS 1024      /* parameters of one material */
+#define MTL_COMPILE_MAX_ENUM_WORDS 256   /* words of one enum parameter */
+#define MTL_COMPILE_MAX_LAYERS 1024      /* layers of one surface */
+#define MTL_COMPILE_MAX_OVERRIDES 1024   /* overrides of one layer */
+
 /* Options; all-zero is valid and means the defaults written per field. */
 typedef struct mtl_compile_options {
     const char *const *import_dirs; /* searched after the importing file's folder */
@@ -28,6 +40,13 @@ typedef struct mtl_compile_options {
     const char *ocio_config; /* NULL: $OCIO, else the config.ocio mtl ships */
     uint32_t max_errors;     /* errors kept per compile; 0: 20 */
     int warnings_as_errors;  /* non-zero: a warning fails the compile */
+    /* The sandbox (docs/robustness.md): when sandbox_dir_count > 0, an import or a
+     * texture() file may only resolve, after symbolic links, to a file inside one
+     * of these folders or the stdlib folder; anything else is an error at the
+     * path's span. The main file itself is not checked. A folder that does not
+     * exist admits nothing. 0: no sandbox. */
+    const char *const *sandbox_dirs;
+    uint32_t sandbox_dir_count;
 } mtl_compile_options;
 
 typedef struct mtl_compiler mtl_compiler;
