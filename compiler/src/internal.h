@@ -114,6 +114,8 @@ struct mtl_compiler {
     pattern_ir *ir;           /* what varies per point, made on first use (arena) */
     compile_texture textures[MTL_PROGRAM_MAX_TEXTURES]; /* texture() files of this compile */
     uint32_t texture_count;
+    mtl_span surface_span;    /* name of the surface being lowered: where errors about
+                                 its block as a whole (program limits) point */
     mtl_layer_info *layers;   /* of the last compiled surface, bottom to top (arena) */
     uint32_t layer_count;     /* 0: none (before a compile, after a failed one) */
 };

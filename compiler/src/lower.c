@@ -372,6 +372,7 @@ int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
 {
     c->layers = NULL;
     c->layer_count = 0;
+    c->surface_span = s->name.span;
     if (limits_check_surface(c, s) != 0 || surface_header(c, s, out) != 0) return -1;
     stack *st = mtl_arena_alloc(&c->arena, sizeof *st);
     mtl_layer_info *layers = mtl_arena_alloc(&c->arena, s->layer_count * sizeof *layers);

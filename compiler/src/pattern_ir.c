@@ -378,9 +378,9 @@ static void fail(emitter *em, const char *what, unsigned long have, unsigned lon
 {
     if (em->failed) return;
     em->failed = 1;
-    mtl_diag_report_nospan(&em->c->diags, MTL_SEV_ERROR,
-                           "the surface's pattern program needs %lu %s; the limit is %lu "
-                           "(simplify its expressions or textures)", have, what, limit);
+    mtl_diag_report(&em->c->diags, MTL_SEV_ERROR, em->c->surface_span,
+                    "the surface's pattern program needs %lu %s; the limit is %lu "
+                    "(simplify its expressions or textures)", have, what, limit);
 }
 
 /* Constants and inputs get fixed registers before any op. */
