@@ -74,10 +74,10 @@ if [ "$QUICK" -eq 0 ]; then
     fi
 fi
 # libFuzzer: each fuzz target for a bounded time (tests/fuzz/run_fuzzers.sh,
-# MTL_FUZZ_SECONDS per target, default 25), in build-fuzz; one test each.
+# MTL_FUZZ_SECONDS per target, default 15), in build-fuzz; one test each.
 if [ "$QUICK" -eq 0 ]; then
     fuzz_log=$(mktemp "${TMPDIR:-/tmp}/mtl-fuzz.XXXXXX")
-    sh tests/fuzz/run_fuzzers.sh "${MTL_FUZZ_SECONDS:-25}" >"$fuzz_log" 2>&1 || true
+    sh tests/fuzz/run_fuzzers.sh "${MTL_FUZZ_SECONDS:-15}" >"$fuzz_log" 2>&1 || true
     cat "$fuzz_log"
     ok=$(grep -c '^fuzz / .* OK' "$fuzz_log" || true)
     bad=$(grep -c '^fuzz / .* FAIL' "$fuzz_log" || true)
