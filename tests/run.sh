@@ -9,7 +9,11 @@
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
-sh .ci/deps.sh
+if ! sh .ci/deps.sh; then
+    echo "the packages mtl needs could not be installed (.ci/deps.sh)"
+    echo "0 passed, 1 failed"
+    exit 1
+fi
 # Kept in a variable: `set -- $counts` below replaces the arguments.
 QUICK=0
 [ "${1:-}" = "--quick" ] && QUICK=1
@@ -18,15 +22,26 @@ BUILDS="build"
 passed=0
 failed=0
 skipped=0
+# A build that cannot be set up or built counts as one failure, and the run
+# goes on, so that the closing line is printed whatever happens.
+build_failed() { # build_failed DIR
+    echo "$1: the build failed"
+    failed=$((failed + 1))
+}
 for b in $BUILDS; do
     if [ ! -f "$b/build.ninja" ]; then
-        if [ "$b" = build-sanitize ]; then
-            meson setup "$b" -Db_sanitize=address,undefined -Db_lundef=false >/dev/null
-        else
-            meson setup "$b" >/dev/null
+        opts=""
+        [ "$b" = build-sanitize ] && opts="-Db_sanitize=address,undefined -Db_lundef=false"
+        # shellcheck disable=SC2086
+        if ! meson setup "$b" $opts >/dev/null; then
+            build_failed "$b"
+            continue
         fi
     fi
-    ninja -C "$b" >/dev/null
+    if ! ninja -C "$b" >/dev/null; then
+        build_failed "$b"
+        continue
+    fi
     # The sanitizer build runs the statistical suite on the same grid with
     # fewer samples (MTL_STAT_SCALE); the plain build runs it in full.
     scale=1
@@ -51,7 +66,7 @@ for line in open(sys.argv[1]):
         bad += 1
 print(ok, bad, skip)
 PY
-)
+) || counts="0 1 0" # no test log: meson test could not run
     set -- $counts
     passed=$((passed + $1))
     failed=$((failed + $2))
@@ -60,10 +75,11 @@ done
 # ThreadSanitizer: the shared-block stress test (tests/concurrency) in a
 # build of its own; only that test's target is built there.
 if [ "$QUICK" -eq 0 ]; then
-    [ -f build-tsan/build.ninja ] ||
-        meson setup build-tsan -Db_sanitize=thread -Db_lundef=false >/dev/null
-    ninja -C build-tsan tests/concurrency/test_threads >/dev/null
-    if TSAN_OPTIONS="halt_on_error=1" build-tsan/tests/concurrency/test_threads \
+    if ! { [ -f build-tsan/build.ninja ] ||
+           meson setup build-tsan -Db_sanitize=thread -Db_lundef=false >/dev/null; } ||
+       ! ninja -C build-tsan tests/concurrency/test_threads >/dev/null; then
+        build_failed build-tsan
+    elif TSAN_OPTIONS="halt_on_error=1" build-tsan/tests/concurrency/test_threads \
         >build-tsan/test_threads.log 2>&1; then
         echo "tsan / test_threads OK"
         passed=$((passed + 1))
