@@ -1,14 +1,14 @@
 /*
  * tools/fit/fit_jobs.c - the simulations mtl_fit runs: one job per table
  * node, per check point (the centres of the cells, which the tables never
- * saw), and per checked average; a small pthread pool runs them.
+ * saw), and per checked average; fit_parallel (fit_pool.c) runs them.
  */
 #include <math.h>
-#include <pthread.h>
 #include <stdatomic.h>
 #include <string.h>
 
 #include "fit.h"
+#include "fit_pool.h"
 
 static const struct {
     const char *name;
@@ -144,38 +144,24 @@ long fit_make_jobs(const family *f, const fit_budget *b, uint64_t seed, job *job
 
 /* ------------------------------------------------------------ threads -- */
 
-typedef struct pool {
+typedef struct run_ctx {
     job *jobs;
     long n;
-    atomic_long next, done;
-} pool;
+    atomic_long done;
+} run_ctx;
 
-static void *worker(void *arg)
+static void run_one(void *ctx, long i)
 {
-    pool *p = arg;
-    for (;;) {
-        long i = atomic_fetch_add(&p->next, 1);
-        if (i >= p->n)
-            return NULL;
-        job *j = &p->jobs[i];
-        fit_simulate(&j->c, j->log2_n, j->replicates, j->seed, &j->res);
-        long d = atomic_fetch_add(&p->done, 1) + 1;
-        if (d % (p->n / 20 + 1) == 0)
-            fprintf(stderr, "mtl_fit: %ld / %ld simulations\n", d, p->n);
-    }
+    run_ctx *r = ctx;
+    job *j = &r->jobs[i];
+    fit_simulate(&j->c, j->log2_n, j->replicates, j->seed, &j->res);
+    long d = atomic_fetch_add(&r->done, 1) + 1;
+    if (d % (r->n / 20 + 1) == 0)
+        fprintf(stderr, "mtl_fit: %ld / %ld simulations\n", d, r->n);
 }
-
-#define FIT_MAX_THREADS 64
 
 void fit_run_jobs(job *jobs, long n, int threads)
 {
-    pthread_t t[FIT_MAX_THREADS];
-    pool p = {jobs, n, 0, 0};
-    int nt = threads < 1 ? 1 : (threads > FIT_MAX_THREADS ? FIT_MAX_THREADS : threads);
-    int started = 0;
-    for (int i = 1; i < nt; i++)
-        started += pthread_create(&t[started], NULL, worker, &p) == 0;
-    worker(&p);
-    for (int i = 0; i < started; i++)
-        pthread_join(t[i], NULL);
+    run_ctx r = {jobs, n, 0};
+    fit_parallel(n, threads, run_one, &r);
 }

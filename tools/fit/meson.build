@@ -6,13 +6,13 @@
 fit_sim_src = files('fit_sim.c')
 inc_fit = include_directories('.', '../../runtime/src/lobes')
 mtl_fit = executable('mtl_fit',
-  files('fit_main.c', 'fit_jobs.c', 'fit_check.c', 'fit_write.c'), fit_sim_src,
+  files('fit_main.c', 'fit_jobs.c', 'fit_check.c', 'fit_write.c', 'fit_pool.c'), fit_sim_src,
   include_directories : [inc_fit, inc_runtime],
   c_args : common_defines,
   dependencies : [m_dep, thread_dep])
 # mtl_fit_trap: the trapped-light table energy_trap_table.c (trap.h).
 trap_src = files('trap.c')
-mtl_fit_trap = executable('mtl_fit_trap', files('trap_main.c'), trap_src, fit_sim_src,
+mtl_fit_trap = executable('mtl_fit_trap', files('trap_main.c', 'fit_pool.c'), trap_src, fit_sim_src,
   include_directories : [inc_fit, inc_runtime],
   c_args : common_defines,
   dependencies : [m_dep, thread_dep])

@@ -16,18 +16,15 @@
 /* Independent batches for the standard error. */
 #define TRAP_BATCHES 8
 
-/* xoshiro-style generator: splitmix64 steps are enough here. */
+/* A splitmix64 stream: fit_hash of a counter stepped by the golden ratio. */
 typedef struct trap_rng {
     uint64_t s;
 } trap_rng;
 
 static double next_unit(trap_rng *r)
 {
+    uint64_t z = fit_hash(r->s);
     r->s += 0x9e3779b97f4a7c15ull;
-    uint64_t z = r->s;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    z ^= z >> 31;
     return ((double)(z >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }
 

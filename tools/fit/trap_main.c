@@ -11,19 +11,17 @@
  * count, not on the number of threads.
  */
 #include <math.h>
-#include <pthread.h>
-#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
 #include "energy.h"
+#include "fit_pool.h"
 #include "trap.h"
 
 #define DEFAULT_WALKS 16384
 #define DEFAULT_THREADS 2
-#define MAX_THREADS 64
 #define N_NODES (2 * ENERGY_N_ETA * ENERGY_N_ALPHA * ENERGY_N_MU)
 /* checks at the centres of every second cell in eta and alpha, all in mu */
 #define N_CHECKS (2 * (ENERGY_N_ETA / 2) * (ENERGY_N_ALPHA / 2) * (ENERGY_N_MU - 1))
@@ -35,41 +33,22 @@ typedef struct point {
     trap_result r;
 } point;
 
-typedef struct pool {
+typedef struct run_ctx {
     point *p;
-    long n, walks;
-    atomic_long next;
-} pool;
+    long walks;
+} run_ctx;
 
-static uint64_t mix(uint64_t x)
+/* fit_parallel's work item: point i's walks. */
+static void simulate_point(void *ctx, long i)
 {
-    x += 0x9e3779b97f4a7c15ull;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
-}
-
-static void *worker(void *arg)
-{
-    pool *q = arg;
-    for (;;) {
-        long i = atomic_fetch_add(&q->next, 1);
-        if (i >= q->n)
-            return NULL;
-        trap_simulate(&q->p[i].c, q->walks, q->p[i].seed, &q->p[i].r);
-    }
+    const run_ctx *r = ctx;
+    trap_simulate(&r->p[i].c, r->walks, r->p[i].seed, &r->p[i].r);
 }
 
 static void run_points(point *p, long n, long walks, int threads)
 {
-    pthread_t t[MAX_THREADS];
-    pool q = {p, n, walks, 0};
-    int nt = threads < 1 ? 1 : (threads > MAX_THREADS ? MAX_THREADS : threads), started = 0;
-    for (int i = 1; i < nt; i++)
-        started += pthread_create(&t[started], NULL, worker, &q) == 0;
-    worker(&q);
-    for (int i = 0; i < started; i++)
-        pthread_join(t[i], NULL);
+    run_ctx r = {p, walks};
+    fit_parallel(n, threads, simulate_point, &r);
 }
 
 static const int ndfs[2] = {FIT_BECKMANN, FIT_GGX}; /* table index = MTL_NDF_* */
@@ -190,14 +169,14 @@ int main(int argc, char **argv)
             for (int j = 0; j < ENERGY_N_ALPHA; j++)
                 for (int i = 0; i < ENERGY_N_MU; i++, n++)
                     fill(&nodes[n], ndfs[d], energy_mu_node(i), energy_alpha_node(j),
-                         energy_eta_node(k), mix(seed ^ mix((uint64_t)n)));
+                         energy_eta_node(k), fit_hash(seed ^ fit_hash((uint64_t)n)));
     long m = 0;
     for (int d = 0; d < 2; d++)
         for (int k = 0; k + 1 < ENERGY_N_ETA; k += 2)
             for (int j = 0; j + 1 < ENERGY_N_ALPHA; j += 2)
                 for (int i = 0; i + 1 < ENERGY_N_MU; i++, m++)
                     fill(&checks[m], ndfs[d], mu_at(i + 0.5), alpha_at(j + 0.5), eta_at(k + 0.5),
-                         mix(~seed ^ mix((uint64_t)m)));
+                         fit_hash(~seed ^ fit_hash((uint64_t)m)));
     printf("%ld node and %ld check simulations of %ld walks, %d threads\n", n, m, walks, threads);
     run_points(nodes, n, walks, threads);
     run_points(checks, m, walks, threads);
