@@ -36,7 +36,7 @@ mtl_runtime_sources = files(
 # OpenImageIO lives in a module loaded on first use (image_io_loader.c):
 # linking it costs every program about 0.3 s of start-up.
 mtl_module_dir = get_option('prefix') / get_option('libdir') / 'mtl'
-mtl_image_module = shared_module('mtl_image', 'src/preview/image_io.cpp', 'src/texture_io.cpp', 'src/error.c',
+mtl_image_module = shared_module('mtl_image', 'src/preview/image_io.cpp', 'src/preview/oiio_common.cpp', 'src/texture_io.cpp', 'src/error.c',
   include_directories : inc_runtime,
   c_args : common_defines,
   cpp_args : common_defines,

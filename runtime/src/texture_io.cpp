@@ -8,6 +8,7 @@
 // the same format) and rename it into place.
 
 #include "texture_io.h"
+#include "preview/oiio_common.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -20,29 +21,17 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
-#include <fcntl.h>
-#include <random>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 namespace {
 
-// Attempts at finding an unused temporary name before giving up.
-const int temp_name_attempts = 64;
-
-// Largest image accepted, in pixels (as image_io.cpp): 2^28.
-const uint64_t max_pixels = uint64_t(1) << 28;
+using mtl_oiio::make_temp;
+using mtl_oiio::max_pixels;
+using mtl_oiio::oiio_error;
 
 // Tile size of the MIP textures written (OIIO's and maketx's default).
 const int mip_tile = 64;
-
-// OIIO's pending global error text, cleared; "unknown error" when empty.
-std::string oiio_error()
-{
-    std::string e = OIIO::geterror();
-    return e.empty() ? std::string("unknown error") : e;
-}
 
 int check_image(const char *path, const texture_image *img, mtl_error *err)
 {
@@ -58,37 +47,6 @@ int check_image(const char *path, const texture_image *img, mtl_error *err)
         return mtl_error_set(err, "cannot write '%s': %u channels (1 to %d allowed)", path,
                              unsigned(img->channels), TEXTURE_IO_MAX_CHANNELS);
     return 0;
-}
-
-// A temporary file beside `path`, created empty (O_EXCL, so it is ours):
-// FOLDER/.BASE.tmpXXXXXXXX.EXT. Its name, or "" with a message in *err.
-std::string make_temp(const char *path, mtl_error *err)
-{
-    std::string p(path);
-    size_t slash = p.find_last_of('/');
-    std::string dir = slash == std::string::npos ? std::string() : p.substr(0, slash + 1);
-    std::string base = slash == std::string::npos ? p : p.substr(slash + 1);
-    size_t dot = base.find_last_of('.');
-    std::string ext = dot == std::string::npos || dot == 0 ? std::string() : base.substr(dot);
-    std::random_device seed;
-    std::mt19937 random(seed());
-    int error_number = 0;
-    for (int attempt = 0; attempt < temp_name_attempts; attempt++) {
-        char tag[32];
-        std::snprintf(tag, sizeof tag, ".tmp%08x", unsigned(random()));
-        std::string name = dir + "." + base + tag + ext;
-        int fd = open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd >= 0) {
-            close(fd);
-            return name;
-        }
-        error_number = errno;
-        if (error_number != EEXIST)
-            break;
-    }
-    mtl_error_set(err, "cannot write '%s': cannot create a temporary file beside it: %s", path,
-                  std::strerror(error_number));
-    return std::string();
 }
 
 // Rename `temp` to `path`, or remove it; 0 or -1 with a message.

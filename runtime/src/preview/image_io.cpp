@@ -8,6 +8,7 @@
 // failed write leaves nothing behind.
 
 #include "image_io.h"
+#include "oiio_common.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -20,32 +21,19 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
-#include <fcntl.h>
-#include <random>
 #include <set>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 namespace {
 
-// Attempts at finding an unused temporary name before giving up.
-const int temp_name_attempts = 64;
-
-// Largest image accepted, in pixels: 2^28 (16k x 16k) keeps the float buffers
-// (3 x 4 bytes a pixel, about 3 GiB) and every index inside size_t and int.
-const uint64_t max_pixels = uint64_t(1) << 28;
+using mtl_oiio::make_temp;
+using mtl_oiio::max_pixels;
+using mtl_oiio::oiio_error;
 
 // A font tried when OIIO's default (Droid Sans, which Debian does not ship)
 // is not found; fonts-dejavu-core puts it in OIIO's system font search path.
 const char fallback_font[] = "DejaVuSans";
-
-// OIIO's pending global error text, cleared; "unknown error" when empty.
-std::string oiio_error()
-{
-    std::string e = OIIO::geterror();
-    return e.empty() ? std::string("unknown error") : e;
-}
 
 // Indices of the three channels to read as RGB, by name (PREFIX R, G, B) when
 // the file has them, else the first three non-alpha channels, else grey
@@ -114,50 +102,6 @@ int read_rgb(const char *path, const std::string &prefix, image_rgb *out, mtl_er
     out->height = uint32_t(spec.height);
     out->pixels = pixels;
     return 0;
-}
-
-// The folder of `path` ("." when it has none) and its last component.
-void split_path(const std::string &path, std::string &folder, std::string &base)
-{
-    size_t slash = path.find_last_of('/');
-    folder = slash == std::string::npos ? std::string(".") : path.substr(0, slash + 1);
-    base = slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
-// The extension of `base` with its dot ("" when it has none).
-std::string extension(const std::string &base)
-{
-    size_t dot = base.find_last_of('.');
-    return dot == std::string::npos || dot == 0 ? std::string() : base.substr(dot);
-}
-
-// A temporary file beside `path`, created empty (O_EXCL, so it is ours alone)
-// with the umask's permissions: FOLDER/.BASE.tmpXXXXXXXX.EXT. Returns its
-// name, or "" with a message in *err.
-std::string make_temp(const char *path, mtl_error *err)
-{
-    std::string folder, base;
-    split_path(path, folder, base);
-    std::string dir = folder == "." ? std::string() : folder;
-    std::random_device seed;
-    std::mt19937 random(seed());
-    int error_number = 0;
-    for (int attempt = 0; attempt < temp_name_attempts; attempt++) {
-        char tag[32];
-        std::snprintf(tag, sizeof tag, ".tmp%08x", unsigned(random()));
-        std::string name = dir + "." + base + tag + extension(base);
-        int fd = open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd >= 0) {
-            close(fd);
-            return name;
-        }
-        error_number = errno;
-        if (error_number != EEXIST)
-            break;
-    }
-    mtl_error_set(err, "cannot write '%s': cannot create a temporary file in '%s': %s", path,
-                  folder.c_str(), std::strerror(error_number));
-    return std::string();
 }
 
 // Write `pixels` (spec's layout and `type`) to a temporary file, then rename
