@@ -592,9 +592,7 @@ static float lobe_beta(const bsdf_lobe *l)
     return delta ? 0 : layer_beta(sqrtf(m->alpha_x * m->alpha_y));
 }
 
-/* The transfer slice of a glossy reflection lobe beneath a layer (the
- * specular family and iridescence, not delta); 0 for the others, which use
- * the beta law (1 for diffuse-like lobes: Kelemen's form). */
+/* One of the three lobes of the specular family (specular_state). */
 static int lobe_is_specular(int kind)
 {
     return kind == MTL_LOBE_SPECULAR || kind == MTL_LOBE_ROUGH_SPECULAR ||
@@ -616,22 +614,13 @@ static const microfacet *lobe_microfacet(const bsdf_lobe *l)
     }
 }
 
+/* The transfer slice of a glossy reflection lobe beneath a layer (the
+ * specular family and iridescence, not delta); 0 for the others, which use
+ * the beta law (1 for diffuse-like lobes: Kelemen's form). */
 static int lobe_transfer(const bsdf_lobe *l, transfer_slice *out)
 {
-    const microfacet *m;
-    switch (l->kind) {
-    case MTL_LOBE_SPECULAR:
-    case MTL_LOBE_ROUGH_SPECULAR:
-    case MTL_LOBE_CLEARCOAT:
-        if (l->state.specular.is_delta) return 0;
-        m = &l->state.specular.mf;
-        break;
-    case MTL_LOBE_IRIDESCENCE:
-        if (l->state.iridescence.is_delta) return 0;
-        m = &l->state.iridescence.mf;
-        break;
-    default: return 0;
-    }
+    const microfacet *m = lobe_microfacet(l);
+    if (!m) return 0;
     *out = layer_transfer_slice(m->ndf, sqrtf(m->alpha_x * m->alpha_y));
     return 1;
 }

@@ -138,12 +138,11 @@ int main(void)
         c->sp.dudx = c->sp.dvdy = 1e-3f;
         /* directions around the normal's side, some below it */
         mtl_vec3 n = c->sp.normal, a = random_dir(0), b = random_dir(0);
-        float sa = a.x * n.x + a.y * n.y + a.z * n.z, sb = b.x * n.x + b.y * n.y + b.z * n.z;
+        float sa = a.x * n.x + a.y * n.y + a.z * n.z;
         c->wo = i % 7 ? (mtl_vec3){a.x * (sa < 0 ? -1 : 1), a.y * (sa < 0 ? -1 : 1),
                                    a.z * (sa < 0 ? -1 : 1)}
                       : a;
         c->wi = b;
-        (void)sb;
         for (int k = 0; k < 3; k++) c->u[k] = rnd();
     }
     mtl_compiler *c = mtl_compiler_create(NULL);
