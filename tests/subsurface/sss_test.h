@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "mtl/bssrdf.h"
+#include "sss_tool.h" /* random numbers and the flat medium, shared with mtl_sss */
 
 #define TPI 3.14159265358979323846
 
@@ -39,40 +40,6 @@ static double interval_integral(radial_fn f, void *ctx, double a, double b, int 
 static double radial_integral(radial_fn f, void *ctx, double a, double b, int panels)
 {
     return interval_integral(f, ctx, 0, a, 4) + interval_integral(f, ctx, a, b, panels);
-}
-
-typedef struct pcg {
-    uint64_t s, inc;
-} pcg;
-
-static inline uint32_t pcg_u32(pcg *r)
-{
-    uint64_t old = r->s;
-    r->s = old * 6364136223846793005ULL + r->inc;
-    uint32_t xs = (uint32_t)(((old >> 18u) ^ old) >> 27u), rot = (uint32_t)(old >> 59u);
-    return (xs >> rot) | (xs << ((-rot) & 31));
-}
-static inline void pcg_seed(pcg *r, uint64_t seed)
-{
-    r->s = 0, r->inc = (seed << 1) | 1;
-    (void)pcg_u32(r);
-    r->s += seed * 0x9E3779B97F4A7C15ULL;
-    (void)pcg_u32(r);
-}
-static inline float pcg_float(void *r) { return (float)(pcg_u32(r) >> 8) * 0x1p-24f; }
-
-/* The surface z = 0 above the medium z < 0. */
-static inline int plane_hit(void *user, mtl_vec3 o, mtl_vec3 d, float tmax, float *t, mtl_vec3 *n)
-{
-    (void)user;
-    if (!(d.z > 0))
-        return 0;
-    float th = o.z < 0 ? -o.z / d.z : 0;
-    if (!(th < tmax))
-        return 0;
-    *t = th;
-    n->x = 0, n->y = 0, n->z = 1;
-    return 1;
 }
 
 static inline float rgb_at(mtl_rgb c, int i) { return i == 0 ? c.r : (i == 1 ? c.g : c.b); }

@@ -92,10 +92,10 @@ static double chi2_one(int m, float A, float ld, long n, uint64_t seed, int *dof
     setup_grey(&b, m, A, ld, 1.4f);
     prof_ctx ctx = {&b, 0};
     long obs[NBINS] = {0};
-    pcg rng;
-    pcg_seed(&rng, seed);
+    sss_rng rng;
+    sss_rng_seed(&rng, seed, 0);
     for (long i = 0; i < n; i++) {
-        double r = mtl_bssrdf_sample_radius(&b, 0, pcg_float(&rng));
+        double r = mtl_bssrdf_sample_radius(&b, 0, sss_rng_float(&rng));
         int k = 0;
         while (k < NBINS - 1 && r >= bin_edge(ld, k + 1)) k++;
         obs[k]++;
@@ -170,16 +170,16 @@ static void test_probe_sphere(void)
         mtl_bssrdf b;
         mtl_bssrdf_setup(&b, &p, 0);
         double rs = 0.3 * b.rmax, sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
-        pcg rng;
-        pcg_seed(&rng, 99 + m);
+        sss_rng rng;
+        sss_rng_seed(&rng, 99 + m, 0);
         for (long i = 0; i < n; i++) {
-            float u[4] = {pcg_float(&rng), pcg_float(&rng), pcg_float(&rng), pcg_float(&rng)};
+            float u[4] = {sss_rng_float(&rng), sss_rng_float(&rng), sss_rng_float(&rng), sss_rng_float(&rng)};
             mtl_bssrdf_probe pr;
             double t[2];
             if (!mtl_bssrdf_sample_probe(&b, u, &pr)) continue;
             int nh = sphere_hits(pr.origin, pr.dir, pr.length, rs, t);
             if (nh == 0) continue;
-            double th = t[nh == 2 && pcg_float(&rng) < 0.5f ? 1 : 0];
+            double th = t[nh == 2 && sss_rng_float(&rng) < 0.5f ? 1 : 0];
             mtl_vec3 h = {pr.origin.x + (float)th * pr.dir.x, pr.origin.y + (float)th * pr.dir.y,
                           pr.origin.z + (float)th * pr.dir.z};
             mtl_vec3 nrm = {h.x / (float)rs, h.y / (float)rs, (h.z + (float)rs) / (float)rs};

@@ -71,13 +71,13 @@ static void hammer(int model, float A, float ld, float footprint, float g, float
         expect(finite_nonneg(mtl_bssrdf_probe_pdf(&b, bad[i], bad[(i + 1) % 4])), "probe pdf", model,
                A, ld);
     /* a few walks, capped, in the flat medium */
-    pcg rng;
-    pcg_seed(&rng, 3);
-    mtl_bssrdf_walk_ops ops = {plane_hit, pcg_float, &rng, 2000};
+    sss_rng rng;
+    sss_rng_seed(&rng, 3, 0);
+    mtl_bssrdf_walk_ops ops = {sss_plane_intersect, sss_rng_float, &rng, 2000};
     mtl_vec3 o = {0, 0, 0}, up = {0, 0, 1};
     for (int i = 0; i < 20; i++) {
         mtl_bssrdf_walk_result r;
-        mtl_vec3 w = mtl_bssrdf_entry_direction(up, pcg_float(&rng), pcg_float(&rng));
+        mtl_vec3 w = mtl_bssrdf_entry_direction(up, sss_rng_float(&rng), sss_rng_float(&rng));
         if (mtl_bssrdf_walk(&b, &ops, o, w, &r))
             expect(rgb_ok(r.weight) && vec_finite(r.position), "walk", model, A, ld);
     }

@@ -27,13 +27,13 @@
 static void slab(const mtl_bssrdf *b, int c, long n, uint64_t seed, int normal, double *mean,
                  double *se)
 {
-    pcg rng;
-    pcg_seed(&rng, seed);
-    mtl_bssrdf_walk_ops ops = {plane_hit, pcg_float, &rng, 0};
+    sss_rng rng;
+    sss_rng_seed(&rng, seed, 0);
+    mtl_bssrdf_walk_ops ops = {sss_plane_intersect, sss_rng_float, &rng, 0};
     mtl_vec3 up = {0, 0, 1}, o = {0, 0, 0}, down = {0, 0, -1};
     double s = 0, s2 = 0;
     for (long i = 0; i < n; i++) {
-        mtl_vec3 w = normal ? down : mtl_bssrdf_entry_direction(up, pcg_float(&rng), pcg_float(&rng));
+        mtl_vec3 w = normal ? down : mtl_bssrdf_entry_direction(up, sss_rng_float(&rng), sss_rng_float(&rng));
         mtl_bssrdf_walk_result r;
         if (mtl_bssrdf_walk(b, &ops, o, w, &r)) {
             double v = rgb_at(r.weight, c);
@@ -103,10 +103,10 @@ static int slab_hit(void *user, mtl_vec3 o, mtl_vec3 d, float tmax, float *t, mt
 
 typedef struct walk_rng {
     slab2 geo;
-    pcg rng;
+    sss_rng rng;
 } walk_rng;
 
-static float wr_uniform(void *u) { return pcg_float(&((walk_rng *)u)->rng); }
+static float wr_uniform(void *u) { return sss_rng_float(&((walk_rng *)u)->rng); }
 static int wr_hit(void *u, mtl_vec3 o, mtl_vec3 d, float tmax, float *t, mtl_vec3 *n)
 {
     return slab_hit(&((walk_rng *)u)->geo, o, d, tmax, t, n);
@@ -121,7 +121,7 @@ static void test_zero_scatter(void)
         mtl_bssrdf b;
         mtl_bssrdf_setup_medium(&b, st, al, 0.3f, bleeds[ib]);
         walk_rng w = {{0.4f}, {0, 0}};
-        pcg_seed(&w.rng, 5 + ib);
+        sss_rng_seed(&w.rng, 5 + ib, 0);
         mtl_bssrdf_walk_ops ops = {wr_hit, wr_uniform, &w, 0};
         mtl_vec3 o = {0, 0, 0}, down = {0, 0, -1};
         long through = 0;
@@ -173,9 +173,9 @@ static void test_single_scatter(void)
         float st[3] = {1, 0, 0}, al[3] = {0.6f, 0, 0};
         mtl_bssrdf b;
         mtl_bssrdf_setup_medium(&b, st, al, 0, bleeds[ib]);
-        pcg rng;
-        pcg_seed(&rng, 31 + ib);
-        mtl_bssrdf_walk_ops ops = {plane_hit, pcg_float, &rng, 0};
+        sss_rng rng;
+        sss_rng_seed(&rng, 31 + ib, 0);
+        mtl_bssrdf_walk_ops ops = {sss_plane_intersect, sss_rng_float, &rng, 0};
         mtl_vec3 o = {0, 0, 0}, down = {0, 0, -1};
         double s = 0, s2 = 0;
         for (long i = 0; i < n; i++) {
@@ -230,9 +230,9 @@ static void test_diffusion(void)
     for (int k = 0; k <= NB; k++)
         edges[k] = ld * (2 + 2.5 * k / NB); /* 2 to 4.5 diffusion lengths */
     long n = stat_count(1500000, 150000);
-    pcg rng;
-    pcg_seed(&rng, 2024);
-    mtl_bssrdf_walk_ops ops = {plane_hit, pcg_float, &rng, 0};
+    sss_rng rng;
+    sss_rng_seed(&rng, 2024, 0);
+    mtl_bssrdf_walk_ops ops = {sss_plane_intersect, sss_rng_float, &rng, 0};
     mtl_vec3 o = {0, 0, 0}, down = {0, 0, -1};
     for (long i = 0; i < n; i++) {
         mtl_bssrdf_walk_result r;
