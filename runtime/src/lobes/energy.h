@@ -115,8 +115,9 @@ extern const int energy_fit_stat_count;
  * darkening (1 - K) / (1 - rho K) exact at rho = ENERGY_TRAP_RHO and at
  * rho = 1. Light refracted to near the critical angle is mostly turned
  * back by the coat's underside, so K grows towards grazing (0.17 at mu = 1,
- * 0.62 at mu = 0.4 for alpha 0.09 under eta 1.5). eta = 1 traps nothing
- * (D = 1); alpha = 0 is the mirror's, K = F(mu'). Grids as above. */
+ * 0.58 at mu = 0.4 for a GGX base of alpha 0.09 under eta 1.5). eta = 1
+ * traps nothing (D = 1); alpha = 0 is the mirror's, K = F(mu'). Grids as
+ * above. */
 #define ENERGY_TRAP_RHO 0.9
 extern const float energy_trap_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
 extern const energy_fit_stat energy_trap_stats[2];
