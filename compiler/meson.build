@@ -6,6 +6,7 @@ mtl_compiler_sources = files(
   'src/pattern_ir.c',
   'src/texture.c',
   'src/sandbox.c',
+  'src/sandbox_walk.c',
   'src/limits.c',
 )
 # texture.c reads image headers through the runtime's OpenImageIO module

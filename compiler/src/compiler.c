@@ -248,6 +248,38 @@ static char *resolve_import(mtl_compiler *c, const char *from_path, const char *
     return p && file_exists(p) ? p : NULL;
 }
 
+/* resolve_import with a sandbox: the same folders in the same order, each
+ * looked into by sandbox_resolve, so nothing outside the sandbox is ever
+ * asked about. The first folder where the path leads outside ends the search
+ * with an error (*refused = 1): which file is used never depends on what
+ * exists outside. Returns the canonical path, or NULL. */
+static char *resolve_import_sandboxed(mtl_compiler *c, const char *from_path,
+                                      const mtl_import *imp, int *refused)
+{
+    const char *name = imp->path;
+    char *real = NULL;
+    int r;
+    *refused = 0;
+    if (name[0] == '/') {
+        r = sandbox_resolve(c, imp->path_span, "import", name, NULL, &real);
+    } else {
+        const char *slash = strrchr(from_path, '/');
+        char *here = join_path(c, "", 0, from_path);
+        if (!here) return NULL;
+        if (slash) here[slash == from_path ? 1 : slash - from_path] = '\0';
+        else here[0] = '\0';
+        r = sandbox_resolve(c, imp->path_span, "import", name, here, &real);
+        for (uint32_t i = 0; r == 0 && i < c->opt.import_dir_count; i++)
+            r = sandbox_resolve(c, imp->path_span, "import", name, c->import_dirs[i], &real);
+        if (r == 0) r = sandbox_resolve(c, imp->path_span, "import", name, stdlib_dir(c), &real);
+    }
+    if (r < 0) *refused = 1;
+    if (r <= 0) return NULL;
+    char *kept = join_path(c, "", 0, real);
+    free(real);
+    return kept;
+}
+
 static int find_loaded(const mtl_compiler *c, const char *real_path)
 {
     for (uint32_t i = 0; i < c->file_count; i++)
@@ -297,7 +329,14 @@ static int load_imports(mtl_compiler *c, int index, int depth)
     int status = 0;
     for (uint32_t i = 0; i < ast->import_count; i++) {
         const mtl_import *imp = &ast->imports[i];
-        char *resolved = resolve_import(c, path, imp->path);
+        int refused = 0;
+        char *resolved = c->sandbox_root_count
+                             ? resolve_import_sandboxed(c, path, imp, &refused)
+                             : resolve_import(c, path, imp->path);
+        if (refused) {
+            status = -1;
+            continue;
+        }
         if (!resolved) {
             mtl_diag_report(&c->diags, MTL_SEV_ERROR, imp->path_span,
                             "import '%s' not found (searched next to '%s', the -I folders "
@@ -305,11 +344,7 @@ static int load_imports(mtl_compiler *c, int index, int depth)
             status = -1;
             continue;
         }
-        char *real = realpath(resolved, NULL);
-        int refused = real && sandbox_check(c, imp->path_span, "import", imp->path, resolved,
-                                            real) != 0;
-        free(real);
-        if (refused || load_file(c, resolved, imp, depth + 1) < 0) status = -1;
+        if (load_file(c, resolved, imp, depth + 1) < 0) status = -1;
     }
     return status;
 }

@@ -131,13 +131,14 @@ const mtl_surface_decl *compiler_find_surface(const mtl_compiler *c, const char 
 /* sandbox.c: containment of imports and textures (mtl_compile_options). */
 int sandbox_init(mtl_compiler *c, const char *stdlib);
 void sandbox_free(mtl_compiler *c);
-/* 0 when `real`, the canonical form of `joined` (the path opened: a search
- * folder, '/', and `name` as written), may be read, or when there is no
- * sandbox; else -1 after an error at `span` that says how `name` escaped (an
- * absolute path, '..', a symbolic link, or a search folder outside the
- * roots). `what` is "import" or "texture". */
-int sandbox_check(mtl_compiler *c, mtl_span span, const char *what, const char *name,
-                  const char *joined, const char *real);
+/* With a sandbox: look for `name` (as written) in `folder` (NULL or "": the
+ * current folder; unused for an absolute name) by sandbox_walk. 1: found,
+ * *real is its canonical path (free it); 0: not there, and looking never left
+ * the sandbox; -1: the path leads outside, after an error at `span` that says
+ * how (an absolute path, '..', a symbolic link, or the search folder) and
+ * where. `what` is "import" or "texture". */
+int sandbox_resolve(mtl_compiler *c, mtl_span span, const char *what, const char *name,
+                    const char *folder, char **real);
 
 /* limits.c: the counts of mtl/compiler.h (MTL_COMPILE_MAX_*); 0, or -1 after
  * an error at the first item past a limit. */

@@ -3,10 +3,13 @@
  * sandbox_dirs, `mtl ... --sandbox DIR`): imports and texture() files may
  * only resolve inside the given folders or the stdlib folder.
  *
- * Containment is decided on canonical paths (realpath: no '.', '..' or
- * symbolic link left), so a path that escapes by '..', by being absolute or
- * through a symbolic link is caught the same way; the message then says
- * which of these it was, from the path as written.
+ * Paths are resolved by sandbox_walk (sandbox_walk.h), which never asks the
+ * file system about anything outside the roots: a path that escapes by '..',
+ * by being absolute, from a search folder outside or through a symbolic link
+ * is refused whether or not what it points at exists, so the messages tell
+ * nothing about files outside the sandbox. The message says which way the
+ * path escaped and where it leads, spelled from the path as written and the
+ * texts of the links it went through.
  */
 #define _XOPEN_SOURCE 700 /* realpath */
 #include <limits.h>
@@ -15,6 +18,7 @@
 #include <string.h>
 
 #include "internal.h"
+#include "sandbox_walk.h"
 
 /* Copy of realpath(p), or NULL when p does not exist (or out of memory). */
 static char *canonical(const char *p)
@@ -43,63 +47,32 @@ void sandbox_free(mtl_compiler *c)
     c->sandbox_root_count = 0;
 }
 
-/* Whether canonical `real` is `root` or inside it. */
-static int inside(const char *root, const char *real)
-{
-    size_t n = strlen(root);
-    if (strncmp(root, real, n) != 0) return 0;
-    return real[n] == '\0' || real[n] == '/' || (n == 1 && root[0] == '/');
-}
-
-static int allowed(const mtl_compiler *c, const char *real)
-{
-    for (uint32_t i = 0; i < c->sandbox_root_count; i++)
-        if (c->sandbox_roots[i] && inside(c->sandbox_roots[i], real)) return 1;
-    return 0;
-}
-
-/* Whether the path as written has a '..' segment. */
-static int has_dotdot(const char *name)
-{
-    for (const char *p = name; (p = strstr(p, "..")); p += 2)
-        if ((p == name || p[-1] == '/') && (p[2] == '\0' || p[2] == '/')) return 1;
-    return 0;
-}
-
-/* How `name`, found as `joined` (search folder + "/" + name), escaped: from
- * its spelling, else from where the search started. */
-static void escape_kind(const mtl_compiler *c, const char *name, const char *joined,
-                        char *out, size_t cap)
-{
-    if (name[0] == '/') {
-        snprintf(out, cap, "an absolute path");
-        return;
-    }
-    if (has_dotdot(name)) {
-        snprintf(out, cap, "'..'");
-        return;
-    }
-    size_t jl = strlen(joined), nl = strlen(name);
-    size_t dl = jl > nl ? jl - nl - 1 : 0; /* the search folder's length */
-    char folder[PATH_MAX];
-    snprintf(folder, sizeof folder, "%.*s", (int)(dl < sizeof folder ? dl : 0), joined);
-    char *real = canonical(dl ? folder : ".");
-    int folder_inside = real && allowed(c, real);
-    free(real);
-    if (folder_inside)
-        snprintf(out, cap, "a symbolic link");
-    else
-        snprintf(out, cap, "the search folder '%s'", dl ? folder : ".");
-}
-
 /* See internal.h. */
-int sandbox_check(mtl_compiler *c, mtl_span span, const char *what, const char *name,
-                  const char *joined, const char *real)
+int sandbox_resolve(mtl_compiler *c, mtl_span span, const char *what, const char *name,
+                    const char *folder, char **real)
 {
-    if (c->sandbox_root_count == 0 || allowed(c, real)) return 0;
-    char kind[PATH_MAX + 32];
-    escape_kind(c, name, joined, kind, sizeof kind);
-    mtl_diag_report(&c->diags, MTL_SEV_ERROR, span,
-                    "%s '%s' is outside the sandbox: %s leads to '%s'", what, name, kind, real);
+    *real = NULL;
+    char *dir = name[0] == '/' ? NULL : canonical(folder && *folder ? folder : ".");
+    if (name[0] != '/' && !dir) return 0; /* no such folder: nothing is found in it */
+    sandbox_walk_result w;
+    sandbox_walk(c->sandbox_roots, c->sandbox_root_count, dir, name, &w);
+    free(dir);
+    if (w.outcome == SANDBOX_FOUND) {
+        *real = strdup(w.path);
+        return *real ? 1 : 0;
+    }
+    if (w.outcome == SANDBOX_MISSING) return 0;
+    if (w.how == SANDBOX_BY_LINK_LOOP)
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, span,
+                        "%s '%s' is refused by the sandbox: more than %d symbolic links, the "
+                        "last at '%s'", what, name, SANDBOX_MAX_LINKS, w.path);
+    else if (w.how == SANDBOX_BY_SEARCH_DIR)
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, span,
+                        "%s '%s' is outside the sandbox: the search folder '%s' leads to '%s'",
+                        what, name, folder && *folder ? folder : ".", w.path);
+    else
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, span,
+                        "%s '%s' is outside the sandbox: %s leads to '%s'", what, name,
+                        sandbox_escape_phrase(w.how), w.path);
     return -1;
 }

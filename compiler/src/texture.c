@@ -92,14 +92,18 @@ static const char *resolve_path(mtl_compiler *c, const mtl_expr *path)
     if (!joined) return NULL;
     memcpy(joined, from, dir);
     memcpy(joined + dir, name, len + 1);
-    char *real = realpath(joined, NULL);
+    char *real = NULL;
+    if (c->sandbox_root_count) {
+        /* the folder of the source: joined up to its last '/' */
+        char *folder = mtl_arena_strndup(&c->arena, joined, dir > 1 ? dir - 1 : dir);
+        if (!folder) return NULL;
+        if (sandbox_resolve(c, path->span, "texture", name, folder, &real) < 0) return NULL;
+    } else {
+        real = realpath(joined, NULL);
+    }
     if (!real) {
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, path->span,
                         "cannot find texture '%s' (looked for '%s')", name, joined);
-        return NULL;
-    }
-    if (sandbox_check(c, path->span, "texture", name, joined, real) != 0) {
-        free(real);
         return NULL;
     }
     char *kept = mtl_arena_strndup(&c->arena, real, strlen(real));

@@ -51,6 +51,36 @@ run 0 "no sandbox: a symbolic link allowed" check root/symlink.mtl
 run 2 "a sandbox that is not a folder" check root/good.mtl --sandbox nowhere &&
     has "$logs/err" "--sandbox 'nowhere' is not a folder" "not a folder"
 
+# Nothing outside the sandbox is looked at: a path that leads out is refused
+# in the same words whether or not the file it names exists, so a library
+# cannot learn what is outside (the message differs only in the path).
+ln -s ../outside/nothing.mtl "$work/root/deadlink.mtl"
+ln -s loop2.mtl "$work/root/loop1.mtl"
+ln -s loop1.mtl "$work/root/loop2.mtl"
+ln -s sub/inside.mtl "$work/root/innerlink.mtl"
+printf 'import "../outside/nothing.mtl";\nsurface S = Secret;\n' >"$work/root/dotdot_missing.mtl"
+printf 'import "%s/outside/nothing.mtl";\nsurface S = Secret;\n' "$work" >"$work/root/abs_missing.mtl"
+printf 'import "deadlink.mtl";\nsurface S = Secret;\n' >"$work/root/deadlink_user.mtl"
+printf 'import "nothing.mtl";\nsurface S = Secret;\n' >"$work/root/search_missing.mtl"
+printf 'import "loop1.mtl";\nsurface S = Secret;\n' >"$work/root/loop.mtl"
+printf 'import "innerlink.mtl";\nsurface S = Inside;\n' >"$work/root/innerlink_user.mtl"
+printf 'import "linkdir/../root/sub/inside.mtl";\nsurface S = Inside;\n' >"$work/root/linkup.mtl"
+run 1 "'..' to a file that does not exist" check root/dotdot_missing.mtl --sandbox root &&
+    has "$logs/err" "error: import '../outside/nothing.mtl' is outside the sandbox: '..' leads to '$work/outside/nothing.mtl'" "'..' missing: same words"
+run 1 "an absolute path to a file that does not exist" check root/abs_missing.mtl --sandbox root &&
+    has "$logs/err" "error: import '$work/outside/nothing.mtl' is outside the sandbox: an absolute path leads to '$work/outside/nothing.mtl'" "absolute missing: same words"
+run 1 "a symbolic link to a file that does not exist" check root/deadlink_user.mtl --sandbox root &&
+    has "$logs/err" "error: import 'deadlink.mtl' is outside the sandbox: a symbolic link leads to '$work/outside/nothing.mtl'" "dead link: same words"
+run 1 "a -I folder outside, file not there" check root/search_missing.mtl -I inc --sandbox root &&
+    has "$logs/err" "error: import 'nothing.mtl' is outside the sandbox: the search folder 'inc' leads to '$work/inc/nothing.mtl'" "search folder missing: same words"
+run 1 "not found inside the sandbox" check root/search_missing.mtl --sandbox root &&
+    has "$logs/err" "error: import 'nothing.mtl' not found" "missing inside: not found"
+run 1 "a loop of symbolic links" check root/loop.mtl --sandbox root &&
+    has "$logs/err" "error: import 'loop1.mtl' is refused by the sandbox: more than 40 symbolic links, the last at '$work/root/loop" "link loop"
+run 1 "'..' after a link goes from the link's target" check root/linkup.mtl --sandbox root &&
+    has "$logs/err" "error: import 'linkdir/../root/sub/inside.mtl' is outside the sandbox: a symbolic link leads to '$work/outside/../root/sub/inside.mtl'" "link then '..'"
+run 0 "a symbolic link that stays inside" check root/innerlink_user.mtl --sandbox root
+
 # Textures: the same rules for texture("...").
 if run 0 "make a texture" texgen dirt -o "$work/outside/mask.png" --size 16; then
     cp "$work/outside/mask.png" "$work/root/mask.png"
@@ -62,6 +92,10 @@ if run 0 "make a texture" texgen dirt -o "$work/outside/mask.png" --size 16; the
             has "$logs/err" "root/tex.mtl:1:46: error: texture '$t' is outside the sandbox" "texture $t"
         run 0 "texture '$t' without a sandbox" compile root/tex.mtl -o "$work/tex.mtlb"
     done
+    printf 'material T { diffuse { diffuseGain = texture("../outside/none.png", channel: "r"); } }\n' \
+        >"$work/root/tex_missing.mtl"
+    run 1 "texture '..' to a file that does not exist" compile root/tex_missing.mtl --sandbox root &&
+        has "$logs/err" "error: texture '../outside/none.png' is outside the sandbox: '..' leads to '$work/outside/none.png'" "texture missing: same words"
     # A block file made without a sandbox names the outside texture: preview
     # with --sandbox refuses it before rendering.
     run 1 "block with an outside texture" preview "$work/tex.mtlb" --sandbox root \
