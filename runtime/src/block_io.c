@@ -6,6 +6,7 @@
  * format does not depend on the host's byte order or alignment. Floats travel
  * as their IEEE-754 bit patterns.
  */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include "mtl/block.h"
 
 #include <errno.h>
@@ -401,8 +402,55 @@ static int fill_temp(FILE *f, const char *path, const void *data, size_t size)
     return code;
 }
 
-/* Write data to a temporary file beside path, then rename it over path. */
+static int write_replacing(const char *path, const void *data, size_t size,
+                           mtl_error *err);
+
+/* Write data straight into an existing file that is not a regular file (a
+ * character device such as /dev/null, a FIFO, a socket): renaming a
+ * temporary file over it would replace the device node with a plain file
+ * (as root, /dev/null itself), and such a file has no half-written state to
+ * guard against. 0 or an errno code. */
+static int write_stream(const char *path, const void *data, size_t size)
+{
+    int fd = open(path, O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) return errno;
+    const unsigned char *p = data;
+    int code = 0;
+    while (size > 0) {
+        ssize_t n = write(fd, p, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            code = n < 0 ? errno : EIO;
+            break;
+        }
+        p += n;
+        size -= (size_t)n;
+    }
+    if (close(fd) != 0 && code == 0) code = errno;
+    return code;
+}
+
+/* Write data to a temporary file beside path, then rename it over path. A
+ * path that is a symbolic link is written through: the file it names is
+ * replaced and the link stays. A path that exists and is neither a regular
+ * file nor a folder is written straight into (write_stream). */
 static int write_atomically(const char *path, const void *data, size_t size, mtl_error *err)
+{
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+        int code = write_stream(path, data, size);
+        return code ? fail_errno(err, "write", path, code) : 0;
+    }
+    char *target = NULL;
+    if (lstat(path, &st) == 0 && S_ISLNK(st.st_mode) && (target = realpath(path, NULL)))
+        path = target;
+    int rc = write_replacing(path, data, size, err);
+    free(target);
+    return rc;
+}
+
+/* write_atomically for a path that is a regular file or does not exist yet. */
+static int write_replacing(const char *path, const void *data, size_t size, mtl_error *err)
 {
     size_t path_len = strlen(path);
     char *temp = malloc(path_len + sizeof ".XXXXXX");

@@ -198,6 +198,24 @@ run 0 "options before FILE" compile -o before.mtlb --json good.mtl &&
 same "$work/before.mtlb" "$work/good.mtlb" "options before FILE write the same block"
 run 0 "--output=OUT" compile --output=eq.mtlb good.mtl
 same "$work/eq.mtlb" "$work/good.mtlb" "--output=OUT"
+# -o onto what is not a regular file: a FIFO (as /dev/null, a character
+# device, would be) is written into, not replaced by a renamed temporary
+# file; a symbolic link is written through and stays a link.
+mkfifo "$work/pipe.mtlb"
+timeout 20 cat "$work/pipe.mtlb" >"$work/piped.mtlb" &
+reader=$!
+run 0 "compile -o FIFO" compile good.mtl -o pipe.mtlb
+wait "$reader"
+same "$work/piped.mtlb" "$work/good.mtlb" "compile -o FIFO: the block came through the pipe"
+cases=$((cases + 1))
+[ -p "$work/pipe.mtlb" ] || fail "compile -o FIFO: the FIFO was replaced by a file"
+cp "$work/eq.mtlb" "$work/target.mtlb"
+printf 'junk' >"$work/target.mtlb"
+ln -s target.mtlb "$work/link.mtlb"
+run 0 "compile -o LINK" compile good.mtl -o link.mtlb
+same "$work/target.mtlb" "$work/good.mtlb" "compile -o LINK: the link's file was replaced"
+cases=$((cases + 1))
+[ -L "$work/link.mtlb" ] || fail "compile -o LINK: the link was replaced by a file"
 run 0 "-oOUT" compile -oattached.mtlb good.mtl
 same "$work/attached.mtlb" "$work/good.mtlb" "-oOUT"
 run 0 "-- ends the options" compile -- -dash.mtl &&
