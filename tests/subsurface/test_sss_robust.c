@@ -9,10 +9,14 @@
  *      seen through the blended lobe, as the footprint sweeps through the
  *      switch in steps of 1/100 of a doubling: the largest change of a pixel
  *      between two steps stays below 1 % of the albedo, while a hard switch at
- *      dmfp = footprint would jump by the printed amount.
+ *      dmfp = footprint would jump by the printed amount;
+ *   4. mtl_bssrdf_setup_from (a BSSRDF prepared at footprint 0, its LOD
+ *      redone) gives, bit for bit, what mtl_bssrdf_setup gives at each
+ *      footprint, for every model and output.
  */
 #include <float.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "harness.h"
 #include "sss_test.h"
@@ -216,8 +220,67 @@ static void test_lod_image(void)
            "(limit 0.01 A); a hard switch at dmfp = footprint jumps %.4f A\n", worst_step, worst_hard);
 }
 
+/* Bitwise equality of two floats (both NaN-free here). */
+static int same_bits(float a, float b) { return memcmp(&a, &b, sizeof a) == 0; }
+static int same_rgb(mtl_rgb a, mtl_rgb b)
+{
+    return same_bits(a.r, b.r) && same_bits(a.g, b.g) && same_bits(a.b, b.b);
+}
+
+/* Every output of the header from b and from c agrees bit for bit. */
+static int outputs_agree(const mtl_bssrdf *b, const mtl_bssrdf *c)
+{
+    int ok = b->active == c->active && b->nactive == c->nactive && same_bits(b->rmax, c->rmax);
+    ok = ok && same_rgb(mtl_bssrdf_lambert_albedo(b), mtl_bssrdf_lambert_albedo(c));
+    for (int k = 0; k < 12 && ok; k++) {
+        float r = 0.001f * (float)(1 << k);
+        ok = same_rgb(mtl_bssrdf_eval(b, r), mtl_bssrdf_eval(c, r)) &&
+             same_rgb(mtl_bssrdf_profile(b, r), mtl_bssrdf_profile(c, r));
+        mtl_vec3 d = {r, 0.3f * r, -0.2f * r}, n = {0.2f, 0.3f, 0.93f};
+        ok = ok && same_bits(mtl_bssrdf_probe_pdf(b, d, n), mtl_bssrdf_probe_pdf(c, d, n));
+        for (int ch = 0; ch < 3 && ok; ch++) {
+            float u = (float)k / 12.0f;
+            ok = same_bits(mtl_bssrdf_sample_radius(b, ch, u), mtl_bssrdf_sample_radius(c, ch, u)) &&
+                 same_bits(mtl_bssrdf_radius_pdf(b, ch, r), mtl_bssrdf_radius_pdf(c, ch, r));
+        }
+        float u4[4] = {(float)k / 12.0f, 0.4f, 0.37f * (float)k / 12.0f, 0.8f};
+        mtl_bssrdf_probe pb, pc;
+        int sb = mtl_bssrdf_sample_probe(b, u4, &pb), sc = mtl_bssrdf_sample_probe(c, u4, &pc);
+        ok = ok && sb == sc && memcmp(&pb, &pc, sizeof pb) == 0;
+    }
+    for (int i = 0; i < 3 && ok; i++)
+        if (b->active & (1u << i))
+            ok = memcmp(&b->ch[i], &c->ch[i], sizeof b->ch[i]) == 0;
+    return ok;
+}
+
+static void test_setup_from(void)
+{
+    static const float footprints[] = {0, 0.01f, 0.1f, 0.3f, 0.5f, 0.7f, 1, 1.5f, 2, 3, 10, 1e30f};
+    int cases = 0, agreed = 0;
+    for (int m = MTL_SSS_JENSEN; m <= MTL_SSS_PATH_TRACED; m++) {
+        mtl_bssrdf_params p = {.model = m, .albedo = {0.8f, 0, 0.3f}, .dmfp = {1, 0.5f, 0.25f},
+                               .gain = 0.9f, .directionality = 0.2f, .bleed = 0.3f,
+                               .ior = 1.4f};
+        mtl_bssrdf prepared;
+        (void)mtl_bssrdf_setup(&prepared, &p, 0);
+        for (size_t f = 0; f < sizeof footprints / sizeof footprints[0]; f++) {
+            mtl_bssrdf direct, from;
+            int nd = mtl_bssrdf_setup(&direct, &p, footprints[f]);
+            int nf = mtl_bssrdf_setup_from(&from, &prepared, footprints[f]);
+            int ok = nd == nf && outputs_agree(&direct, &from);
+            CHECK_MSG(ok, "setup_from: model %d footprint %g differs from setup", m,
+                      footprints[f]);
+            cases++, agreed += ok;
+        }
+    }
+    printf("setup_from against setup: %d of %d (model, footprint) cases identical\n", agreed,
+           cases);
+}
+
 int main(void)
 {
+    test_setup_from();
     test_hostile();
     test_lod_weight();
     test_lod_image();

@@ -131,6 +131,18 @@ void mtl_bssrdf_params_from_block(const mtl_params *p, mtl_bssrdf_params *out);
  * or black). */
 int mtl_bssrdf_setup(mtl_bssrdf *b, const mtl_bssrdf_params *p, float footprint);
 
+/* Set up b at footprint `footprint` by copying `prepared`, a BSSRDF that
+ * mtl_bssrdf_setup set up from the same parameters at footprint 0 (no LOD),
+ * and redoing only the level-of-detail weights, so that a renderer inverts a
+ * block's model once instead of at every hit (a few microseconds for the
+ * dipoles and the walk). Every output of this header (lambert_albedo,
+ * profile, eval, sample_radius, radius_pdf, sample_probe, probe_pdf, walk)
+ * is then bit for bit what mtl_bssrdf_setup(b, p, footprint) gives; so are
+ * the fields, except the lod_weight of a channel of albedo 0 (which no
+ * output reads). A `prepared` set up at a footprint > 0 keeps the channels it
+ * dropped as Lambert. Returns the number of channels with a profile. */
+int mtl_bssrdf_setup_from(mtl_bssrdf *b, const mtl_bssrdf *prepared, float footprint);
+
 /* Set up b as a walk (MTL_SSS_PATH_TRACED) in a given medium, without albedo
  * inversion: extinction sigma_t[c] (1 / scene unit) and single-scattering
  * albedo alpha[c] in [0, 1] per channel (1: nothing absorbed; the walk's

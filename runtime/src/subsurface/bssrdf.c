@@ -91,6 +91,29 @@ int mtl_bssrdf_setup(mtl_bssrdf *b, const mtl_bssrdf_params *p, float footprint)
     return b->nactive;
 }
 
+int mtl_bssrdf_setup_from(mtl_bssrdf *b, const mtl_bssrdf *prepared, float footprint)
+{
+    *b = *prepared;
+    b->active = 0, b->nactive = 0, b->rmax = 0;
+    for (int i = 0; i < 3; i++) {
+        mtl_bssrdf_channel *c = &b->ch[i];
+        if (!(prepared->active & (1u << i)))
+            continue;
+        float w = mtl_bssrdf_lod_weight(c->dmfp, footprint);
+        if (!(w > 0)) { /* what setup_channel leaves of a Lambert channel */
+            float albedo = c->albedo;
+            memset(c, 0, sizeof *c);
+            c->albedo = albedo;
+            continue;
+        }
+        c->lod_weight = w;
+        b->active |= 1u << i;
+        b->nactive++;
+        b->rmax = fmaxf(b->rmax, c->rmax);
+    }
+    return b->nactive;
+}
+
 int mtl_bssrdf_setup_medium(mtl_bssrdf *b, const float sigma_t[3], const float alpha[3], float g,
                             float bleed)
 {
