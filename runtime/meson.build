@@ -31,6 +31,7 @@ mtl_runtime_sources = files(
   'src/preview/envmap.c',
   'src/preview/scene.c',
   'src/preview/integrator.c',
+  'src/preview/bssrdf_event.c',
   'src/preview/preview.c',
 )
 # OpenImageIO lives in a module loaded on first use (image_io_loader.c):

@@ -84,6 +84,18 @@ typedef enum mtl_preview_ground {
     MTL_PREVIEW_GROUND_OFF = 2
 } mtl_preview_ground;
 
+/* How the subsurface lobe is rendered (docs/subsurface.md, "In the preview"). */
+typedef enum mtl_preview_subsurface {
+    MTL_PREVIEW_SUBSURFACE_AUTO = 0,    /* the BSSRDF of mtl/bssrdf.h (probe rays for jensen,
+                                           deon and burley, a random walk for pathTraced),
+                                           blended to its Lambert equivalent where the mean
+                                           free path is below the pixel footprint
+                                           (mtl_bssrdf_lod_weight; default) */
+    MTL_PREVIEW_SUBSURFACE_BSSRDF = 1,  /* the BSSRDF at every footprint (no LOD) */
+    MTL_PREVIEW_SUBSURFACE_LAMBERT = 2  /* the BSDF's Lambert equivalent only (what a renderer
+                                           that embeds only mtl/bsdf.h gets) */
+} mtl_preview_subsurface;
+
 /* A named constant mask, such as one layer's mask (mtl_compiler_layer_info),
  * rendered as the AOV "mask.NAME" (see mtl_preview_aov). */
 typedef struct mtl_preview_mask {
@@ -131,6 +143,7 @@ typedef struct mtl_preview_options {
                               does not serve (their uv is the ball's azimuth / 2 pi
                               and polar angle / pi, with a footprint from each
                               pixel's ray cone) */
+    mtl_preview_subsurface subsurface; /* default MTL_PREVIEW_SUBSURFACE_AUTO */
     const mtl_texture_sampler *const *block_textures; /* NULL, or one entry per block
                               (in the order of the blocks): the sampler of that block's
                               pattern program, whose texture indices are the block's

@@ -6,6 +6,7 @@
 
 #include <string.h>
 
+#include "bssrdf_event.h"
 #include "rng.h"
 
 /* Russian roulette: starts once this many scattering events are behind the
@@ -65,6 +66,9 @@ typedef struct material {
     const mtl_block *block;
     const mtl_bsdf *prepared;
     const mtl_bsdf_options *opt;
+    int subsurface;              /* trace the BSSRDF of the block's subsurface lobe */
+    const mtl_bssrdf *bssrdf;    /* its BSSRDF set up once at footprint 0 (NULL: set up
+                                    at each hit from the pattern program's values) */
 } material;
 
 /* The material at a hit: the block's BSDF on a ball, the checker Lambert on
@@ -74,6 +78,7 @@ typedef struct surface {
     int is_ball;
     rgb albedo; /* ground */
     mtl_bsdf bsdf; /* ball */
+    mtl_shading_point sp; /* ball: where bsdf was set up */
 } surface;
 
 /* The ball is a solid when its block refracts (the glass lobe needs the
@@ -112,6 +117,7 @@ static void surface_setup(surface *s, hit *h, const mtl_block *block, const mtl_
     if (!solid && vec3_dot(n, wo) < 0) n = vec3_scale(n, -1.0f);
     mtl_shading_point sp = {n, h->tangent, h->u, h->v, width, 0, 0, 0, 0};
     uv_footprint(h, width, &sp);
+    s->sp = sp;
     if (prepared)
         (void)mtl_bsdf_setup_from(&s->bsdf, prepared, &sp);
     else
@@ -201,10 +207,23 @@ static float transmittance(const integrator *it, const material *m, const hit *f
     return 0;
 }
 
+/* f at s without the BSSRDF's share of the subsurface lobe: lobe_value's
+ * subsurface entry and value lose lod * f_ss (lod NULL: nothing to remove). */
+static void remove_bssrdf_share(const rgb *lod, mtl_bsdf_eval_result *ev,
+                                rgb lobe_value[MTL_LOBE_REAL_COUNT])
+{
+    rgb cut = rgb_mul(*lod, lobe_value[MTL_LOBE_SUBSURFACE]);
+    lobe_value[MTL_LOBE_SUBSURFACE] = rgb_sub(lobe_value[MTL_LOBE_SUBSURFACE], cut);
+    ev->value = rgb_sub(ev->value, cut);
+    ev->value = rgb_make(fmaxf(ev->value.r, 0), fmaxf(ev->value.g, 0), fmaxf(ev->value.b, 0));
+}
+
 /* Light sampling at surface s: one environment sample, weighted against the
- * BSDF's pdf. `lobes` (NULL: not wanted) receives each lobe's share. */
+ * BSDF's pdf, times `weight`. `lobes` (NULL: not wanted) receives each lobe's
+ * share. `lod` (NULL: none) is the BSSRDF's share of the subsurface lobe,
+ * left out of f here (bssrdf_event.h). */
 static rgb direct_light(const integrator *it, const material *m, const surface *s, vec3 wo,
-                        pcg32 *rng, rgb *lobes)
+                        pcg32 *rng, rgb *lobes, const rgb *lod, float weight)
 {
     rgb none = {0, 0, 0};
     float u0 = pcg32_float(rng), u1 = pcg32_float(rng), pdf_light = 0;
@@ -213,12 +232,13 @@ static rgb direct_light(const integrator *it, const material *m, const surface *
     if (!(pdf_light > 0) || rgb_is_black(le)) return none;
     mtl_bsdf_eval_result ev;
     rgb lobe_value[MTL_LOBE_REAL_COUNT];
-    surface_eval(s, wo, wi, &ev, lobes ? lobe_value : NULL);
+    surface_eval(s, wo, wi, &ev, (lobes || lod) ? lobe_value : NULL);
+    if (lod) remove_bssrdf_share(lod, &ev, lobe_value);
     if (rgb_is_black(ev.value)) return none;
     float vis = transmittance(it, m, s->at, wi);
     if (!(vis > 0)) return none;
     float cos_i = fabsf(vec3_dot(s->at->normal, wi));
-    float scale = cos_i * vis * power_heuristic(pdf_light, ev.pdf) / pdf_light;
+    float scale = weight * cos_i * vis * power_heuristic(pdf_light, ev.pdf) / pdf_light;
     if (lobes)
         for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
             lobes[l] = rgb_add(lobes[l], rgb_scale(rgb_mul(lobe_value[l], le), scale));
@@ -236,7 +256,7 @@ static rgb escaped(const integrator *it, vec3 dir, int after_delta, float bsdf_p
 /* The lobe shares of the first scattering event: f_L / f at the sampled
  * direction, or all of it for the lobe of a delta sample. */
 static void primary_shares(const surface *s, vec3 wo, const mtl_bsdf_sample_result *sm,
-                           rgb share[MTL_LOBE_REAL_COUNT])
+                           const rgb *lod, rgb share[MTL_LOBE_REAL_COUNT])
 {
     memset(share, 0, sizeof(rgb) * MTL_LOBE_REAL_COUNT);
     if (sm->flags & MTL_BSDF_SPECULAR) {
@@ -246,6 +266,7 @@ static void primary_shares(const surface *s, vec3 wo, const mtl_bsdf_sample_resu
     mtl_bsdf_eval_result ev;
     rgb lobe_value[MTL_LOBE_REAL_COUNT];
     mtl_bsdf_eval_lobes(&s->bsdf, wo, sm->wi, &ev, lobe_value);
+    if (lod) remove_bssrdf_share(lod, &ev, lobe_value);
     for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++) share[l] = rgb_ratio(lobe_value[l], ev.value);
 }
 
@@ -267,54 +288,171 @@ static int roulette(rgb *beta, pcg32 *rng)
     return 1;
 }
 
+/* The subsurface state of ball hit s, when its BSSRDF event is possible:
+ * footprint `width` (none with MTL_PREVIEW_SUBSURFACE_BSSRDF). */
+static int subsurface_begin(const integrator *it, const material *m, const surface *s, vec3 wo,
+                            float width, sss_vertex *sv)
+{
+    float footprint = it->subsurface == MTL_PREVIEW_SUBSURFACE_BSSRDF ? 0 : width;
+    if (m->bssrdf) return sss_event_begin(m->bssrdf, NULL, s->at, wo, footprint, &s->bsdf, sv);
+    mtl_params p;
+    (void)mtl_pattern_run(m->block, &s->sp, m->opt->textures, &p);
+    return sss_event_begin(NULL, &p, s->at, wo, footprint, &s->bsdf, sv);
+}
+
+/* Light sampling at a BSSRDF exit: a Lambertian with the factor of
+ * sss_event_exit_factor, weighted against the cosine continuation. */
+static rgb exit_direct_light(const integrator *it, const material *m, const surface *s, vec3 wo,
+                             const sss_vertex *sv, const hit *exit, pcg32 *rng)
+{
+    rgb none = {0, 0, 0};
+    float u0 = pcg32_float(rng), u1 = pcg32_float(rng), pdf_light = 0;
+    vec3 wi;
+    rgb le = envmap_sample(it->env, u0, u1, &wi, &pdf_light);
+    if (!(pdf_light > 0) || rgb_is_black(le)) return none;
+    float cos_i = vec3_dot(exit->normal, wi);
+    if (!(cos_i > 0)) return none;
+    rgb k = sss_event_exit_factor(sv, &s->bsdf, wo, exit->normal, wi);
+    if (rgb_is_black(k)) return none;
+    float vis = transmittance(it, m, exit, wi);
+    if (!(vis > 0)) return none;
+    float scale = cos_i * vis * power_heuristic(pdf_light, cos_i * inv_pi) / pdf_light;
+    return rgb_scale(rgb_mul(k, le), scale);
+}
+
+/* The path's state between scattering events. */
+typedef struct path_state {
+    rgb sum, beta;   /* radiance gathered, throughput */
+    int after_delta; /* the last event was a delta sample */
+    float bsdf_pdf;  /* the density of the last sampled direction (MIS at the next hit) */
+    ray next;        /* the ray to the next event */
+} path_state;
+
+/* The BSSRDF event at ball hit s: find an exit, light it, continue with a
+ * cosine direction from it. `aov` (NULL: not the AOV's event) gets all of the
+ * event's light in the subsurface lobe. Returns 0 when the path ends. */
+static int bssrdf_event(const integrator *it, const material *m, const surface *s, vec3 wo,
+                        const sss_vertex *sv, pcg32 *rng, path_aov *aov, path_state *ps)
+{
+    hit exit;
+    rgb w;
+    if (!sss_event_exit(sv, rng, &exit, &w)) return 0;
+    ps->beta = rgb_mul(ps->beta, rgb_scale(w, 1.0f / sv->p_event));
+    rgb direct = rgb_mul(ps->beta, exit_direct_light(it, m, s, wo, sv, &exit, rng));
+    ps->sum = rgb_add(ps->sum, direct);
+    if (aov) {
+        aov->lobes[MTL_LOBE_SUBSURFACE] = rgb_add(aov->lobes[MTL_LOBE_SUBSURFACE], direct);
+        memset(aov->share, 0, sizeof aov->share);
+        aov->share[MTL_LOBE_SUBSURFACE] = rgb_make(1, 1, 1);
+        aov->split = 1;
+        aov->before = ps->sum;
+    }
+    float u0 = pcg32_float(rng), u1 = pcg32_float(rng), pdf = 0;
+    vec3 wi = sss_event_exit_direction(exit.normal, u0, u1, &pdf);
+    if (!(pdf > 0)) return 0;
+    rgb k = sss_event_exit_factor(sv, &s->bsdf, wo, exit.normal, wi);
+    ps->beta = rgb_mul(ps->beta, rgb_scale(k, vec3_dot(exit.normal, wi) / pdf));
+    ps->after_delta = 0;
+    ps->bsdf_pdf = pdf;
+    ps->next = scene_spawn(&exit, wi);
+    return 1;
+}
+
+/* sm's value without the BSSRDF's share `lod` of the subsurface lobe: with
+ * MIS the whole BSDF minus lod f_ss at sm->wi; without, the chosen lobe's
+ * value, scaled by 1 - lod if it is the subsurface. Delta samples keep it. */
+static void sample_without_bssrdf(const integrator *it, const surface *s, vec3 wo, const rgb *lod,
+                                  mtl_bsdf_sample_result *sm)
+{
+    if (sm->flags & MTL_BSDF_SPECULAR) return;
+    if (it->bsdf.no_mis) {
+        if (sm->lobe == MTL_LOBE_SUBSURFACE)
+            sm->value = rgb_mul(sm->value, rgb_sub(rgb_make(1, 1, 1), *lod));
+        return;
+    }
+    mtl_bsdf_eval_result ev;
+    rgb lobe_value[MTL_LOBE_REAL_COUNT];
+    mtl_bsdf_eval_lobes(&s->bsdf, wo, sm->wi, &ev, lobe_value);
+    remove_bssrdf_share(lod, &ev, lobe_value);
+    sm->value = ev.value;
+}
+
+/* The BSDF event at surface s (ball or ground): light sampling, then a
+ * BSDF-sampled continuation, times `weight` (1 / the probability of this
+ * event); `lod` (NULL: none) is the BSSRDF's share, left out of f. Returns 0
+ * when the path ends. */
+static int bsdf_event(const integrator *it, const material *m, const surface *s, vec3 wo,
+                      const rgb *lod, float weight, pcg32 *rng, path_aov *aov, path_state *ps)
+{
+    ps->sum = rgb_add(ps->sum, rgb_mul(ps->beta, direct_light(it, m, s, wo, rng,
+                                                              aov ? aov->lobes : NULL, lod,
+                                                              weight)));
+    mtl_bsdf_sample_result sm;
+    if (!surface_sample(s, wo, rng, &sm) || !(sm.pdf > 0)) return 0;
+    if (lod) sample_without_bssrdf(it, s, wo, lod, &sm);
+    if (aov) {
+        primary_shares(s, wo, &sm, lod, aov->share);
+        aov->split = 1;
+        aov->before = ps->sum;
+    }
+    float cos_i = fabsf(vec3_dot(s->at->normal, sm.wi));
+    ps->beta = rgb_mul(ps->beta, rgb_scale(sm.value, weight * cos_i / sm.pdf));
+    ps->after_delta = (sm.flags & MTL_BSDF_SPECULAR) != 0;
+    ps->bsdf_pdf = sm.pdf;
+    /* Without one-sample MIS, sm.pdf is the chosen lobe's alone; the
+     * light-sampling weight needs the density with which the BSDF as a
+     * whole produced wi, the mixture pdf. */
+    if (s->is_ball && it->bsdf.no_mis && !ps->after_delta)
+        ps->bsdf_pdf = mtl_bsdf_pdf(&s->bsdf, wo, sm.wi);
+    ps->next = scene_spawn(s->at, sm.wi);
+    return 1;
+}
+
+/* One scattering event at hit h: the BSSRDF event with its probability when
+ * the hit has one, else (or otherwise) the BSDF event. Returns 0 when the
+ * path ends. */
+static int scatter(const integrator *it, const material *m, hit *h, float width, int first,
+                   pcg32 *rng, path_aov *aov, path_state *ps)
+{
+    surface s;
+    vec3 wo = vec3_scale(ps->next.dir, -1.0f);
+    surface_setup(&s, h, m->block, m->prepared, wo, m->opt, width);
+    if (first) aov->on_ball = s.is_ball;
+    path_aov *primary = first && aov->lobes && s.is_ball ? aov : NULL;
+    sss_vertex sv;
+    int sss = s.is_ball && m->subsurface && subsurface_begin(it, m, &s, wo, width, &sv);
+    if (!sss) return bsdf_event(it, m, &s, wo, NULL, 1.0f, rng, primary, ps);
+    if (pcg32_float(rng) < sv.p_event) return bssrdf_event(it, m, &s, wo, &sv, rng, primary, ps);
+    return bsdf_event(it, m, &s, wo, &sv.lod, 1.0f / (1.0f - sv.p_event), rng, primary, ps);
+}
+
 /* Radiance along camera ray r in the cell of material m. */
 static rgb radiance(const integrator *it, const material *m, ray r, pcg32 *rng, path_aov *aov)
 {
-    rgb sum = {0, 0, 0}, beta = {1, 1, 1};
-    int after_delta = 1, passes = 0;
-    float bsdf_pdf = 0, travelled = 0; /* path length from the camera: the ray cone's width */
+    path_state ps = {{0, 0, 0}, {1, 1, 1}, 1, 0, r};
+    int passes = 0;
+    float travelled = 0; /* path length from the camera: the ray cone's width */
     for (uint32_t depth = 0;;) {
-        hit h = scene_intersect(it->world, &r, RAY_TMAX);
+        hit h = scene_intersect(it->world, &ps.next, RAY_TMAX);
         if (h.kind == HIT_NONE) {
-            sum = rgb_add(sum, rgb_mul(beta, escaped(it, r.dir, after_delta, bsdf_pdf)));
+            rgb le = escaped(it, ps.next.dir, ps.after_delta, ps.bsdf_pdf);
+            ps.sum = rgb_add(ps.sum, rgb_mul(ps.beta, le));
             break;
         }
         travelled += h.t;
         if (h.kind == HIT_BALL && passes < MAX_PASSES &&
             passes_through(m->block, &h, m->opt, rng)) {
             passes++;
-            r = scene_spawn(&h, r.dir);
+            ps.next = scene_spawn(&h, ps.next.dir);
             continue;
         }
         if (depth >= it->max_depth) break;
-        surface s;
-        vec3 wo = vec3_scale(r.dir, -1.0f);
-        surface_setup(&s, &h, m->block, m->prepared, wo, m->opt, travelled * it->pixel_spread);
-        if (depth == 0) aov->on_ball = s.is_ball;
-        int primary = depth == 0 && aov->lobes && s.is_ball;
-        sum = rgb_add(sum, rgb_mul(beta, direct_light(it, m, &s, wo, rng,
-                                                      primary ? aov->lobes : NULL)));
-        mtl_bsdf_sample_result sm;
-        if (!surface_sample(&s, wo, rng, &sm) || !(sm.pdf > 0)) break;
-        if (primary) {
-            primary_shares(&s, wo, &sm, aov->share);
-            aov->split = 1;
-            aov->before = sum;
-        }
-        beta = rgb_mul(beta, rgb_scale(sm.value, fabsf(vec3_dot(h.normal, sm.wi)) / sm.pdf));
-        after_delta = (sm.flags & MTL_BSDF_SPECULAR) != 0;
-        bsdf_pdf = sm.pdf;
-        /* Without one-sample MIS, sm.pdf is the chosen lobe's alone; the
-         * light-sampling weight needs the density with which the BSDF as a
-         * whole produced wi, the mixture pdf. */
-        if (s.is_ball && it->bsdf.no_mis && !after_delta)
-            bsdf_pdf = mtl_bsdf_pdf(&s.bsdf, wo, sm.wi);
+        if (!scatter(it, m, &h, travelled * it->pixel_spread, depth == 0, rng, aov, &ps)) break;
         depth++;
-        if (rgb_is_black(beta)) break;
-        if (depth >= RR_START_DEPTH && !roulette(&beta, rng)) break;
-        r = scene_spawn(&h, sm.wi);
+        if (rgb_is_black(ps.beta)) break;
+        if (depth >= RR_START_DEPTH && !roulette(&ps.beta, rng)) break;
     }
-    return sum;
+    return ps.sum;
 }
 
 /* Running sums of one pixel's samples. */
@@ -381,9 +519,13 @@ void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result
     uint32_t cx, cy;
     int cell = scene_cell_of(&it->world->grid, x, y, &cx, &cy);
     if (cell < 0) return;
-    material m = {it->world->blocks[cell], NULL, &it->block_bsdf[cell]};
+    material m = {it->world->blocks[cell], NULL, &it->block_bsdf[cell], 0, NULL};
     /* a block with a pattern program varies per point: set up at every hit */
-    if (it->prepared && m.block->program.op_count == 0) m.prepared = &it->prepared[cell];
+    int constant = m.block->program.op_count == 0;
+    if (it->prepared && constant) m.prepared = &it->prepared[cell];
+    m.subsurface = it->subsurface != MTL_PREVIEW_SUBSURFACE_LAMBERT &&
+                   (m.block->active_lobes & (1u << MTL_LOBE_SUBSURFACE)) != 0;
+    if (m.subsurface && constant) m.bssrdf = &it->bssrdf[cell];
     pcg32 rng;
     pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
     pixel_sums ps;

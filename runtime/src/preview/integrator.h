@@ -18,6 +18,8 @@
 #include <stdint.h>
 
 #include "envmap.h"
+#include "mtl/bssrdf.h"
+#include "mtl/preview.h"
 #include "scene.h"
 
 typedef struct integrator {
@@ -33,6 +35,10 @@ typedef struct integrator {
     const mtl_bsdf *prepared; /* per block (world->blocks order): its BSDF set up once
                                  with these options, copied at every hit
                                  (mtl_bsdf_setup_from); NULL: set up at each hit */
+    const mtl_bssrdf *bssrdf; /* per block (world->blocks order): its subsurface lobe's
+                                 BSSRDF set up at footprint 0 (mtl_bssrdf_setup_from at
+                                 each hit; blocks with a pattern program set up there) */
+    mtl_preview_subsurface subsurface; /* how the subsurface lobe is traced */
     float pixel_spread; /* width of a pixel's ray cone per unit distance from the camera
                            (the uv footprint of pattern programs); 0: point samples */
     volatile sig_atomic_t *cancel; /* non-NULL: a pixel stops early once it is set (the

@@ -98,8 +98,10 @@ static int resolve_options(const mtl_preview_options *in, resolved *r, mtl_error
     if (!isfinite(o->env_rotation))
         return mtl_error_set(err, "preview: environment rotation must be finite");
     if ((unsigned)o->env > MTL_PREVIEW_ENV_FILE || (unsigned)o->scene > MTL_PREVIEW_SCENE_GRID ||
-        (unsigned)o->ground > MTL_PREVIEW_GROUND_OFF)
-        return mtl_error_set(err, "preview: unknown environment, scene or ground setting");
+        (unsigned)o->ground > MTL_PREVIEW_GROUND_OFF ||
+        (unsigned)o->subsurface > MTL_PREVIEW_SUBSURFACE_LAMBERT)
+        return mtl_error_set(err, "preview: unknown environment, scene, ground or subsurface "
+                                  "setting");
     if (o->env == MTL_PREVIEW_ENV_FILE && (!o->env_path || !o->env_path[0]))
         return mtl_error_set(err, "preview: an environment file was asked for but none named");
     r->ground = o->ground == MTL_PREVIEW_GROUND_ON ||
@@ -379,8 +381,9 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
      * a coated material is most of a hit's shading cost. */
     mtl_bsdf *prepared = malloc((size_t)block_count * sizeof *prepared);
     mtl_bsdf_options *block_bsdf = malloc((size_t)block_count * sizeof *block_bsdf);
-    if (!prepared || !block_bsdf) {
-        free(prepared), free(block_bsdf);
+    mtl_bssrdf *bssrdf = malloc((size_t)block_count * sizeof *bssrdf);
+    if (!prepared || !block_bsdf || !bssrdf) {
+        free(prepared), free(block_bsdf), free(bssrdf);
         envmap_destroy(&env);
         return mtl_error_set(err, "preview: out of memory for %u materials", block_count);
     }
@@ -392,15 +395,19 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
         if (r.o.block_textures && r.o.block_textures[i])
             block_bsdf[i].textures = r.o.block_textures[i];
         (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &block_bsdf[i]);
+        /* the subsurface model inverted once, without LOD (mtl_bssrdf_setup_from) */
+        mtl_bssrdf_params bp;
+        mtl_bssrdf_params_from_block(&blocks[i]->params, &bp);
+        (void)mtl_bssrdf_setup(&bssrdf[i], &bp, 0);
     }
     /* the camera's up axis is scaled by tan(half fov): a cell's height spans 2 |up| */
     float spread = 2.0f * sqrtf(vec3_dot(world.cam.up, world.cam.up)) / (float)world.grid.cell_h;
     integrator it = {&world, env, r.o.spp, r.o.max_depth, r.o.seed, r.o.aov_lobes != 0,
-                     bsdf, block_bsdf, prepared, spread, r.o.cancel};
+                     bsdf, block_bsdf, prepared, bssrdf, r.o.subsurface, spread, r.o.cancel};
     int rc = alloc_image(&r, out, err);
     if (rc == 0) rc = place_labels(&r, &world.grid, out, err);
     if (rc == 0) rc = render_image(&it, &r, out, err);
-    free(prepared), free(block_bsdf);
+    free(prepared), free(block_bsdf), free(bssrdf);
     envmap_destroy(&env);
     if (rc != 0) mtl_preview_image_free(out);
     return rc;

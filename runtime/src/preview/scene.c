@@ -4,6 +4,8 @@
  */
 #include "scene.h"
 
+#include <string.h>
+
 
 /* The ball: centre (0, BALL_RADIUS, 0), resting on the ground. */
 #define BALL_RADIUS 1.0f
@@ -134,6 +136,50 @@ hit scene_intersect(const scene *s, const ray *r, float tmax)
     if (intersect_ball(r, h.t, &h)) tmax = h.t;
     if (s->has_ground) (void)intersect_ground(r, tmax, &h);
     return h;
+}
+
+hit scene_intersect_ball(const ray *r, float tmax)
+{
+    hit h = {HIT_NONE, tmax, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0, 0};
+    (void)intersect_ball(r, tmax, &h);
+    return h;
+}
+
+int scene_ball_segment(vec3 org, vec3 dir, float tmax, hit out[2])
+{
+    /* In double, about the foot f of the centre on the line: a probe may start
+     * far from the ball (its half-length is up to rmax, hundreds of units for
+     * a long dipole tail), where b^2 - c would cancel in float. dir is
+     * normalised again in double: in float |dir| is 1 within ~1e-7, which at
+     * b = 300 puts the crossings 1e-4 inside the ball, deeper than the spawn
+     * offset. The crossings are centre + f -+ sq dir, put on the sphere. */
+    double dx = dir.x, dy = dir.y, dz = dir.z;
+    double len = sqrt(dx * dx + dy * dy + dz * dz);
+    if (!(len > 0)) return 0;
+    dx /= len, dy /= len, dz /= len;
+    double ox = org.x, oy = (double)org.y - BALL_RADIUS, oz = org.z;
+    double b = ox * dx + oy * dy + oz * dz;
+    double fx = ox - b * dx, fy = oy - b * dy, fz = oz - b * dz;
+    double disc = (double)BALL_RADIUS * BALL_RADIUS - (fx * fx + fy * fy + fz * fz);
+    if (!(disc > 0)) return 0; /* a tangent segment touches a set of area 0 */
+    double sq = sqrt(disc);
+    int n = 0;
+    for (int i = 0; i < 2; i++) {
+        double s = i == 0 ? -sq : sq, t = (s - b) / len;
+        if (!(t >= 0 && t <= tmax)) continue;
+        double px = fx + s * dx, py = fy + s * dy, pz = fz + s * dz;
+        double r = sqrt(px * px + py * py + pz * pz);
+        if (!(r > 0)) continue;
+        px /= r, py /= r, pz /= r;
+        hit *h = &out[n++];
+        memset(h, 0, sizeof *h);
+        h->kind = HIT_BALL;
+        h->t = (float)t;
+        h->normal = vec3_make((float)px, (float)py, (float)pz);
+        h->point = vec3_make((float)(BALL_RADIUS * px), (float)(BALL_RADIUS * (1 + py)),
+                             (float)(BALL_RADIUS * pz));
+    }
+    return n;
 }
 
 void scene_shading_frame(hit *h)

@@ -97,6 +97,15 @@ ray scene_camera_ray(const scene *s, uint32_t cx, uint32_t cy, float jx, float j
 /* The nearest hit of r with t in (0, tmax); kind HIT_NONE when none. */
 hit scene_intersect(const scene *s, const ray *r, float tmax);
 
+/* The nearest hit of r with the ball alone (no ground), t in (0, tmax); from
+ * inside the ball, its far side. kind HIT_NONE when none. For the walk. */
+hit scene_intersect_ball(const ray *r, float tmax);
+
+/* Every crossing of the segment org + t dir, t in [0, tmax] (dir unit), with
+ * the ball's surface, nearest first: fills out[0..n-1] (point, outward
+ * normal, t; kind HIT_BALL) and returns n in [0, 2]. For probe rays. */
+int scene_ball_segment(vec3 org, vec3 dir, float tmax, hit out[2]);
+
 /* Fill the tangent and surface coordinates of a hit that is to be shaded. */
 void scene_shading_frame(hit *h);
 
