@@ -93,6 +93,11 @@ cmp -s "$work/t1.png" "$work/t3.png" && fail "seeds 1 and 9 wrote the same image
 run 0 "aov files" "$mcq" $small --aov diffuse,clearcoat -o b.png
 exists b.diffuse.png "aov files"
 exists b.clearcoat.png "aov files"
+# The subsurface comparison grid (examples/subsurface_grid.sh) and its AOV.
+run 0 "subsurface grid" "$ROOT/examples/subsurface/marble_models.mtl" --scene grid \
+    --size 50x10 --spp 2 --aov subsurface -o g.png
+exists g.png "subsurface grid"
+exists g.subsurface.png "subsurface grid"
 run 0 "aov all in the EXR" "$mcq" $small --aov all --exr c.exr
 run 0 "options" "$mcq" $small --surface McQueenPaint --set diffuseGain=0.5 \
     --view sRGB/ACES --env furnace --max-depth 3 -o d.png

@@ -176,18 +176,19 @@ static void check_furnace(int model, const char *dmfp)
  *   difference within [0, 1] x M, up to K_LOD sigma.
  * - A quarter of a pixel (dmfp 0.014): the BSSRDF converges to its Lambert
  *   equivalent, |M| <= LOD_QUARTER_MEAN.
- * Measured at 32 spp, full scale (printed): Burley |M| <= 0.5 %, S 0, at
- * the switch and below. The dipoles (M -4.5 to -6.6 %, S 11-13 %) and the
- * walk (M +4.9 to +5.6 %, S 9 %) differ more at one pixel because their
+ * Measured at 32 spp, full scale (printed): Burley M +0.2 % (sigma 0.4 %),
+ * S 0 at the switch. The dipoles (M -6.1 to -6.6 %, S 11-13 %) and the
+ * walk (M +4.9 %, S 9 %) differ more at one pixel because their
  * width is not dmfp: at albedo 0.83 their diffusion length is 6 to 8 dmfp,
  * so at one pixel of dmfp the light still moves several pixels (dipoles:
  * some of it to the back of the ball; walk: out through the curved surface,
- * which a flat albedo does not count). At a quarter pixel the dipoles are
- * within 0.3 %, the walk 1.7 %, Burley 0.1 %. The LOD weight is
+ * which a flat albedo does not count). At a quarter pixel all four are
+ * within 0.5 % (a grey albedo 0.83 gave the walk +1.7 %). The LOD weight is
  * mtl_bssrdf_lod_weight's, on dmfp, as the issue asks; docs/subsurface.md
  * says what that costs for these models. Bounds per model (switch: mean,
  * structure) are those figures with a margin; a switch that lost or
- * doubled the lobe (70 % of the image) exceeds them many times. */
+ * doubled the lobe (the printed share of the image's light) exceeds them
+ * many times. */
 #define LOD_SIZE 48
 #define LOD_SPP 32
 #define LOD_SWITCH_DMFP "0.055"
@@ -253,6 +254,13 @@ static void check_lod_switch(int model)
     set_param(&b, "subsurfaceDmfp", LOD_QUARTER_DMFP);
     if (render_mode(&b, MTL_PREVIEW_SUBSURFACE_BSSRDF, spp, &quarter) != 0) return;
     image_diff d = diff_of(&bss, &lam), a = diff_of(&aut, &lam), q = diff_of(&quarter, &lam);
+    image_sums ls;
+    sums_of(&lam, &ls);
+    double share = (ls.aov[0] + ls.aov[1] + ls.aov[2]) / (ls.beauty[0] + ls.beauty[1] + ls.beauty[2]);
+    printf("lod %-10s: the subsurface lobe is %.2f of the image's light\n", model_name[model],
+           share);
+    CHECK_MSG(share > 0.3, "lod %s: the lobe carries only %.2f of the image", model_name[model],
+              share);
     printf("lod %-10s dmfp %s: bssrdf - lambert mean %+.4f (sigma %.4f) structure %.4f; "
            "auto - lambert mean %+.4f (sigma %.4f); dmfp %s: bssrdf - lambert %+.4f\n",
            model_name[model], LOD_SWITCH_DMFP, d.mean, d.sigma, d.structure, a.mean, a.sigma,

@@ -4,12 +4,14 @@
  * BRDF with cosine sampling, i.e. the diffuse lobe at sigma = 0.
  *
  * This is what a subsurface whose mean free path is below the pixel footprint
- * becomes (DESIGN.md, "model no more than a scene needs"). The diffusion
- * profiles (Jensen, d'Eon, Burley), the random walk and the LOD blend are the
- * BSSRDF of mtl/bssrdf.h (runtime/src/subsurface/, docs/subsurface.md); the
- * BSDF does not call it yet, so here every subsurfaceType is still this
- * Lambert equivalent (mtl_bssrdf_lambert_albedo gives the share a renderer
- * that traces the BSSRDF should leave to this lobe).
+ * becomes (DESIGN.md, "model no more than a scene needs"), and what a
+ * renderer that embeds only mtl/bsdf.h gets for every subsurfaceType: a BSDF
+ * is local and cannot move light between points. The diffusion profiles
+ * (Jensen, d'Eon, Burley), the random walk and the LOD blend are the BSSRDF
+ * of mtl/bssrdf.h (runtime/src/subsurface/, docs/subsurface.md), which a
+ * renderer traces beside the BSDF: the preview does (preview/bssrdf_event.h),
+ * taking the share lod_weight of this lobe's value for the BSSRDF and leaving
+ * the rest, mtl_bssrdf_lambert_albedo's share, to this lobe.
  */
 #include "lobe.h"
 
