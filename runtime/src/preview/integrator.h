@@ -7,6 +7,11 @@
  * delta (MTL_BSDF_SPECULAR) sample takes no part in MIS and the light it finds
  * counts in full. Russian roulette after the third event, with survival
  * probability the throughput's luminance clamped to [RR_MIN, RR_MAX].
+ * Subsurface: at a ball hit with a subsurface lobe, the BSSRDF event
+ * (bssrdf_event.h: probe rays or the random walk, then the exit lit as a
+ * Lambertian) is taken with its probability, else the BSDF without the
+ * BSSRDF's share; a hit whose subsurface is all Lambert at its footprint is
+ * shaded by the BSDF alone, exactly as without subsurface.
  * Presence (cut-out): a ball hit is skipped with probability 1 - presence
  * (the ray goes on, the depth does not count it); shadow rays multiply by
  * 1 - presence instead.
