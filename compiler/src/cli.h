@@ -51,7 +51,9 @@ enum {
     X(AOV, "aov", 0, "AOV,...", "AOV images: lobe names, mask, mask.NAME, or all")          \
     X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")      \
     X(UV, "uv", 0, "U,V", "surface coordinates a pattern program sees (default 0,0)")     \
-    X(SANDBOX, "sandbox", 0, "DIR", "read imports and textures only from inside DIR (repeatable)")
+    X(SANDBOX, "sandbox", 0, "DIR", "read imports and textures only from inside DIR (repeatable)") \
+    X(SUBSURFACE, "subsurface", 0, "auto|bssrdf|lambert",                                    \
+      "subsurface as the BSSRDF with its LOD (default), always the BSSRDF, or Lambert only")
 
 typedef enum cli_option_id {
 #define CLI_X_(id, ...) CLI_OPT_##id,

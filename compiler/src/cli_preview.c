@@ -100,6 +100,20 @@ static int parse_scene(const cli_command *cmd, const char *text, mtl_preview_opt
     return CLI_EXIT_OK;
 }
 
+static int parse_subsurface(const cli_command *cmd, const char *text, mtl_preview_options *o)
+{
+    if (strcmp(text, "auto") == 0)
+        o->subsurface = MTL_PREVIEW_SUBSURFACE_AUTO;
+    else if (strcmp(text, "bssrdf") == 0)
+        o->subsurface = MTL_PREVIEW_SUBSURFACE_BSSRDF;
+    else if (strcmp(text, "lambert") == 0)
+        o->subsurface = MTL_PREVIEW_SUBSURFACE_LAMBERT;
+    else
+        return cli_usage_error(cmd, "--subsurface expects 'auto', 'bssrdf' or 'lambert', got '%s'",
+                               text);
+    return CLI_EXIT_OK;
+}
+
 /* "DISPLAY/VIEW"; whether the config has them is checked once it is loaded. */
 static int parse_view(const cli_command *cmd, const char *text, preview_request *r)
 {
@@ -233,6 +247,8 @@ static int parse_request(const cli_command *cmd, const cli_args *a, preview_requ
     if (rc == 0) rc = parse_counts(cmd, v, &r->opt);
     if (rc == 0 && v[CLI_OPT_ENV]) rc = parse_env(v[CLI_OPT_ENV], &r->opt);
     if (rc == 0 && v[CLI_OPT_SCENE]) rc = parse_scene(cmd, v[CLI_OPT_SCENE], &r->opt);
+    if (rc == 0 && v[CLI_OPT_SUBSURFACE])
+        rc = parse_subsurface(cmd, v[CLI_OPT_SUBSURFACE], &r->opt);
     if (rc == 0 && v[CLI_OPT_VIEW]) rc = parse_view(cmd, v[CLI_OPT_VIEW], r);
     if (rc == 0 && v[CLI_OPT_AOV]) rc = parse_aovs(cmd, v[CLI_OPT_AOV], r);
     if (rc == 0 && r->opt.scene == MTL_PREVIEW_SCENE_GRID && a->surface)

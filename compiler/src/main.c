@@ -112,13 +112,18 @@ static const cli_command command_table[] = {
      "every .mtl file when FILE is a folder, or of the standard library for FILE\n"
      "'stdlib'; --size is then the whole sheet. Progress goes to stderr on a\n"
      "terminal, then the time and camera samples per second. Nothing is written\n"
-     "when anything fails or the render is interrupted (Ctrl-C: exit 130).",
+     "when anything fails or the render is interrupted (Ctrl-C: exit 130).\n"
+     "--subsurface: 'auto' traces the subsurface lobe's BSSRDF (probe rays, or a\n"
+     "random walk for pathTraced) and blends it to its Lambert equivalent where\n"
+     "the mean free path is below the pixel footprint; 'bssrdf' never blends;\n"
+     "'lambert' renders what a renderer embedding only mtl/bsdf.h gets.",
      "FILE", 1, 1,
      COMPILE_INPUT_OPTIONS | CLI_OPT_BIT(CLI_OPT_SURFACE) | CLI_OPT_BIT(CLI_OPT_SET) |
          CLI_OPT_BIT(CLI_OPT_OUTPUT) | CLI_OPT_BIT(CLI_OPT_EXR) | CLI_OPT_BIT(CLI_OPT_SIZE) |
          CLI_OPT_BIT(CLI_OPT_SPP) | CLI_OPT_BIT(CLI_OPT_ENV) | CLI_OPT_BIT(CLI_OPT_SCENE) |
          CLI_OPT_BIT(CLI_OPT_THREADS) | CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_VIEW) |
-         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH),
+         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH) |
+         CLI_OPT_BIT(CLI_OPT_SUBSURFACE),
      cli_run_preview},
     {"texgen", "make a procedural texture: sticker, dirt or flakes", "KIND -o OUT [options]",
      "Write the procedural texture KIND to OUT through OpenImageIO (atomically):\n"

@@ -98,6 +98,16 @@ run 0 "subsurface grid" "$ROOT/examples/subsurface/marble_models.mtl" --scene gr
     --size 50x10 --spp 2 --aov subsurface -o g.png
 exists g.png "subsurface grid"
 exists g.subsurface.png "subsurface grid"
+# --subsurface: the BSSRDF and the Lambert equivalent render differently; a
+# bad word is a usage error.
+run 0 "subsurface bssrdf" "$ROOT/stdlib_materials/Marble.mtl" $small --subsurface bssrdf \
+    --set subsurfaceDmfp=0.3 -o s1.png
+run 0 "subsurface lambert" "$ROOT/stdlib_materials/Marble.mtl" $small --subsurface lambert \
+    --set subsurfaceDmfp=0.3 -o s2.png
+cases=$((cases + 1))
+cmp -s "$work/s1.png" "$work/s2.png" && fail "--subsurface bssrdf and lambert wrote the same image"
+run 2 "subsurface word" "$mcq" $small --subsurface wax -o x.png
+says "--subsurface expects 'auto', 'bssrdf' or 'lambert', got 'wax'" "subsurface word"
 run 0 "aov all in the EXR" "$mcq" $small --aov all --exr c.exr
 run 0 "options" "$mcq" $small --surface McQueenPaint --set diffuseGain=0.5 \
     --view sRGB/ACES --env furnace --max-depth 3 -o d.png
