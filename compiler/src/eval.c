@@ -563,6 +563,13 @@ static value eval_call(mtl_compiler *c, const mtl_expr *e, const param_env *env,
     const mtl_name *n = &e->u.call.callee;
     if (strcmp(n->text, "select") == 0) return eval_select(c, e, env, want);
     if (strcmp(n->text, "texture") == 0) return eval_texture(c, e, env);
+    if (strcmp(n->text, "b2r") == 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span,
+                        "b2r() is a slope-moment map, not a value: it is only the whole value "
+                        "of specularBumpToRoughness, roughSpecularBumpToRoughness or "
+                        "clearcoatBumpToRoughness");
+        return error_value();
+    }
     const builtin *b = find_builtin(n);
     if (!b) return unknown_function(c, n);
     uint32_t argc = e->u.call.arg_count;

@@ -47,7 +47,7 @@ typedef struct pattern_ir pattern_ir;
 typedef struct compile_texture {
     const char *path;       /* resolved path, NUL-terminated (arena) */
     const char *colorspace; /* OCIO colour space of its colour channels */
-    uint32_t channels;      /* channels of the image file, 1..4 */
+    uint32_t channels;      /* channels of the image file, 1..MTL_PROGRAM_MAX_TEXTURE_CHANNELS */
 } compile_texture;
 
 /* What an expression is expected to produce, for enum words and messages. */
@@ -80,6 +80,9 @@ typedef struct material_sym {
     const mtl_binding *binding[MTL_PARAM_COUNT];
     /* the per-lobe `presence` binding, NULL when unbound (presence 1) */
     const mtl_binding *presence[MTL_LOBE_COUNT];
+    /* the per-lobe `...BumpToRoughness = b2r(...)` binding of a specular lobe,
+       NULL when unbound (flat: every slope moment 0) */
+    const mtl_binding *bump[MTL_LOBE_COUNT];
     value *defaults;     /* folded default of every material param */
     param_range *ranges; /* documented range of every material param */
 } material_sym;
@@ -158,6 +161,14 @@ int value_varies(const value *v);
 
 /* texture.c: texture("file", ...) as a varying float or colour. */
 value eval_texture(mtl_compiler *c, const mtl_expr *e, const param_env *env);
+/* texture.c: the value of a `...BumpToRoughness` binding, b2r("map", scale:,
+ * offset:), as the five slope moments out[MTL_BUMP_MOMENTS] it reads; 0, or
+ * -1 after a diagnostic (not a b2r() call, a missing file, a map that does
+ * not have 5 channels). */
+int eval_b2r(mtl_compiler *c, const mtl_expr *e, const param_env *env, sym out[]);
+/* texture.c: the binding name of lobe's slope-moment map
+ * ("specularBumpToRoughness"), or NULL when the lobe has none. */
+const char *bump_binding_name(mtl_lobe lobe);
 int coerce_param(mtl_compiler *c, value v, const mtl_param_decl *p, const param_range *r,
                  mtl_span span, value *out);
 int env_build(mtl_compiler *c, material_sym *m, const mtl_layer *layer, param_env *env);

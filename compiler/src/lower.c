@@ -141,11 +141,18 @@ static int set_surface_wide(mtl_compiler *c, stack *st, mtl_param_id id, const m
 
 /* ------------------------------------------------------------- layers -- */
 
-/* The layer's own value of parameter id: its binding folded, or the schema default. */
+/* The layer's own value of parameter id: its binding folded, the moment of
+ * its slope-moment map (`moments`, NULL when the lobe has no map), or the
+ * schema default. */
 static int layer_value(mtl_compiler *c, const material_sym *m, const param_env *env,
-                       mtl_param_id id, sym out[3])
+                       const sym *moments, mtl_param_id id, sym out[3])
 {
     const mtl_param_info *info = mtl_param_get(id);
+    int moment = mtl_bump_moment_of(id);
+    if (moment >= 0 && moments) {
+        out[0] = out[1] = out[2] = moments[moment];
+        return 0;
+    }
     if (!m->binding[id]) {
         for (int i = 0; i < 3; i++) out[i] = sym_const(info->def[info->slots == 3 ? i : 0]);
         return 0;
@@ -202,15 +209,18 @@ static int lower_lobe(mtl_compiler *c, stack *st, const layer_ctx *lc, mtl_lobe 
                                            : sym_const(lc->mask.k * presence.k);
     cover_sym(c, a, st->coverage[lobe], &cover, &w);
     int status = 0;
+    sym moments[MTL_BUMP_MOMENTS];
+    const mtl_binding *bump = lc->m->bump[lobe];
+    if (bump && eval_b2r(c, bump->value, lc->env, moments) != 0) return -1;
     for (uint32_t k = 0; k < st->lobe_param_count[lobe]; k++) {
         mtl_param_id id = (mtl_param_id)st->lobe_params[lobe][k];
         const mtl_param_info *info = mtl_param_get(id);
         sym up[3];
-        if (layer_value(c, lc->m, lc->env, id, up) != 0) {
+        if (layer_value(c, lc->m, lc->env, bump ? moments : NULL, id, up) != 0) {
             status = -1;
             continue;
         }
-        const mtl_binding *b = lc->m->binding[id];
+        const mtl_binding *b = mtl_bump_moment_of(id) >= 0 ? bump : lc->m->binding[id];
         if (info->blend == MTL_BLEND_NONE) {
             if (b && set_surface_wide(c, st, id, b, lc->layer, up[0]) != 0) status = -1;
             if (b) record_span(c, out, id, b->span);

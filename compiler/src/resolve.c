@@ -125,7 +125,7 @@ static void unknown_lobe(mtl_compiler *c, const mtl_name *n)
 
 static void unknown_binding(mtl_compiler *c, const mtl_name *n, mtl_lobe lobe)
 {
-    const char *own[MTL_PARAM_COUNT + 1], *all[MTL_PARAM_COUNT];
+    const char *own[MTL_PARAM_COUNT + 2], *all[MTL_PARAM_COUNT];
     uint32_t n_own = 0;
     for (int i = 0; i < MTL_PARAM_COUNT; i++) {
         const mtl_param_info *info = mtl_param_get((mtl_param_id)i);
@@ -133,6 +133,7 @@ static void unknown_binding(mtl_compiler *c, const mtl_name *n, mtl_lobe lobe)
         if (info->lobe == lobe) own[n_own++] = info->name;
     }
     if (lobe != MTL_LOBE_GLOBAL) own[n_own++] = "presence";
+    if (bump_binding_name(lobe)) own[n_own++] = bump_binding_name(lobe);
     const char *hint = compiler_suggest(n->text, n->length, own, n_own);
     if (!hint) hint = compiler_suggest(n->text, n->length, all, MTL_PARAM_COUNT);
     mtl_diag_report(&c->diags, MTL_SEV_ERROR, n->span,
@@ -140,16 +141,26 @@ static void unknown_binding(mtl_compiler *c, const mtl_name *n, mtl_lobe lobe)
                     hint ? "; did you mean '" : "", hint ? hint : "", hint ? "'?" : "");
 }
 
-/* The binding's schema parameter, or -1 after a diagnostic; -2 for `presence`. */
+/* The binding's schema parameter, or -1 after a diagnostic; -2 for
+ * `presence`, -3 for the lobe's `...BumpToRoughness` map. */
 static int binding_target(mtl_compiler *c, const mtl_binding *b, mtl_lobe lobe)
 {
     if (lobe != MTL_LOBE_GLOBAL && strcmp(b->name.text, "presence") == 0) return -2;
+    const char *bump = bump_binding_name(lobe);
+    if (bump && strcmp(b->name.text, bump) == 0) return -3;
     int id = mtl_param_find(b->name.text, b->name.length);
     if (id < 0) {
         unknown_binding(c, &b->name, lobe);
         return -1;
     }
     const mtl_param_info *info = mtl_param_get((mtl_param_id)id);
+    if (mtl_bump_moment_of((mtl_param_id)id) >= 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->name.span,
+                        "'%s' is read from a slope-moment map: bind %s = b2r(\"map.tx\") "
+                        "in lobe '%s' instead", info->name,
+                        bump_binding_name(info->lobe), mtl_lobe_name(info->lobe));
+        return -1;
+    }
     if (info->lobe != lobe) {
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->name.span,
                         "'%s' belongs to lobe '%s', not '%s'", info->name,
@@ -163,7 +174,9 @@ static int bind(mtl_compiler *c, material_sym *m, const mtl_binding *b, mtl_lobe
 {
     int id = binding_target(c, b, lobe);
     if (id == -1) return -1;
-    const mtl_binding **slot = id == -2 ? &m->presence[lobe] : &m->binding[id];
+    const mtl_binding **slot = id == -2   ? &m->presence[lobe]
+                               : id == -3 ? &m->bump[lobe]
+                                          : &m->binding[id];
     if (*slot) {
         mtl_diag *g = mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->name.span,
                                       "'%s' is bound twice in lobe '%s'", b->name.text,
@@ -208,10 +221,13 @@ static int check_bindings_fold(mtl_compiler *c, material_sym *m)
         if (m->binding[id] &&
             eval_to_schema(c, m->binding[id]->value, &env, (mtl_param_id)id, scratch) != 0)
             status = -1;
-    for (int l = 0; l < MTL_LOBE_COUNT; l++)
+    sym moments[MTL_BUMP_MOMENTS];
+    for (int l = 0; l < MTL_LOBE_COUNT; l++) {
         if (m->presence[l] &&
             eval_unit(c, m->presence[l]->value, &env, "presence", &unit) != 0)
             status = -1;
+        if (m->bump[l] && eval_b2r(c, m->bump[l]->value, &env, moments) != 0) status = -1;
+    }
     c->quiet_warnings--;
     return status;
 }

@@ -274,7 +274,107 @@ value eval_texture(mtl_compiler *c, const mtl_expr *e, const param_env *env)
     int colour = channel < 0 && channels >= 3;
     const char *space = colorspace_option(c, e, t.colorspace, colour);
     if (!space) return tex_error();
-    int index = texture_index(c, path, space, channels > 4 ? 4u : (uint32_t)channels, e->span);
+    uint32_t kept = channels > MTL_PROGRAM_MAX_TEXTURE_CHANNELS ? MTL_PROGRAM_MAX_TEXTURE_CHANNELS
+                                                                : (uint32_t)channels;
+    int index = texture_index(c, path, space, kept, e->span);
     if (index < 0) return tex_error();
     return lookup_value(c, e, index, channel < 0 ? 0 : channel, colour ? 3 : 1, scale, offset);
+}
+
+/* ------------------------------------------------ Bump-To-Roughness -- */
+
+/* The binding name of a specular lobe's slope-moment map; see internal.h. */
+const char *bump_binding_name(mtl_lobe lobe)
+{
+    switch (lobe) {
+    case MTL_LOBE_SPECULAR: return "specularBumpToRoughness";
+    case MTL_LOBE_ROUGH_SPECULAR: return "roughSpecularBumpToRoughness";
+    case MTL_LOBE_CLEARCOAT: return "clearcoatBumpToRoughness";
+    default: return NULL;
+    }
+}
+
+/* The file and the scale: and offset: options of b2r(...); 0, or -1 after a
+ * diagnostic. */
+static int split_b2r_args(mtl_compiler *c, const mtl_expr *e, texture_args *t)
+{
+    memset(t, 0, sizeof *t);
+    int ok = 1;
+    for (uint32_t i = 0; i < e->u.call.arg_count; i++) {
+        const mtl_arg *a = &e->u.call.args[i];
+        const mtl_arg **slot = !a->name.text           ? NULL
+                               : arg_is(a, "scale")  ? &t->scale
+                               : arg_is(a, "offset") ? &t->offset
+                                                       : NULL;
+        if (!a->name.text && i == 0) {
+            t->path = a->value;
+        } else if (!slot) {
+            mtl_diag_report(&c->diags, MTL_SEV_ERROR, a->name.text ? a->name.span : a->value->span,
+                            "b2r() takes the slope-moment map, then the named options scale: "
+                            "and offset:");
+            ok = 0;
+        } else if (*slot) {
+            mtl_diag *g = mtl_diag_report(&c->diags, MTL_SEV_ERROR, a->name.span,
+                                          "b2r() option '%s' is given twice", a->name.text);
+            mtl_diag_note_add(g, (*slot)->name.span, "first given here");
+            ok = 0;
+        } else {
+            *slot = a;
+        }
+    }
+    if (!t->path || t->path->kind != MTL_EXPR_STRING) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t->path ? t->path->span : e->span,
+                        "b2r() takes the slope-moment map as a string first: "
+                        "b2r(\"flakes_b2r.tx\", ...)");
+        return -1;
+    }
+    return ok ? 0 : -1;
+}
+
+/* The five moments of a slope-moment map; see internal.h. The map is read
+ * raw (moments are data) in one lookup of its five channels. */
+int eval_b2r(mtl_compiler *c, const mtl_expr *e, const param_env *env, sym out[])
+{
+    if (e->kind != MTL_EXPR_CALL || strcmp(e->u.call.callee.text, "b2r") != 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span,
+                        "a BumpToRoughness binding takes a slope-moment map: "
+                        "b2r(\"flakes_b2r.tx\", scale: 1, offset: 0) (made by mtl b2r)");
+        return -1;
+    }
+    texture_args t;
+    if (split_b2r_args(c, e, &t) != 0) return -1;
+    const char *path = resolve_path(c, t.path);
+    double scale, offset;
+    int options = constant_option(c, t.scale, env, 1, &scale) |
+                  constant_option(c, t.offset, env, 0, &offset);
+    if (!path || options) return -1;
+    uint32_t channels = 0;
+    mtl_error err = {{0}};
+    if (image_info(path, &channels, NULL, NULL, &err) != 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t.path->span, "cannot read texture: %s",
+                        err.message);
+        return -1;
+    }
+    if (channels != MTL_BUMP_MOMENTS) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t.path->span,
+                        "'%s' has %u channel%s; a slope-moment map has %d (mean_x mean_y xx yy "
+                        "xy: make one with mtl b2r NORMALMAP -o MAP.tx)",
+                        t.path->u.string.text, channels, channels == 1 ? "" : "s",
+                        MTL_BUMP_MOMENTS);
+        return -1;
+    }
+    int index = texture_index(c, path, "raw", channels, e->span);
+    if (index < 0) return -1;
+    sym s = ir_op2(c, MTL_OP_ADD, ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_U), sym_const(scale)),
+                   sym_const(offset));
+    sym tt = ir_op2(c, MTL_OP_ADD, ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_V), sym_const(scale)),
+                    sym_const(offset));
+    uint32_t tex = ir_texture(c, (uint32_t)index, 0, MTL_BUMP_MOMENTS, s, tt, scale, scale);
+    for (int k = 0; k < MTL_BUMP_MOMENTS; k++) out[k] = ir_channel(c, tex, k);
+    if (!out[0].node) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, e->span,
+                        "the surface's expressions are too many for one pattern program");
+        return -1;
+    }
+    return 0;
 }

@@ -119,9 +119,10 @@ static int check_textures(const mtl_block *b, mtl_error *err)
         if (!mtl_block_string(b, t->colorspace) || !b->strings[t->colorspace])
             return mtl_error_set(err, "texture %lu has no colour space in the string pool",
                                  (unsigned long)i);
-        if (t->channels < 1 || t->channels > 4)
-            return mtl_error_set(err, "texture %lu has %lu channels; 1 to 4 are allowed",
-                                 (unsigned long)i, (unsigned long)t->channels);
+        if (t->channels < 1 || t->channels > MTL_PROGRAM_MAX_TEXTURE_CHANNELS)
+            return mtl_error_set(err, "texture %lu has %lu channels; 1 to %d are allowed",
+                                 (unsigned long)i, (unsigned long)t->channels,
+                                 MTL_PROGRAM_MAX_TEXTURE_CHANNELS);
     }
     return 0;
 }
@@ -141,7 +142,8 @@ static int check_tex(const mtl_program *p, uint32_t i, uint8_t *defined, mtl_err
     if (op->texture >= p->texture_count)
         return mtl_error_set(err, "op %lu reads texture %u; the table has %lu",
                              (unsigned long)i, op->texture, (unsigned long)p->texture_count);
-    if (count < 1 || first + count > p->textures[op->texture].channels)
+    if (count < 1 || count > MTL_PROGRAM_MAX_TEX_COUNT ||
+        first + count > p->textures[op->texture].channels)
         return mtl_error_set(err, "op %lu reads channels %lu..%lu of texture %u, which has %lu",
                              (unsigned long)i, (unsigned long)first,
                              (unsigned long)(first + count) - 1, op->texture,

@@ -4,7 +4,9 @@
  * pdfs (mtl/bsdf.h).
  *
  * The world-to-local frame change happens once here; every lobe works in its
- * local frame (runtime/src/lobes/lobe.h). Lobe selection follows the course
+ * local frame (runtime/src/lobes/lobe.h). A specular lobe with
+ * Bump-To-Roughness moments (b2r.h) turns once more, into the frame of its
+ * footprint's mean normal ("Bump-To-Roughness frame" below). Lobe selection follows the course
  * notes sec. 3.1 and REFERENCES.md sec. 13: probabilities from an importance
  * estimate of wo alone, floored so that every lobe that can be non-zero can
  * be picked; with MIS the sampled direction gets the value and pdf of the
@@ -28,6 +30,7 @@
 #include <string.h>
 
 #include "lobes/lobe.h"
+#include "lobes/b2r.h"
 #include "lobes/energy.h"
 #include "mtl/bsdf.h"
 
@@ -99,6 +102,10 @@ typedef struct bsdf_lobe {
     int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
     rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb) */
     unsigned char under[MAX_LAYERS]; /* beneath bsdf_impl.layer[j] (layer_covers) */
+    int bumped;           /* a specular lobe with Bump-To-Roughness moments: it works in
+                             its own frame (bump_t, bump_b, bump_n), given in the
+                             shading frame; a flat lobe (0) in the shading frame */
+    vec3 bump_t, bump_b, bump_n;
     lobe_state_any state;
 } bsdf_lobe;
 
@@ -241,17 +248,34 @@ static inline vec3 to_world(const bsdf_impl *d, vec3 l)
 /* One switch per lobe function: the accepted exception to the function
  * length rule (STYLE.md). */
 
+/* A specular lobe of `family`: flat, or with Bump-To-Roughness moments
+ * (b2r.h) the lobe that b2r_combine makes of them and the lobe's own widths,
+ * in the frame of the mean normal and the principal tangent. */
+static uint32_t specular_lobe_setup(bsdf_lobe *l, const mtl_params *p, specular_family family)
+{
+    float m[MTL_BUMP_MOMENTS];
+    l->bumped = specular_bump_moments(p, family, m);
+    if (!l->bumped) return (uint32_t)specular_setup(&l->state.specular, p, family);
+    microfacet own = specular_own_microfacet(p, family);
+    b2r_lobe bump;
+    b2r_combine(m, own.ndf, own.alpha_x, own.alpha_y, &bump);
+    l->bump_n = bump.normal;
+    l->bump_t = bump.tangent;
+    l->bump_b = v3_cross(bump.normal, bump.tangent);
+    return (uint32_t)specular_setup_widths(&l->state.specular, p, family, bump.roughness,
+                                           bump.anisotropy);
+}
+
 static uint32_t lobe_setup(bsdf_lobe *l, const mtl_params *p)
 {
     lobe_state_any *s = &l->state;
+    l->bumped = 0;
     switch (l->kind) {
     case MTL_LOBE_DIFFUSE: return (uint32_t)diffuse_setup(&s->diffuse, p);
     case MTL_LOBE_BACK_DIFFUSE: return (uint32_t)back_diffuse_setup(&s->back_diffuse, p);
-    case MTL_LOBE_SPECULAR: return (uint32_t)specular_setup(&s->specular, p, SPECULAR_PRIMARY);
-    case MTL_LOBE_ROUGH_SPECULAR:
-        return (uint32_t)specular_setup(&s->specular, p, SPECULAR_ROUGH);
-    case MTL_LOBE_CLEARCOAT:
-        return (uint32_t)specular_setup(&s->specular, p, SPECULAR_CLEARCOAT);
+    case MTL_LOBE_SPECULAR: return specular_lobe_setup(l, p, SPECULAR_PRIMARY);
+    case MTL_LOBE_ROUGH_SPECULAR: return specular_lobe_setup(l, p, SPECULAR_ROUGH);
+    case MTL_LOBE_CLEARCOAT: return specular_lobe_setup(l, p, SPECULAR_CLEARCOAT);
     case MTL_LOBE_IRIDESCENCE: return (uint32_t)iridescence_setup(&s->iridescence, p);
     case MTL_LOBE_FUZZ: return (uint32_t)fuzz_setup(&s->fuzz, p);
     case MTL_LOBE_SUBSURFACE: return (uint32_t)subsurface_setup(&s->subsurface, p);
@@ -261,10 +285,66 @@ static uint32_t lobe_setup(bsdf_lobe *l, const mtl_params *p)
     }
 }
 
+/* ----------------------------------------- Bump-To-Roughness frame -- */
+/* A bumped lobe (bsdf_lobe.bumped) works in the frame of its mean normal:
+ * directions in the shading frame turn into it on the way in, a sampled one
+ * back on the way out. It reflects only where both directions are above the
+ * shading surface too: a direction above the mean normal's plane but below
+ * the shading normal's is under the surface the map lies on, so there the
+ * lobe is zero (eval, pdf and weight) and sample() rejects it (returns 0). */
+
+static inline vec3 into_bump(const bsdf_lobe *l, vec3 w)
+{
+    return v3(v3_dot(w, l->bump_t), v3_dot(w, l->bump_b), v3_dot(w, l->bump_n));
+}
+
+static inline vec3 out_of_bump(const bsdf_lobe *l, vec3 w)
+{
+    return v3_add(v3_add(v3_scale(l->bump_t, w.x), v3_scale(l->bump_b, w.y)),
+                  v3_scale(l->bump_n, w.z));
+}
+
+static void bumped_eval(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out)
+{
+    if (!(wo.z > 0) || !(wi.z > 0)) {
+        memset(out, 0, sizeof *out);
+        return;
+    }
+    specular_eval(&l->state.specular, into_bump(l, wo), into_bump(l, wi), mode, out);
+}
+
+static int bumped_sample(const bsdf_lobe *l, vec3 wo, const float u[3], mtl_transport mode,
+                         lobe_sample *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!(wo.z > 0) || !specular_sample(&l->state.specular, into_bump(l, wo), u, mode, out))
+        return 0;
+    out->wi = out_of_bump(l, out->wi);
+    if (out->wi.z > 0) return 1;
+    memset(out, 0, sizeof *out);
+    return 0;
+}
+
+static float bumped_pdf(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport mode)
+{
+    lobe_eval e;
+    bumped_eval(l, wo, wi, mode, &e);
+    return e.pdf;
+}
+
+static float bumped_weight(const bsdf_lobe *l, vec3 wo)
+{
+    return wo.z > 0 ? specular_weight(&l->state.specular, into_bump(l, wo)) : 0;
+}
+
 /* The diffuse lobe takes the EON terms d_o, d_i of wo and wi (dir_terms). */
 static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, float d_o, float d_i,
                            mtl_transport mode, lobe_eval *out)
 {
+    if (l->bumped) {
+        bumped_eval(l, wo, wi, mode, out);
+        return;
+    }
     const lobe_state_any *s = &l->state;
     switch (l->kind) {
     case MTL_LOBE_DIFFUSE: diffuse_eval_deficit(&s->diffuse, wo, wi, d_o, d_i, out); return;
@@ -290,6 +370,7 @@ static int lobe_sample_call(const bsdf_lobe *l, const dir_terms *o, const float 
 {
     const lobe_state_any *s = &l->state;
     vec3 wo = o->w;
+    if (l->bumped) return bumped_sample(l, wo, u, mode, out);
     switch (l->kind) {
     case MTL_LOBE_DIFFUSE: return diffuse_sample_deficit(&s->diffuse, wo, u, o->deficit, out, d_i);
     case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_sample(&s->back_diffuse, wo, u, mode, out);
@@ -309,6 +390,7 @@ static int lobe_sample_call(const bsdf_lobe *l, const dir_terms *o, const float 
 static float lobe_pdf_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport mode)
 {
     const lobe_state_any *s = &l->state;
+    if (l->bumped) return bumped_pdf(l, wo, wi, mode);
     switch (l->kind) {
     case MTL_LOBE_DIFFUSE: return diffuse_pdf(&s->diffuse, wo, wi, mode);
     case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_pdf(&s->back_diffuse, wo, wi, mode);
@@ -328,6 +410,7 @@ static float lobe_pdf_call(const bsdf_lobe *l, vec3 wo, vec3 wi, mtl_transport m
 static float lobe_weight_call(const bsdf_lobe *l, vec3 wo, float deficit)
 {
     const lobe_state_any *s = &l->state;
+    if (l->bumped) return bumped_weight(l, wo);
     switch (l->kind) {
     case MTL_LOBE_DIFFUSE: return diffuse_weight_deficit(&s->diffuse, wo, deficit);
     case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_weight(&s->back_diffuse, wo);

@@ -37,7 +37,8 @@ static const slot_limits slot_limit[MTL_PARAM_SLOTS] = {MTL_PARAM_LIST(LIMITS_)}
 #undef LIMITS_COLOR_
 
 /* The error texel of a failed lookup, channel by channel of the result. */
-static const float error_texel[4] = {1.0f, 0.0f, 1.0f, 1.0f};
+static const float error_texel[MTL_PROGRAM_MAX_TEX_COUNT] = {1.0f, 0.0f, 1.0f, 1.0f,
+                                                             1.0f, 1.0f, 1.0f, 1.0f};
 
 /* x made finite: NaN is 0, beyond +-FLT_MAX is +-FLT_MAX. */
 static inline float finite(float x)
@@ -65,7 +66,7 @@ static int texture_op(const mtl_program_op *op, float *r, const mtl_texture_samp
 {
     int first = op->channels >> 4, count = op->channels & 15;
     float s = r[op->src[0]], t = r[op->src[1]], ks = r[op->src[2]], kt = r[op->src[3]];
-    float texel[4];
+    float texel[MTL_PROGRAM_MAX_TEX_COUNT];
     int failed = !ts || !ts->lookup ||
                  ts->lookup(ts->user, op->texture, s, t, r[MTL_REG_DUDX] * ks,
                             r[MTL_REG_DVDX] * kt, r[MTL_REG_DUDY] * ks, r[MTL_REG_DVDY] * kt,

@@ -199,6 +199,36 @@ void mtl_params_set(mtl_params *p, mtl_param_id id, const float v[3])
     memcpy(base, v, 4u * row->slots);
 }
 
+#define BUMP_IDS_(P) \
+    {MTL_P_##P##BumpSlopeX, MTL_P_##P##BumpSlopeY, MTL_P_##P##BumpSlopeXX, \
+     MTL_P_##P##BumpSlopeYY, MTL_P_##P##BumpSlopeXY}
+static const mtl_param_id bump_ids[3][MTL_BUMP_MOMENTS] = {
+    BUMP_IDS_(specular), BUMP_IDS_(roughSpecular), BUMP_IDS_(clearcoat)};
+#undef BUMP_IDS_
+
+/* The moment parameter k of a specular lobe; see mtl/schema.h. */
+int mtl_bump_param(mtl_lobe lobe, int k)
+{
+    if (k < 0 || k >= MTL_BUMP_MOMENTS)
+        return -1;
+    switch (lobe) {
+    case MTL_LOBE_SPECULAR: return (int)bump_ids[0][k];
+    case MTL_LOBE_ROUGH_SPECULAR: return (int)bump_ids[1][k];
+    case MTL_LOBE_CLEARCOAT: return (int)bump_ids[2][k];
+    default: return -1;
+    }
+}
+
+/* Which moment parameter `id` is; see mtl/schema.h. */
+int mtl_bump_moment_of(mtl_param_id id)
+{
+    for (int f = 0; f < 3; f++)
+        for (int k = 0; k < MTL_BUMP_MOMENTS; k++)
+            if (bump_ids[f][k] == id)
+                return k;
+    return -1;
+}
+
 /* CRC-32 (zlib) of the schema signature: every row's name, type, lobe, blend
  * domain and enum set in table order, then every enum set's words. */
 uint32_t mtl_schema_hash(void)

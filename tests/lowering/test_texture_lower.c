@@ -140,10 +140,10 @@ static void test_texture_block(void)
     CHECK_MSG(mtl_block_read_file(path, &back, &err) == 0, "%s", err.message);
     CHECK(memcmp(&back, &b, sizeof b) == 0);
     unlink(path);
-    /* a six-channel image: channel 3 exists, the table says at most 4 */
+    /* a six-channel image: channel 3 exists, the table keeps its 6 channels */
     CHECK_EQ_INT(compile_file("six.mtl", "material M { diffuse { diffuseGain ="
                               " texture(\"six.exr\", channel: 3); } }", &b), 0);
-    CHECK_EQ_INT(b.program.textures[0].channels, 4);
+    CHECK_EQ_INT(b.program.textures[0].channels, 6);
 }
 
 static void test_texture_errors(void)

@@ -490,7 +490,7 @@ static void test_encode_decode(void)
     /* The header, byte by byte. */
     CHECK(memcmp(data, "MTLB\r\n\x1a\n", 8) == 0);
     CHECK_EQ_INT(le32(data + 8), MTL_BLOCK_VERSION);
-    CHECK(data[8] == 2 && data[9] == 0 && data[10] == 0 && data[11] == 0);
+    CHECK(data[8] == 3 && data[9] == 0 && data[10] == 0 && data[11] == 0);
     CHECK_EQ_INT(le32(data + 12), 48);
     CHECK_EQ_INT(le32(data + 16), mtl_schema_hash());
     CHECK_EQ_INT(le32(data + 20), MTL_PARAM_SLOTS);
@@ -610,10 +610,10 @@ static void test_foreign_files(void)
     EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is not an mtl block file (bad magic)");
     FRESH();
     copy[8] = 7; /* a newer format: nothing else recomputed */
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is block format version 7; this mtl reads version 2");
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is block format version 7; this mtl reads version 3");
     FRESH();
     put_le32(copy + 12, 64);
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 64-byte header; version 2 headers are 48 bytes");
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 64-byte header; version 3 headers are 48 bytes");
     FRESH();
     put_le32(copy + 16, mtl_schema_hash() ^ 1u);
     snprintf(want, sizeof want, "'x.mtlb' was built with a different parameter schema (hash %08lx; "

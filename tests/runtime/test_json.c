@@ -231,15 +231,16 @@ static void test_structure(void)
         CHECK_STR(j.lobe_keys[i], mtl_lobe_name((mtl_lobe)i));
     CHECK_EQ_INT(j.active_keys, MTL_LOBE_REAL_COUNT);
 
-    CHECK(strncmp(text, "{\n  \"format\": \"mtl-block\",\n  \"version\": 2,\n"
+    CHECK(strncmp(text, "{\n  \"format\": \"mtl-block\",\n  \"version\": 3,\n"
                         "  \"surface\": \"McQueen\",\n"
                         "  \"activeLobes\": [\"diffuse\", \"specular\"],\n"
                         "  \"lobes\": {\n    \"diffuse\": {\n      \"active\": true,\n"
                         "      \"diffuseGain\": 1,\n"
                         "      \"diffuseColor\": [0.7, 0.02, 0.01],\n", 218) == 0);
     CHECK(strstr(text, "    \"backDiffuse\": {\n      \"active\": false,\n") != NULL);
-    CHECK(strstr(text, "      \"specularModelType\": \"beckmann\"\n    },\n") != NULL);
-    CHECK(strstr(text, "      \"roughSpecularModelType\": \"ggx\"\n") != NULL);
+    CHECK(strstr(text, "      \"specularModelType\": \"beckmann\",\n") != NULL);
+    CHECK(strstr(text, "      \"specularBumpSlopeXY\": 0\n    },\n") != NULL);
+    CHECK(strstr(text, "      \"roughSpecularModelType\": \"ggx\",\n") != NULL);
     CHECK(strstr(text, "      \"subsurfaceType\": \"burley\",\n") != NULL);
     CHECK(strstr(text, "      \"specularIor\": [1.5, 1.5, 1.5],\n") != NULL);
     CHECK(strstr(text, "      \"iridescenceThickness\": 500,\n") != NULL);

@@ -36,6 +36,10 @@ static const double mu_values[MU_COUNT] = {1.0, 0.5, 0.05, 1e-4};
     "iridescenceSecondaryColor=1;"
 #define PHYS(P, ior, k) P "FresnelMode=physical;" P "FaceColor=1;" P "Ior=" ior ";" \
                         P "ExtinctionCoeff=" k ";"
+/* Slope moments of a footprint: mean slopes (0.3, -0.1), covariance
+ * (0.06, 0.04, 0.01). */
+#define B2R_MOMENTS(P) P "BumpSlopeX=0.3;" P "BumpSlopeY=-0.1;" P "BumpSlopeXX=0.15;" \
+                       P "BumpSlopeYY=0.05;" P "BumpSlopeXY=-0.02"
 typedef struct config {
     int lobe;
     const char *name;
@@ -232,6 +236,27 @@ static const config configs[] = {
     {MTL_LOBE_GLASS, "glass r=0.5 refraction only",
      "reflectionGain=0;refractionGain=1;refractionColor=1;glassRoughness=0.5;glassIor=1.5",
      MU_05, CASE_BELOW},
+    /* Bump-To-Roughness moments (b2r.h): a tilted mean normal (slopes 0.3 and
+     * -0.1, about 17 degrees) and an anisotropic, correlated covariance; the
+     * lobe works in its own frame and is zero below the shading surface.
+     * Last in the list: the tests seed each case by its index, so cases added
+     * at the end leave every other case's random stream as it was. */
+    {MTL_LOBE_SPECULAR, "specular ggx r=0.3 b2r tilted",
+     WHITE_SPEC("specular") "specularRoughness=0.3;" B2R_MOMENTS("specular"), MU_MID, 0},
+    {MTL_LOBE_SPECULAR, "specular beckmann r=0.3 b2r tilted",
+     WHITE_SPEC("specular") "specularRoughness=0.3;specularModelType=beckmann;"
+     B2R_MOMENTS("specular"), MU_MID, 0},
+    {MTL_LOBE_SPECULAR, "specular ggx r=0 b2r covariance only",
+     WHITE_SPEC("specular") "specularRoughness=0;specularBumpSlopeXX=0.02;"
+     "specularBumpSlopeYY=0.005", MU_05, 0},
+    {MTL_LOBE_SPECULAR, "specular ggx r=0.5 b2r compensation=1",
+     WHITE_SPEC("specular") "specularRoughness=0.5;specularEnergyCompensation=1;"
+     B2R_MOMENTS("specular"), MU_05, 0},
+    {MTL_LOBE_ROUGH_SPECULAR, "roughSpecular r=0.5 b2r tilted",
+     WHITE_SPEC("roughSpecular") "roughSpecularRoughness=0.5;" B2R_MOMENTS("roughSpecular"),
+     MU_05, 0},
+    {MTL_LOBE_CLEARCOAT, "clearcoat r=0.05 b2r tilted",
+     WHITE_SPEC("clearcoat") "clearcoatRoughness=0.05;" B2R_MOMENTS("clearcoat"), MU_MID, 0},
 };
 
 /* ---- blocks from parameter strings ---- */

@@ -298,6 +298,23 @@ static void check_sample(stats *st, const scenario *sc, const mtl_bsdf *b, mtl_v
     st->evals++;
 }
 
+/* Bump-To-Roughness moments of every specular lobe: each a hostile float
+ * (NaN, Inf, huge, ...) or a valid one, straight into the slots. */
+static void hostile_moments(stat_rng *r, mtl_block *b, char *log, size_t size)
+{
+    static const mtl_lobe lobes[3] = {MTL_LOBE_SPECULAR, MTL_LOBE_ROUGH_SPECULAR,
+                                      MTL_LOBE_CLEARCOAT};
+    for (int l = 0; l < 3; l++)
+        for (int k = 0; k < MTL_BUMP_MOMENTS; k++) {
+            float f = below(r, 2) ? hostile_floats[below(r, HOSTILE_FLOATS)]
+                                  : stat_rng_float(r) - 0.5f;
+            float v[3] = {f, f, f};
+            mtl_params_set(&b->params, (mtl_param_id)mtl_bump_param(lobes[l], k), v);
+        }
+    size_t n = strlen(log);
+    if (n < size) snprintf(log + n, size - n, "[hostile bump moments] ");
+}
+
 /* ---- one set-up ---- */
 
 /* The block of iteration i: a random box (part 0) or a grid case (part 1),
@@ -315,6 +332,7 @@ static void make_block(stat_rng *r, scenario *sc, const stat_case *cases, int nc
     }
     uint32_t k = below(r, 4);
     if (k > 0) inject(r, &sc->block, (int)k, sc->injected, sizeof sc->injected);
+    if (below(r, 8) == 0) hostile_moments(r, &sc->block, sc->injected, sizeof sc->injected);
     hostile_mask(r, &sc->block, sc->injected, sizeof sc->injected);
 }
 

@@ -43,8 +43,11 @@ extern "C" {
 #endif
 
 /* Format version written by this build; the reader accepts only this one.
- * 2: the program section (version 1 blocks had none and are refused). */
-#define MTL_BLOCK_VERSION 2u
+ * 2: the program section (version 1 blocks had none and are refused).
+ * 3: the Bump-To-Roughness slope moments of the three specular lobes in the
+ *    parameter slots (mtl/schema.h), texture table entries of up to 16
+ *    channels (a slope-moment map has 5). */
+#define MTL_BLOCK_VERSION 3u
 /* Bytes of the surface name, including its NUL. */
 #define MTL_BLOCK_NAME_MAX 64
 /* Bytes of the string pool (source file paths of the span table). */
@@ -61,6 +64,10 @@ extern "C" {
 #define MTL_PROGRAM_MAX_CONSTANTS 192
 #define MTL_PROGRAM_MAX_REGISTERS 256 /* register indices are bytes */
 #define MTL_PROGRAM_MAX_TEXTURES 16
+/* Channels of a texture table entry (a TEX op's first channel is 4 bits). */
+#define MTL_PROGRAM_MAX_TEXTURE_CHANNELS 16
+/* Channels one TEX op reads (5: a slope-moment map in one lookup). */
+#define MTL_PROGRAM_MAX_TEX_COUNT 8
 /* Registers 0..5 hold the shading point's inputs before the first op: u, v,
  * du/dx, dv/dx, du/dy, dv/dy (mtl_shading_point in mtl/bsdf.h). The constants
  * follow (register MTL_PROGRAM_INPUTS + i holds constants[i]); the ops' results
@@ -99,8 +106,8 @@ enum {
  *                    ds/dy = du/dy * src[2], dt/dy = dv/dy * src[3]
  *                    (src[2], src[3]: the texture's constant uv scale); writes
  *                    registers dst .. dst + count - 1 (the channel byte holds the
- *                    first channel in its high four bits, the count 1..4 in its
- *                    low four); mtl/pattern.h says what a failed lookup gives
+ *                    first channel in its high four bits, the count
+ *                    1..MTL_PROGRAM_MAX_TEX_COUNT in its low four); mtl/pattern.h says what a failed lookup gives
  *   STORE            slot dst = clamp(src[0]) */
 #define MTL_OPCODE_LIST(X)     \
     X(ADD, 2, "add")           \
@@ -133,7 +140,8 @@ typedef struct mtl_program_op {
     uint8_t dst;      /* register written; STORE: the parameter slot */
     uint8_t src[4];   /* source registers; unused ones are 0 */
     uint8_t texture;  /* TEX: index in mtl_program.textures; else 0 */
-    uint8_t channels; /* TEX: first channel << 4 | channel count (1..4); else 0 */
+    uint8_t channels; /* TEX: first channel << 4 | channel count
+                         (1..MTL_PROGRAM_MAX_TEX_COUNT); else 0 */
 } mtl_program_op;
 
 /* A texture the program reads. The strings are in the block's string pool. */
@@ -142,7 +150,8 @@ typedef struct mtl_texture_ref {
                             the .mtl file that names it, or absolute) in mtl_block.strings */
     uint32_t colorspace; /* offset of the OCIO colour space of its colour channels
                             ("srgb_texture", "raw", ...) in mtl_block.strings */
-    uint32_t channels;   /* channels of the image file when compiled, 1..4 */
+    uint32_t channels;   /* channels of the image file when compiled,
+                            1..MTL_PROGRAM_MAX_TEXTURE_CHANNELS */
 } mtl_texture_ref;
 
 /* The pattern program of a block. Zero-filled (op_count 0) is the empty

@@ -20,8 +20,10 @@
  * Textures: the program reads them only through the sampler the caller
  * passes. A lookup that fails (the sampler returns -1) or that has no sampler
  * (NULL) gives a visible error value instead of a texel: channel k of the
- * result is k-th of (1, 0, 1, 1), so a colour reads magenta (1, 0, 1) and a
- * single-channel (scalar) read, such as a mask, reads 1. A texel the sampler
+ * result is k-th of (1, 0, 1, 1, 1, ...), so a colour reads magenta (1, 0, 1),
+ * a single-channel (scalar) read, such as a mask, reads 1, and a slope-moment
+ * map (five channels) reads a strong tilt along the tangent with slope
+ * variance 0 along it and 1 across, a visibly wrong highlight. A texel the sampler
  * returns that is not finite reads 0.
  *
  * Thread safety: reentrant; a block may be run by any number of threads at

@@ -121,7 +121,28 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
     X(P##Anisotropy, FLOAT, L, LINEAR, 0, 0, 0, -1, 1, NONE, NONE,                           \
       "Anisotropy in [-1, 1]; positive stretches highlights along the tangent.")           \
     X(P##ModelType, ENUM, L, NONE, 1, 0, 0, 0, 1, NONE, NDF,                                 \
-      "Microfacet distribution: beckmann or ggx.")
+      "Microfacet distribution: beckmann or ggx.")                                         \
+    MTL_BUMP_ROWS(X, P, L)
+
+/* Bump-To-Roughness (lang/SPEC.md sec. 16.7, docs/textures.md): the five
+ * slope moments of a normal map's detail over the shading footprint, with
+ * slopes (x, y) = (-nx / nz, -ny / nz) in the shading frame (x along the
+ * tangent, y along normal x tangent). All zero (the default) is a flat
+ * surface: the lobe is set up exactly as without them. They are set in .mtl
+ * text only through P##BumpToRoughness = b2r("map.tx", ...), which reads them
+ * from a 5-channel slope-moment map (`mtl b2r`); LINEAR blending of moments
+ * is the exact area mix of two layers' slope distributions. */
+#define MTL_BUMP_ROWS(X, P, L)                                                             \
+    X(P##BumpSlopeX, FLOAT, L, LINEAR, 0, 0, 0, -10, 10, NONE, NONE,                         \
+      "Bump-To-Roughness: mean slope E[x] along the tangent (0: flat).")                   \
+    X(P##BumpSlopeY, FLOAT, L, LINEAR, 0, 0, 0, -10, 10, NONE, NONE,                         \
+      "Bump-To-Roughness: mean slope E[y] across the tangent (0: flat).")                  \
+    X(P##BumpSlopeXX, FLOAT, L, LINEAR, 0, 0, 0, 0, 100, NONNEG, NONE,                       \
+      "Bump-To-Roughness: second moment E[x^2] of the slopes (0: flat).")                  \
+    X(P##BumpSlopeYY, FLOAT, L, LINEAR, 0, 0, 0, 0, 100, NONNEG, NONE,                       \
+      "Bump-To-Roughness: second moment E[y^2] of the slopes (0: flat).")                  \
+    X(P##BumpSlopeXY, FLOAT, L, LINEAR, 0, 0, 0, -100, 100, NONE, NONE,                      \
+      "Bump-To-Roughness: mixed moment E[x y] of the slopes (0: flat).")
 
 /*
  * The parameter table.
@@ -303,6 +324,17 @@ void mtl_params_default(mtl_params *p);
  * (an enum from the index in v[0], which the caller has validated). */
 void mtl_params_get(const mtl_params *p, mtl_param_id id, float out[3]);
 void mtl_params_set(mtl_params *p, mtl_param_id id, const float v[3]);
+
+/* Channels of a slope-moment map and moment parameters per specular lobe. */
+#define MTL_BUMP_MOMENTS 5
+
+/* The id of moment `k` (0..4: E[x], E[y], E[x^2], E[y^2], E[xy], the channel
+ * order of `mtl b2r` maps) of `lobe` (specular, roughSpecular or clearcoat),
+ * or -1 for another lobe or k. */
+int mtl_bump_param(mtl_lobe lobe, int k);
+
+/* The moment index 0..4 of parameter `id`, or -1 when it is no moment. */
+int mtl_bump_moment_of(mtl_param_id id);
 
 /* A CRC-32 of the table's names, types and order: two builds whose schemas
  * differ in any way have different hashes. */

@@ -366,6 +366,16 @@ float diffuse_weight_deficit(const diffuse_state *s, vec3 wo, float d_o);
 int back_diffuse_setup(back_diffuse_state *s, const mtl_params *p);
 LOBE_FUNCTIONS(back_diffuse, back_diffuse_state)
 int specular_setup(specular_state *s, const mtl_params *p, specular_family family);
+/* The moments m[MTL_BUMP_MOMENTS] of the family's Bump-To-Roughness map
+ * (mtl/schema.h); returns 1 when any is not 0 (the surface is not flat). */
+int specular_bump_moments(const mtl_params *p, specular_family family, float m[5]);
+/* The microfacet widths the family's own roughness and anisotropy give (the
+ * widths specular_setup uses), before any Bump-To-Roughness. */
+microfacet specular_own_microfacet(const mtl_params *p, specular_family family);
+/* specular_setup with the family's roughness and anisotropy replaced by
+ * `roughness` and `anisotropy` (those of a Bump-To-Roughness lobe, b2r.h). */
+int specular_setup_widths(specular_state *s, const mtl_params *p, specular_family family,
+                          float roughness, float anisotropy);
 LOBE_FUNCTIONS(specular, specular_state)
 /* Clearcoat Beer-Lambert transmittance for the lobes beneath the coat, for
  * light entering along wi and leaving along wo (1 without absorption). */

@@ -303,9 +303,9 @@ static void setup_compensation(specular_state *s, const mtl_params *p, specular_
  * NaN to the schema default or 0). Returns MTL_BSDF_REFLECTION | GLOSSY, or
  * | SPECULAR for a delta lobe, or 0 when the Fresnel colours are black.
  */
-int specular_setup(specular_state *s, const mtl_params *p, specular_family family)
+static int setup_params(specular_state *s, const mtl_params *p, specular_family family,
+                        specular_params q)
 {
-    specular_params q = family_params(p, family);
     s->under_coat = 0;
     s->under_coat_inv_eta2 = 1;
     s->coat_strength = 0;
@@ -326,6 +326,50 @@ int specular_setup(specular_state *s, const mtl_params *p, specular_family famil
     if (!lit)
         return 0;
     return MTL_BSDF_REFLECTION | (s->is_delta ? MTL_BSDF_SPECULAR : MTL_BSDF_GLOSSY);
+}
+
+int specular_setup(specular_state *s, const mtl_params *p, specular_family family)
+{
+    return setup_params(s, p, family, family_params(p, family));
+}
+
+/* See lobe.h: the family's roughness and anisotropy replaced. */
+int specular_setup_widths(specular_state *s, const mtl_params *p, specular_family family,
+                          float roughness, float anisotropy)
+{
+    specular_params q = family_params(p, family);
+    q.roughness = roughness;
+    q.anisotropy = anisotropy;
+    return setup_params(s, p, family, q);
+}
+
+/* See lobe.h. */
+microfacet specular_own_microfacet(const mtl_params *p, specular_family family)
+{
+    specular_params q = family_params(p, family);
+    return microfacet_make(q.ndf, q.roughness, q.anisotropy, NULL);
+}
+
+#define SPECULAR_MOMENTS_(m, p, P)          \
+    do {                                    \
+        (m)[0] = (p)->P##BumpSlopeX;        \
+        (m)[1] = (p)->P##BumpSlopeY;        \
+        (m)[2] = (p)->P##BumpSlopeXX;       \
+        (m)[3] = (p)->P##BumpSlopeYY;       \
+        (m)[4] = (p)->P##BumpSlopeXY;       \
+    } while (0)
+
+/* See lobe.h. A NaN moment is not 0, so it counts as a bump (b2r_combine
+ * takes it as 0). */
+int specular_bump_moments(const mtl_params *p, specular_family family, float m[5])
+{
+    if (family == SPECULAR_ROUGH)
+        SPECULAR_MOMENTS_(m, p, roughSpecular);
+    else if (family == SPECULAR_CLEARCOAT)
+        SPECULAR_MOMENTS_(m, p, clearcoat);
+    else
+        SPECULAR_MOMENTS_(m, p, specular);
+    return m[0] != 0 || m[1] != 0 || m[2] != 0 || m[3] != 0 || m[4] != 0;
 }
 
 /* fresnel_artistic(c, s->face, s->edge, s->shape) inline, for the colours
