@@ -52,3 +52,15 @@ test_texture_limits_exe = executable('test_texture_limits', 'test_texture_limits
   dependencies : [mtl_runtime_dep, zlib_dep])
 test('test_texture_limits', test_texture_limits_exe, args : [meson.current_build_dir()],
   env : texture_cache_env, suite : 'texture', timeout : 120)
+
+# Bump-To-Roughness through the compiler, the pattern program, the texture
+# binding and mtl_bsdf_*, against the pure b2r_combine + specular lobe.
+test_b2r_bsdf_exe = executable('test_b2r_bsdf', 'test_b2r_bsdf.c',
+  include_directories : [inc_tests, include_directories('../../runtime/src/lobes')],
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep])
+test('test_b2r_bsdf', find_program('sh'),
+  args : [files('b2r_bsdf.sh'), mtl_exe.full_path(), test_b2r_bsdf_exe.full_path(),
+          meson.current_build_dir() / 'b2r-bsdf-work'],
+  depends : [mtl_exe, test_b2r_bsdf_exe],
+  env : texture_cache_env, suite : 'texture', timeout : 120)
