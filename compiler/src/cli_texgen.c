@@ -10,6 +10,8 @@
  *   flakes   a tangent-space normal map, tileable: Voronoi metallic flakes,
  *            each with its own tilt, plus fine scratches along one main
  *            direction (V-grooves), for `mtl b2r`.
+ *   scratches the same scratches alone on a flat surface (a clear coat's
+ *            wear), a tangent-space normal map for `mtl b2r`.
  *
  * Normal maps encode n as (n + 1) / 2 in R, G, B, with x along +s (right),
  * y along +t (down the rows) and z out of the surface. OUT's extension picks
@@ -234,7 +236,8 @@ static void add_scratch(unsigned n, float *sx, float *sy, cli_rng *rng)
         }
 }
 
-static void make_flakes(const texgen_job *job, float *px)
+/* The flakes' normal map, or with `flakes` 0 the scratches alone. */
+static void make_normals(const texgen_job *job, float *px, int flakes)
 {
     unsigned n = job->size;
     int cells = (int)(n / FLAKE_CELL_TEXELS) > 1 ? (int)(n / FLAKE_CELL_TEXELS) : 1;
@@ -244,7 +247,7 @@ static void make_flakes(const texgen_job *job, float *px)
         free(sx), free(sy);
         return;
     }
-    for (unsigned j = 0; j < n; j++)
+    for (unsigned j = 0; flakes && j < n; j++)
         for (unsigned i = 0; i < n; i++) {
             int cell = 0;
             voronoi((i + 0.5f) / n, (j + 0.5f) / n, cells, job->seed, &cell);
@@ -309,9 +312,11 @@ static int parse_texgen_size(const cli_command *cmd, const char *text, unsigned 
 int cli_run_texgen(const cli_command *cmd, const cli_args *args)
 {
     const char *kind = args->files[0];
-    int channels = strcmp(kind, "flakes") == 0 ? 3 : 1;
+    int normals = strcmp(kind, "flakes") == 0 || strcmp(kind, "scratches") == 0;
+    int channels = normals ? 3 : 1;
     if (strcmp(kind, "sticker") != 0 && strcmp(kind, "dirt") != 0 && channels == 1)
-        return cli_usage_error(cmd, "unknown texture kind '%s' (sticker, dirt or flakes)", kind);
+        return cli_usage_error(cmd, "unknown texture kind '%s' (sticker, dirt, flakes or "
+                               "scratches)", kind);
     if (!args->output)
         return cli_usage_error(cmd, "texgen needs -o OUT");
     texgen_job job = {TEXGEN_DEFAULT_SIZE, 1};
@@ -326,8 +331,8 @@ int cli_run_texgen(const cli_command *cmd, const cli_args *args)
     img.pixels = calloc((size_t)job.size * job.size * (size_t)channels, sizeof(float));
     if (!img.pixels)
         return cli_input_error("out of memory for a %u x %u texture", job.size, job.size);
-    if (channels == 3)
-        make_flakes(&job, img.pixels);
+    if (normals)
+        make_normals(&job, img.pixels, strcmp(kind, "flakes") == 0);
     else if (strcmp(kind, "sticker") == 0)
         make_sticker(&job, img.pixels);
     else

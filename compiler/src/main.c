@@ -120,15 +120,18 @@ static const cli_command command_table[] = {
          CLI_OPT_BIT(CLI_OPT_THREADS) | CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_VIEW) |
          CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH),
      cli_run_preview},
-    {"texgen", "make a procedural texture: sticker, dirt or flakes", "KIND -o OUT [options]",
+    {"texgen", "make a procedural texture: sticker, dirt, flakes or scratches",
+     "KIND -o OUT [options]",
      "Write the procedural texture KIND to OUT through OpenImageIO (atomically):\n"
      "'sticker', a one-channel mask of a bold \"95\" in a rounded badge outline;\n"
      "'dirt', a one-channel mask of noise gathered in crevices and toward the\n"
      "bottom (the ground); 'flakes', a tangent-space normal map of metallic flakes\n"
      "and fine directional scratches, encoded (n + 1) / 2 with x along +s and y\n"
-     "along +t (down), for 'mtl b2r'. --size N (or NxN, default 512) and --seed S\n"
-     "(default 1) fix the texels. OUT's extension picks the format: .png 8-bit\n"
-     "(16-bit for flakes), .tx a float MIP texture, others (.exr, .tif) float.",
+     "along +t (down), for 'mtl b2r'; 'scratches', the scratches alone (a clear\n"
+     "coat's wear), the same kind of normal map. --size N (or NxN, default 512)\n"
+     "and --seed S (default 1) fix the texels. OUT's extension picks the format:\n"
+     ".png 8-bit (16-bit for normal maps), .tx a float MIP texture, others (.exr,\n"
+     ".tif) float.",
      "KIND", 1, 1,
      CLI_OPT_BIT(CLI_OPT_HELP) | CLI_OPT_BIT(CLI_OPT_OUTPUT) | CLI_OPT_BIT(CLI_OPT_SIZE) |
          CLI_OPT_BIT(CLI_OPT_SEED),

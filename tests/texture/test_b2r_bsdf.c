@@ -20,7 +20,8 @@
  *   - a mirror (roughness 0) with a mean slope only samples the mirror
  *     direction about the mean normal;
  *   - mtl_bsdf_setup_from of a constant bumped block is bit-identical to
- *     mtl_bsdf_setup.
+ *     mtl_bsdf_setup;
+ *   - a map without 5 channels is a compile error at the file's span.
  *
  * Usage: test_b2r_bsdf WORK_DIR MOMENTS.tx (tests/texture/b2r_bsdf.sh makes
  * the map with mtl texgen flakes and mtl b2r).
@@ -318,6 +319,38 @@ static void test_tilted_mirror(void)
     CHECK(memcmp(&s1, &s2, sizeof s1) == 0);
 }
 
+/* A map that is not 5 channels (the 3-channel normal map itself) is an
+ * error at the file's span when compiled. */
+static void test_wrong_channels(void)
+{
+    char path[1200], text[1400], normals[1200];
+    snprintf(normals, sizeof normals, "%s/flakes.exr", work);
+    snprintf(text, sizeof text,
+             "material M {\n    specular {\n        specularFaceColor = rgb(1);\n"
+             "        specularBumpToRoughness = b2r(\"%s\");\n    }\n}\nsurface S = M;\n",
+             normals);
+    snprintf(path, sizeof path, "%s/channels.mtl", work);
+    FILE *f = fopen(path, "w");
+    if (!f) return;
+    fputs(text, f);
+    fclose(f);
+    mtl_compiler *c = mtl_compiler_create(NULL);
+    mtl_block b;
+    CHECK(c && mtl_compiler_compile(c, path, "S", &b) != 0);
+    FILE *out = tmpfile();
+    if (c && out) {
+        mtl_diags_print(mtl_compiler_diags(c), mtl_compiler_sources(c), out);
+        rewind(out);
+        char msg[4096] = {0};
+        size_t n = fread(msg, 1, sizeof msg - 1, out);
+        msg[n] = 0;
+        CHECK_MSG(strstr(msg, "channels.mtl:4:39: error: ") != NULL, "no error at 4:39: %s", msg);
+        CHECK_MSG(strstr(msg, "has 3 channels; a slope-moment map has 5") != NULL, "%s", msg);
+    }
+    if (out) fclose(out);
+    mtl_compiler_destroy(&c);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -335,6 +368,7 @@ int main(int argc, char **argv)
         test_half(ts);
         mtl_texture_system_destroy(ts);
     }
+    test_wrong_channels();
     test_nan_moments();
     test_tilted_mirror();
     return test_summary("test_b2r_bsdf");

@@ -14,7 +14,7 @@ expect() { # expect STATUS command...
     got=$?
     [ "$got" -eq "$want" ] || fail "exit $got (wanted $want): $* : $(cat "$work/err.txt")"
 }
-for kind in sticker dirt flakes; do
+for kind in sticker dirt flakes scratches; do
     expect 0 "$mtl" texgen $kind -o "$work/$kind.exr" --size 64 --seed 3
     expect 0 "$mtl" texgen $kind -o "$work/$kind.again.exr" --size 64x64 --seed 3
     expect 0 "$mtl" texgen $kind -o "$work/$kind.png" --size 64
