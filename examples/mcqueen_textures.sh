@@ -7,8 +7,6 @@
 #   mcqueen_dirt.png        the dirt's mask
 #   mcqueen_flakes_b2r.tx   the slope moments of the metallic flakes' normal map
 #                           (mcqueen_flakes.exr), for the base's specular
-#   mcqueen_scratches_b2r.tx the slope moments of the clear coat's scratches
-#                           (mcqueen_scratches.exr)
 #   sh examples/mcqueen_textures.sh MTL DIR
 set -eu
 MTL=$1
@@ -17,7 +15,7 @@ mkdir -p "$DIR"
 for kind in sticker dirt; do
     [ -f "$DIR/mcqueen_$kind.png" ] || "$MTL" texgen "$kind" -o "$DIR/mcqueen_$kind.png" >&2
 done
-for kind in flakes scratches; do
+for kind in flakes; do
     [ -f "$DIR/mcqueen_$kind.exr" ] || "$MTL" texgen "$kind" -o "$DIR/mcqueen_$kind.exr" >&2
     [ -f "$DIR/mcqueen_${kind}_b2r.tx" ] ||
         "$MTL" b2r "$DIR/mcqueen_$kind.exr" -o "$DIR/mcqueen_${kind}_b2r.tx" >&2

@@ -331,6 +331,30 @@ static int split_b2r_args(mtl_compiler *c, const mtl_expr *e, texture_args *t)
     return ok ? 0 : -1;
 }
 
+/* The compile's texture index of the slope-moment map at `path` (named by
+ * the string `file`): it must have MTL_BUMP_MOMENTS channels; -1 after an
+ * error at the file's span. */
+static int b2r_map_index(mtl_compiler *c, const mtl_expr *file, const char *path,
+                         mtl_span call)
+{
+    uint32_t channels = 0;
+    mtl_error err = {{0}};
+    if (image_info(path, &channels, NULL, NULL, &err) != 0) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, file->span, "cannot read texture: %s",
+                        err.message);
+        return -1;
+    }
+    if (channels != MTL_BUMP_MOMENTS) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, file->span,
+                        "'%s' has %u channel%s; a slope-moment map has %d (mean_x mean_y xx yy "
+                        "xy: make one with mtl b2r NORMALMAP -o MAP.tx)",
+                        file->u.string.text, channels, channels == 1 ? "" : "s",
+                        MTL_BUMP_MOMENTS);
+        return -1;
+    }
+    return texture_index(c, path, "raw", channels, call);
+}
+
 /* The five moments of a slope-moment map; see internal.h. The map is read
  * raw (moments are data) in one lookup of its five channels. */
 int eval_b2r(mtl_compiler *c, const mtl_expr *e, const param_env *env, sym out[])
@@ -348,22 +372,7 @@ int eval_b2r(mtl_compiler *c, const mtl_expr *e, const param_env *env, sym out[]
     int options = constant_option(c, t.scale, env, 1, &scale) |
                   constant_option(c, t.offset, env, 0, &offset);
     if (!path || options) return -1;
-    uint32_t channels = 0;
-    mtl_error err = {{0}};
-    if (image_info(path, &channels, NULL, NULL, &err) != 0) {
-        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t.path->span, "cannot read texture: %s",
-                        err.message);
-        return -1;
-    }
-    if (channels != MTL_BUMP_MOMENTS) {
-        mtl_diag_report(&c->diags, MTL_SEV_ERROR, t.path->span,
-                        "'%s' has %u channel%s; a slope-moment map has %d (mean_x mean_y xx yy "
-                        "xy: make one with mtl b2r NORMALMAP -o MAP.tx)",
-                        t.path->u.string.text, channels, channels == 1 ? "" : "s",
-                        MTL_BUMP_MOMENTS);
-        return -1;
-    }
-    int index = texture_index(c, path, "raw", channels, e->span);
+    int index = b2r_map_index(c, t.path, path, e->span);
     if (index < 0) return -1;
     sym s = ir_op2(c, MTL_OP_ADD, ir_op2(c, MTL_OP_MUL, ir_input(c, MTL_REG_U), sym_const(scale)),
                    sym_const(offset));

@@ -24,3 +24,12 @@ bench_lobes = executable('bench_lobes', files('lobe_bench.c'),
   build_by_default : true,
   install : false)
 benchmark('lobes', bench_lobes, timeout : 600)
+
+# A textured block's pattern program and set-up per shading point, in wall
+# and thread CPU time (a fair comparison on a shared machine):
+#   build/tests/bench/bench_pattern examples/mcqueen.mtl
+bench_pattern = executable('bench_pattern', files('pattern_bench.c'),
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep],
+  build_by_default : true,
+  install : false)

@@ -218,7 +218,7 @@ if run 0 "bench --repeat 1 --json" bench --repeat 1 --json --stdlib "$ROOT/stdli
     has "$logs/out" '"name": "McQueen' "bench times McQueen"
     has "$logs/out" '"kind": "textured", "name": "McQueen (mcqueen.mtl), textured", "lobes": 3, "ops": ' \
         "bench times the textured McQueen"
-    has "$logs/out" '"texture_lookups": 4' "the textured McQueen looks up 4 textures (sticker, dirt, flakes and scratches)"
+    has "$logs/out" '"texture_lookups": 3' "the textured McQueen looks up 3 textures (sticker, dirt and flakes)"
     has "$logs/out" '"note": ""' "bench left no case out"
 fi
 

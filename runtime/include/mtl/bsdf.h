@@ -70,8 +70,9 @@ typedef struct mtl_bsdf_options {
 /* The shading point. */
 typedef struct mtl_shading_point {
     mtl_vec3 normal;  /* shading normal, unit length (normalised if not) */
-    mtl_vec3 tangent; /* direction of anisotropy; made orthonormal to the normal;
-                         zero or parallel to the normal: any perpendicular vector */
+    mtl_vec3 tangent; /* direction of anisotropy and the x axis of Bump-To-Roughness
+                         slopes (along +u, the textures' +s); made orthonormal to the
+                         normal; zero or parallel to the normal: any perpendicular vector */
     float u, v;       /* surface coordinates: the `uv` of a block's pattern program */
     float footprint;  /* pixel footprint in scene units (reserved; 0: none) */
     float dudx, dvdx; /* derivatives of u and v along the image x axis (one pixel step):
@@ -114,8 +115,12 @@ typedef struct mtl_bsdf_sample_result {
  * block's active lobes are prepared; invalid or non-finite parameters are
  * clamped, never propagated. A block with a pattern program first runs it at
  * sp (mtl_pattern_run, with opt->textures) and is set up from the values it
- * gives; a lobe the program turns off at sp is not set up. Returns the number
- * of lobes set up (0: the BSDF is black). */
+ * gives; a lobe the program turns off at sp is not set up. A specular,
+ * rough specular or clearcoat lobe whose Bump-To-Roughness slope moments
+ * (mtl/schema.h) are not all 0 becomes the lobe of the footprint: its
+ * roughness combined with the moments' covariance, about their mean normal
+ * (docs/textures.md); it is 0 for directions below the shading surface.
+ * Returns the number of lobes set up (0: the BSDF is black). */
 int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point *sp,
                    const mtl_bsdf_options *opt);
 
