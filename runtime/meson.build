@@ -16,6 +16,7 @@ mtl_runtime_sources = files(
   'src/lobes/glass.c',
   'src/lobes/diffuse.c',
   'src/lobes/back_diffuse.c',
+  'src/lobes/fibre.c',
   'src/lobes/fuzz.c',
   'src/lobes/iridescence.c',
   'src/lobes/subsurface.c',

@@ -33,11 +33,10 @@
  * (REFERENCES.md sec. 13), so light and camera paths agree. pdf_rev equals pdf,
  * since Mp N_R is symmetric.
  *
- * Mp is evaluated in log space in double precision: sinh(1 / v) overflows for
- * v < ~0.011 (cone angles below ~6 degrees) and I0 overflows for arguments
- * above ~700; the log-I0 asymptotic series carries the correction terms outside
- * the 1/2 (the pbrt-v4 LogI0 bug noted in sec. 16 is not repeated).
+ * Mp and its sampler are the hair model's (lobes/fibre.c): log space, double
+ * precision, with the log-I0 asymptotic series correct (REFERENCES.md sec. 16).
  */
+#include "fibre.h"
 #include "lobe.h"
 
 /* Accepted cone angles in degrees: the schema's documented range. Below 1 degree
@@ -47,47 +46,10 @@
 #define FUZZ_MAX_CONE_DEG 89.0f
 /* Default cone angle (schema default) when the parameter is NaN. */
 #define FUZZ_DEFAULT_CONE_DEG 8.0f
-/* Above this argument ln I0 uses the asymptotic series, whose first omitted term
- * is < 4e-7 there; below it the power series converges in < 40 terms. */
-#define LOGI0_ASYMPTOTIC_X 15.0
 /* Tangent-plane length below which a direction counts as parallel to N: its
  * azimuth is undefined and phi = 0 is used (sec. 9); its cos_theta_fibre is
  * below 1e-20, so f is 0 there anyway. */
 #define FUZZ_MIN_AZIMUTH_LEN 1e-20f
-
-/* ln I0(x), x >= 0. Power series sum_k (x^2/4)^k / (k!)^2 up to
- * LOGI0_ASYMPTOTIC_X, else x - ln(2 pi x) / 2 + ln(1 + r + 9/2 r^2 + 75/2 r^3 +
- * 3675/8 r^4), r = 1 / (8x) (Abramowitz & Stegun 9.7.1; d'Eon 2011 sec. 4). */
-static double log_i0(double x)
-{
-    if (x > LOGI0_ASYMPTOTIC_X) {
-        double r = 1 / (8 * x);
-        double series = 1 + r * (1 + r * (4.5 + r * (37.5 + r * 459.375)));
-        return x - 0.5 * log(2 * 3.14159265358979323846 * x) + log(series);
-    }
-    double q = 0.25 * x * x, term = 1, sum = 1;
-    for (int k = 1; k < 60 && term > 1e-17 * sum; k++) {
-        term *= q / ((double)k * k);
-        sum += term;
-    }
-    return log(sum);
-}
-
-/* ln sinh(y) for y > 0, without overflow: y - ln 2 + ln(1 - e^(-2y)). */
-static double log_sinh(double y)
-{
-    return y - 0.69314718055994530942 + log(-expm1(-2 * y));
-}
-
-/* d'Eon et al. 2011 longitudinal scattering function (REFERENCES.md sec. 16),
- * in log space; normalised so that its integral against cos(theta_i) d(theta_i)
- * over [-pi/2, pi/2] is 1. */
-static double fuzz_Mp(double sin_i, double cos_i, double sin_o, double cos_o, double v)
-{
-    double a = sin_i * sin_o / v, b = cos_i * cos_o / v;
-    double ln_mp = log_i0(b) - a - log_sinh(1 / v) - log(2 * v);
-    return exp(ln_mp);
-}
 
 /* Unit azimuth direction of w in the tangent plane; (1, 0) when w is
  * (nearly) parallel to N, so phi = 0 for it. */
@@ -129,7 +91,7 @@ static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode,
     double cos_phi = (double)ox * ix + (double)oy * iy;
     double n_r = 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi)));
     double cos_i = fibre_cos(wi), cos_o = fibre_cos(wo);
-    double p = fuzz_Mp(wi.z, cos_i, wo.z, cos_o, s->v) * n_r;
+    double p = fibre_mp(wi.z, cos_i, wo.z, cos_o, s->v) * n_r;
     if (!(p > 0 && p < 1e30))
         return;
     *pdf = (float)p;
@@ -163,19 +125,6 @@ void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_e
     out->pdf_rev = out->pdf;
 }
 
-/* sin(theta_i) drawn from Mp for wo (d'Eon et al. 2013; pbrt-v4 SampleMp):
- * cos t = 1 + v ln(u0 + (1 - u0) e^(-2/v)), then
- * sin_i = -cos t sin_o + sin t cos(2 pi u1) cos_o. The logarithm's argument is
- * 0 only when u0 = 0 and e^(-2/v) underflows; cos t = -1 is its limit. */
-static double sample_sin_theta(double v, double sin_o, double cos_o, float u0, float u1)
-{
-    double x = u0 + (1 - (double)u0) * exp(-2 / v);
-    double cos_t = x > 0 ? fmax(-1.0, 1 + v * log(x)) : -1.0;
-    double sin_t = sqrt(fmax(0.0, 1 - cos_t * cos_t));
-    double sin_i = -cos_t * sin_o + sin_t * cos(2 * 3.14159265358979323846 * u1) * cos_o;
-    return fmin(1.0, fmax(-1.0, sin_i));
-}
-
 /* Smallest pdf of a returned sample (far above FLT_MIN, so denormals never leave). */
 #define FUZZ_SAMPLE_PDF_MIN 1e-30f
 
@@ -191,7 +140,7 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
         return 0;
     float u0 = clampf_nan(u[0], 0, 1, 0), u1 = clampf_nan(u[1], 0, 1, 0);
     float u2 = clampf_nan(u[2], 0, 1, 0);
-    double sin_i = sample_sin_theta(s->v, wo.z, fibre_cos(wo), u0, u1);
+    double sin_i = fibre_sample_mp(s->v, wo.z, fibre_cos(wo), u0, u1);
     if (!(sin_i > 0))
         return 0;
     double cos_i = sqrt(fmax(0.0, (1 - sin_i) * (1 + sin_i)));
