@@ -461,7 +461,8 @@ static int add_compiled_case(bench_set *set, const char *kind, const char *name,
     memset(&a, 0, sizeof a);
     a.stdlib_dir = stdlib_dir;
     int rc = cli_load_block(&a, path, &c->block);
-    if (rc == CLI_EXIT_OK) set->count++;
+    /* The cases time the surface BSDF: a hair material is not one. */
+    if (rc == CLI_EXIT_OK && c->block.kind != MTL_BLOCK_HAIR) set->count++;
     return rc;
 }
 

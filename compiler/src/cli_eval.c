@@ -202,6 +202,15 @@ static void print_eval_json(const mtl_block *block, mtl_vec3 wo, mtl_vec3 wi,
     printf("}}\n");
 }
 
+/* eval and albedo work on the surface BSDF (mtl/bsdf.h): a hair block, whose
+ * fibre frame and offset h that API has no place for, is refused. */
+static int refuse_hair(const char *path, const mtl_block *b, const char *what)
+{
+    if (b->kind != MTL_BLOCK_HAIR) return CLI_EXIT_OK;
+    return cli_input_error("%s: surface '%s' is hair; 'mtl %s' evaluates surface BSDFs "
+                           "(preview hair with 'mtl preview')", path, b->surface, what);
+}
+
 /* `mtl eval FILE --wo X,Y,Z --wi X,Y,Z`. */
 int cli_run_eval(const cli_command *cmd, const cli_args *args)
 {
@@ -215,6 +224,7 @@ int cli_run_eval(const cli_command *cmd, const cli_args *args)
     if (rc != CLI_EXIT_OK) return rc;
     mtl_block block;
     rc = cli_load_block(args, args->files[0], &block);
+    if (rc == CLI_EXIT_OK) rc = refuse_hair(args->files[0], &block, "eval");
     if (rc != CLI_EXIT_OK) return rc;
     mtl_bsdf bsdf;
     setup_local(&bsdf, &block, uv);
@@ -399,6 +409,7 @@ int cli_run_albedo(const cli_command *cmd, const cli_args *args)
     if (rc != CLI_EXIT_OK) return rc;
     mtl_block block;
     rc = cli_load_block(args, args->files[0], &block);
+    if (rc == CLI_EXIT_OK) rc = refuse_hair(args->files[0], &block, "albedo");
     if (rc != CLI_EXIT_OK) return rc;
     mtl_bsdf bsdf;
     setup_local(&bsdf, &block, uv);

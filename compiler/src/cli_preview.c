@@ -267,7 +267,12 @@ static int add_block(const cli_args *args, const char *path, const char *surface
     cli_args one = *args;
     one.surface = surface;
     int rc = cli_load_block(&one, path, b);
-    if (rc == CLI_EXIT_OK) l->count++;
+    /* A contact sheet of balls has no place for a fibre: hair is left out. */
+    if (rc == CLI_EXIT_OK && b->kind == MTL_BLOCK_HAIR)
+        fprintf(stderr, "mtl: note: %s: hair surface '%s' left out of the grid (preview it on "
+                "its own)\n", path, b->surface);
+    else if (rc == CLI_EXIT_OK)
+        l->count++;
     return rc;
 }
 
@@ -480,6 +485,9 @@ static int load_ball(const cli_args *args, const char *path, preview_request *r,
     if (!b) return cli_input_error("out of memory");
     mtl_compiler *c = NULL;
     int rc = cli_load_block_keep(args, path, b, wants_masks(r) ? &c : NULL);
+    if (rc == CLI_EXIT_OK && b->kind == MTL_BLOCK_HAIR)
+        rc = cli_input_error("%s: surface '%s' is hair; the hair preview scene is not built "
+                             "yet", path, b->surface);
     if (rc == CLI_EXIT_OK) l->count++;
     if (rc == CLI_EXIT_OK && wants_masks(r)) rc = pick_masks(r, c, path);
     mtl_compiler_destroy(&c);

@@ -29,6 +29,8 @@ typedef struct stack {
     const mtl_layer *enum_layer[MTL_PARAM_COUNT];
     uint8_t lobe_params[MTL_LOBE_COUNT][MTL_PARAM_COUNT]; /* param ids of each lobe */
     uint32_t lobe_param_count[MTL_LOBE_COUNT];
+    const mtl_layer *first_of_kind[2]; /* the first surface layer and hair layer, by
+                                          mtl_block_kind; a stack has one kind only */
 } stack;
 
 /* ------------------------------------------------------ blend domains -- */
@@ -253,11 +255,44 @@ static void record_layer(mtl_compiler *c, const mtl_layer *layer, sym mask,
     mtl_sources_position(&c->sources, at.source, at.offset, &info->line, &info->column);
 }
 
+/* The kind of block a material's layers make: hair when it has a hair block,
+ * surface when it speaks for a surface lobe, -1 when it speaks for neither
+ * (only `global`, which goes in a stack of either kind). */
+static int material_kind(const material_sym *m)
+{
+    if (m->lobe_block[MTL_LOBE_HAIR] >= 0) return MTL_BLOCK_HAIR;
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
+        if (m->lobe_block[l] >= 0) return MTL_BLOCK_SURFACE;
+    return -1;
+}
+
+/* A stack is all hair or all surface: a layer of the other kind than one
+ * below it is an error at it, with a note at the first layer of that kind. */
+static int check_layer_kind(mtl_compiler *c, stack *st, const mtl_layer *layer,
+                            const material_sym *m)
+{
+    int kind = material_kind(m);
+    if (kind < 0) return 0;
+    const mtl_layer *other = st->first_of_kind[!kind];
+    if (!other) {
+        if (!st->first_of_kind[kind]) st->first_of_kind[kind] = layer;
+        return 0;
+    }
+    mtl_diag *g = mtl_diag_report(
+        &c->diags, MTL_SEV_ERROR, layer->material.span,
+        "layer '%s' is %s, but this stack has %s layers: a stack is all hair or all surface",
+        layer->material.text, kind == MTL_BLOCK_HAIR ? "hair" : "a surface",
+        kind == MTL_BLOCK_HAIR ? "surface" : "hair");
+    mtl_diag_note_add(g, other->material.span, "%s layer '%s' here",
+                      kind == MTL_BLOCK_HAIR ? "surface" : "hair", other->material.text);
+    return -1;
+}
+
 static int lower_layer(mtl_compiler *c, stack *st, const mtl_layer *layer, mtl_block *out,
                        mtl_layer_info *info)
 {
     material_sym *m = layer_material(c, layer);
-    if (!m || resolve_material(c, m) != 0) return -1;
+    if (!m || resolve_material(c, m) != 0 || check_layer_kind(c, st, layer, m) != 0) return -1;
     param_env env;
     layer_ctx lc = {m, &env, layer, sym_const(1.0)};
     int status = env_build(c, m, layer, &env);
@@ -352,7 +387,7 @@ static int finish_block(mtl_compiler *c, stack *st, mtl_block *out)
 {
     mtl_params high;
     constants_into(st, 1, &high);
-    uint32_t can_be_active = mtl_block_compute_active(&high);
+    uint32_t can_be_active = mtl_block_kind_active(out->kind, &high);
     for (int s = 0; s < MTL_PARAM_SLOTS; s++) {
         const mtl_param_info *info = mtl_param_get((mtl_param_id)mtl_param_of_slot((uint32_t)s));
         if (st->slot[s].node && info->lobe != MTL_LOBE_GLOBAL &&
@@ -362,7 +397,8 @@ static int finish_block(mtl_compiler *c, stack *st, mtl_block *out)
     constants_into(st, 0, &out->params);
     snap_to_ranges(&out->params);
     int status = ir_emit(c, st->slot, out);
-    out->active_lobes = mtl_block_compute_active(&out->params) | mtl_program_lobes(&out->program);
+    out->active_lobes =
+        mtl_block_kind_active(out->kind, &out->params) | mtl_program_lobes(&out->program);
     return status;
 }
 
@@ -383,9 +419,10 @@ int lower_surface(mtl_compiler *c, const mtl_surface_decl *s, mtl_block *out)
         if (lower_layer(c, st, &s->layers[i], out, &layers[i]) != 0) status = -1;
     c->layers = layers;
     c->layer_count = s->layer_count;
+    out->kind = st->first_of_kind[MTL_BLOCK_HAIR] ? MTL_BLOCK_HAIR : MTL_BLOCK_SURFACE;
     if (status == 0) return finish_block(c, st, out);
     constants_into(st, 0, &out->params); /* what was folded, for callers that look */
     snap_to_ranges(&out->params);
-    out->active_lobes = mtl_block_compute_active(&out->params);
+    out->active_lobes = mtl_block_kind_active(out->kind, &out->params);
     return status;
 }

@@ -120,7 +120,7 @@ static void unknown_lobe(mtl_compiler *c, const mtl_name *n)
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, n->span,
                         "unknown lobe '%s' (lobes: diffuse, backDiffuse, specular, "
                         "roughSpecular, clearcoat, iridescence, fuzz, subsurface, "
-                        "singleScatter, glass, global)", n->text);
+                        "singleScatter, glass, global, hair)", n->text);
 }
 
 static void unknown_binding(mtl_compiler *c, const mtl_name *n, mtl_lobe lobe)
@@ -150,6 +150,16 @@ static int binding_target(mtl_compiler *c, const mtl_binding *b, mtl_lobe lobe)
         return -1;
     }
     const mtl_param_info *info = mtl_param_get((mtl_param_id)id);
+    if (info->lobe != lobe && (info->lobe == MTL_LOBE_HAIR) != (lobe == MTL_LOBE_HAIR)) {
+        mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->name.span,
+                        info->lobe == MTL_LOBE_HAIR
+                            ? "'%s' is a hair parameter: it belongs in a 'hair' block, not '%s'"
+                            : "'%s' is a parameter of surface lobe '%s', not of 'hair'",
+                        info->name,
+                        info->lobe == MTL_LOBE_HAIR ? mtl_lobe_name(lobe)
+                                                    : mtl_lobe_name(info->lobe));
+        return -1;
+    }
     if (info->lobe != lobe) {
         mtl_diag_report(&c->diags, MTL_SEV_ERROR, b->name.span,
                         "'%s' belongs to lobe '%s', not '%s'", info->name,
@@ -195,6 +205,26 @@ static int check_lobe_block(mtl_compiler *c, material_sym *m, uint32_t index)
     return status;
 }
 
+/* A material speaks for hair or for surface lobes, never both (a `global`
+ * block goes with either): the second kind's block is an error with a note
+ * at the first. */
+static int check_material_kind(mtl_compiler *c, const material_sym *m)
+{
+    int hair = m->lobe_block[MTL_LOBE_HAIR], surface = -1;
+    for (int l = 0; l < MTL_LOBE_REAL_COUNT; l++)
+        if (m->lobe_block[l] >= 0 && (surface < 0 || m->lobe_block[l] < surface))
+            surface = m->lobe_block[l];
+    if (hair < 0 || surface < 0) return 0;
+    const mtl_name *later = &m->decl->lobes[hair > surface ? hair : surface].lobe;
+    const mtl_name *first = &m->decl->lobes[hair > surface ? surface : hair].lobe;
+    mtl_diag *g = mtl_diag_report(&c->diags, MTL_SEV_ERROR, later->span,
+                                  "material '%s' mixes a hair block with surface lobes: a "
+                                  "material speaks for hair or for surface lobes, not both",
+                                  m->decl->name.text);
+    mtl_diag_note_add(g, first->span, "'%s' block here", first->text);
+    return -1;
+}
+
 /* Fold every binding with the defaults, so that `mtl check` finds type and
  * range errors in materials no surface uses. Warnings wait for the lowering. */
 static int check_bindings_fold(mtl_compiler *c, material_sym *m)
@@ -236,6 +266,7 @@ int resolve_material(mtl_compiler *c, material_sym *m)
         if (check_param(c, m, i) != 0) status = -1;
     for (uint32_t i = 0; i < m->decl->lobe_count; i++)
         if (check_lobe_block(c, m, i) != 0) status = -1;
+    if (status == 0 && check_material_kind(c, m) != 0) status = -1;
     if (status == 0 && check_bindings_fold(c, m) != 0) status = -1;
     if (status == 0 && m->decl->lobe_count == 0 && c->diags.errors == 0)
         mtl_diag_report(&c->diags, MTL_SEV_WARNING, m->decl->name.span,

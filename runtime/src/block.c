@@ -73,6 +73,32 @@ uint32_t mtl_block_compute_active(const mtl_params *p)
     return mask;
 }
 
+/* A hair fibre scatters when one of its specular lobes has a gain, or when
+ * the residual has both its gain and the compensation that feeds it
+ * (mtl/hair.h: the residual is residual_gain * energy_compensation * A3).
+ * The fibre colour never turns it off: R does not depend on it. */
+static int hair_active(const mtl_params *p)
+{
+    return p->hairGainR > 0.0f || p->hairGainTT > 0.0f || p->hairGainTRT > 0.0f ||
+           (p->hairResidualGain > 0.0f && p->hairEnergyCompensation > 0.0f);
+}
+
+/* The mask of a block of this kind: the surface lobes, or the hair bit. */
+uint32_t mtl_block_kind_active(uint32_t kind, const mtl_params *p)
+{
+    if (kind == MTL_BLOCK_SURFACE)
+        return mtl_block_compute_active(p);
+    if (kind == MTL_BLOCK_HAIR)
+        return hair_active(p) ? lobe_bit(MTL_LOBE_HAIR) : 0u;
+    return 0u;
+}
+
+/* "surface", "hair", or NULL. */
+const char *mtl_block_kind_name(uint32_t kind)
+{
+    return kind == MTL_BLOCK_SURFACE ? "surface" : kind == MTL_BLOCK_HAIR ? "hair" : NULL;
+}
+
 /* Defaults, no spans, no strings, an empty name, and the implied mask. Every
  * byte is set, so two initialised blocks compare equal with memcmp. */
 void mtl_block_init(mtl_block *b)
@@ -81,6 +107,7 @@ void mtl_block_init(mtl_block *b)
     mtl_params_default(&b->params);
     for (int i = 0; i < MTL_PARAM_COUNT; i++)
         b->spans[i].source = MTL_SPAN_NONE;
+    b->kind = MTL_BLOCK_SURFACE;
     b->active_lobes = mtl_block_compute_active(&b->params);
 }
 
@@ -189,11 +216,27 @@ static int check_span(const mtl_block *b, int id, mtl_error *err)
     return 0;
 }
 
+/* A surface block's program stores no hair parameter, a hair block's no
+ * surface-lobe parameter (global ones belong to both). */
+static int check_program_kind(const mtl_block *b, mtl_error *err)
+{
+    uint32_t written = mtl_program_lobes(&b->program);
+    uint32_t foreign = b->kind == MTL_BLOCK_HAIR ? written & ~lobe_bit(MTL_LOBE_HAIR)
+                                                 : written & lobe_bit(MTL_LOBE_HAIR);
+    if (!foreign)
+        return 0;
+    int lobe = 0;
+    while (!(foreign & (1u << lobe)))
+        lobe++;
+    return mtl_error_set(err, "the pattern program of a %s block stores parameters of lobe '%s'",
+                         mtl_block_kind_name(b->kind), mtl_lobe_name((mtl_lobe)lobe));
+}
+
 /* The constants' lobes, and the lobes the program writes: those vary per
  * point and are set up wherever the program leaves them non-zero. */
 static int check_active(const mtl_block *b, mtl_error *err)
 {
-    uint32_t implied = mtl_block_compute_active(&b->params) | mtl_program_lobes(&b->program);
+    uint32_t implied = mtl_block_kind_active(b->kind, &b->params) | mtl_program_lobes(&b->program);
     if (b->active_lobes == implied)
         return 0;
     int lobe = 0;
@@ -217,6 +260,9 @@ int mtl_block_validate(const mtl_block *b, mtl_error *err)
 {
     if (check_name(b, err))
         return -1;
+    if (!mtl_block_kind_name(b->kind))
+        return mtl_error_set(err, "block kind %lu is neither 0 (surface) nor 1 (hair)",
+                             (unsigned long)b->kind);
     for (int i = 0; i < MTL_PARAM_COUNT; i++) {
         if (check_param(&b->params, i, err))
             return -1;
@@ -227,7 +273,7 @@ int mtl_block_validate(const mtl_block *b, mtl_error *err)
         if (check_span(b, i, err))
             return -1;
     }
-    if (program_validate(b, err))
+    if (program_validate(b, err) || check_program_kind(b, err))
         return -1;
     return check_active(b, err);
 }
@@ -415,6 +461,10 @@ int mtl_block_set_param(mtl_block *b, const char *name, const char *value, int *
     if (id < 0)
         return unknown_param(name, err);
     const mtl_param_info *row = mtl_param_get((mtl_param_id)id);
+    if (row->lobe != MTL_LOBE_GLOBAL && (row->lobe == MTL_LOBE_HAIR) != (b->kind == MTL_BLOCK_HAIR))
+        return mtl_error_set(err, "'%s' is a %s parameter; this is a %s block", row->name,
+                             row->lobe == MTL_LOBE_HAIR ? "hair" : "surface-lobe",
+                             b->kind == MTL_BLOCK_HAIR ? "hair" : "surface");
     if (mtl_program_writes(&b->program, (mtl_param_id)id))
         return mtl_error_set(err, "'%s' varies over the surface (the block's pattern program "
                              "writes it); it cannot be set to one value", row->name);
@@ -427,7 +477,7 @@ int mtl_block_set_param(mtl_block *b, const char *name, const char *value, int *
     int moved = clamp_range(row, v);
     mtl_params_set(&b->params, (mtl_param_id)id, v);
     b->spans[id] = (mtl_span_ref){MTL_SPAN_NONE, 0, 0, 0};
-    b->active_lobes = mtl_block_compute_active(&b->params) | mtl_program_lobes(&b->program);
+    b->active_lobes = mtl_block_kind_active(b->kind, &b->params) | mtl_program_lobes(&b->program);
     if (clamped)
         *clamped = moved;
     return 0;

@@ -62,7 +62,7 @@ static uint32_t get_u32(const unsigned char *p)
  * program section has `program_bytes`. */
 static size_t payload_size(size_t string_bytes, size_t program_bytes)
 {
-    return MTL_BLOCK_NAME_MAX + 4u * (size_t)MTL_PARAM_SLOTS +
+    return MTL_BLOCK_NAME_MAX + 4u + 4u * (size_t)MTL_PARAM_SLOTS +
            SPAN_FILE_SIZE * (size_t)MTL_PARAM_COUNT + string_bytes + program_bytes;
 }
 
@@ -123,13 +123,15 @@ static void encode_program(const mtl_program *pr, unsigned char *p)
     }
 }
 
-/* The name padded with zeros, the slots, the spans, then the pool. */
+/* The name padded with zeros, the kind, the slots, the spans, then the pool. */
 static void encode_payload(const mtl_block *b, unsigned char *p)
 {
     size_t name_len = strnlen(b->surface, MTL_BLOCK_NAME_MAX);
     memset(p, 0, MTL_BLOCK_NAME_MAX);
     memcpy(p, b->surface, name_len);
     p += MTL_BLOCK_NAME_MAX;
+    put_u32(p, b->kind);
+    p += 4;
     const unsigned char *slots = (const unsigned char *)&b->params;
     for (int i = 0; i < MTL_PARAM_SLOTS; i++, p += 4) {
         uint32_t word;
@@ -312,6 +314,8 @@ static void decode_payload(const unsigned char *d, mtl_block *out)
     size_t name_len = strnlen(out->surface, MTL_BLOCK_NAME_MAX);
     memset(out->surface + name_len, 0, MTL_BLOCK_NAME_MAX - name_len);
     p += MTL_BLOCK_NAME_MAX;
+    out->kind = get_u32(p);
+    p += 4;
     unsigned char *slots = (unsigned char *)&out->params;
     for (int i = 0; i < MTL_PARAM_SLOTS; i++, p += 4) {
         uint32_t word = get_u32(p);

@@ -180,12 +180,19 @@ static void put_lobe_params(json_out *j, const mtl_block *b, mtl_lobe lobe, int 
     put_text(j, "\n");
 }
 
-static void put_active_list(json_out *j, uint32_t mask)
+/* Does the JSON form list `lobe` for a block of this kind? The ten surface
+ * lobes for a surface, the one hair lobe for hair. */
+static int lobe_of_kind(uint32_t kind, int lobe)
+{
+    return kind == MTL_BLOCK_HAIR ? lobe == MTL_LOBE_HAIR : lobe < MTL_LOBE_REAL_COUNT;
+}
+
+static void put_active_list(json_out *j, uint32_t kind, uint32_t mask)
 {
     int written = 0;
     put_text(j, "  \"activeLobes\": [");
-    for (int lobe = 0; lobe < MTL_LOBE_REAL_COUNT; lobe++) {
-        if (!(mask & (1u << lobe)))
+    for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++) {
+        if (!lobe_of_kind(kind, lobe) || !(mask & (1u << lobe)))
             continue;
         put_text(j, written++ ? ", " : "");
         put_string(j, mtl_lobe_name((mtl_lobe)lobe));
@@ -196,14 +203,19 @@ static void put_active_list(json_out *j, uint32_t mask)
 static void put_lobes(json_out *j, const mtl_block *b)
 {
     put_text(j, "  \"lobes\": {\n");
-    for (int lobe = 0; lobe < MTL_LOBE_REAL_COUNT; lobe++) {
+    int last = -1;
+    for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++)
+        if (lobe_of_kind(b->kind, lobe)) last = lobe;
+    for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++) {
+        if (!lobe_of_kind(b->kind, lobe))
+            continue;
         put_indent(j, 2);
         put_string(j, mtl_lobe_name((mtl_lobe)lobe));
         put_text(j, ": {\n      \"active\": ");
         put_text(j, (b->active_lobes & (1u << lobe)) ? "true" : "false");
         put_lobe_params(j, b, (mtl_lobe)lobe, 3, 1);
         put_indent(j, 2);
-        put_text(j, lobe + 1 < MTL_LOBE_REAL_COUNT ? "},\n" : "}\n");
+        put_text(j, lobe < last ? "},\n" : "}\n");
     }
     put_text(j, "  },\n");
 }
@@ -346,8 +358,14 @@ char *mtl_block_to_json(const mtl_block *b)
     put_text(&j, version);
     put_text(&j, ",\n  \"surface\": ");
     put_string(&j, surface);
+    put_text(&j, ",\n  \"kind\": ");
+    const char *kind = mtl_block_kind_name(b->kind);
+    if (kind)
+        put_string(&j, kind);
+    else
+        put_text(&j, "null");
     put_text(&j, ",\n");
-    put_active_list(&j, b->active_lobes);
+    put_active_list(&j, b->kind, b->active_lobes);
     put_lobes(&j, b);
     put_text(&j, "  \"surfaceWide\": {");
     put_lobe_params(&j, b, MTL_LOBE_GLOBAL, 2, 0);

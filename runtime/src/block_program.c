@@ -62,7 +62,7 @@ uint32_t mtl_program_lobes(const mtl_program *p)
         int id = op->code == MTL_OP_STORE ? mtl_param_of_slot(op->dst) : -1;
         if (id >= 0) lobes |= 1u << mtl_param_get((mtl_param_id)id)->lobe;
     }
-    return lobes & ((1u << MTL_LOBE_REAL_COUNT) - 1u);
+    return lobes & (((1u << MTL_LOBE_REAL_COUNT) - 1u) | (1u << MTL_LOBE_HAIR));
 }
 
 /* Non-zero when the program stores into a slot of parameter id. */

@@ -265,6 +265,70 @@ static void test_spec_worked_example(void)
                                         bit(MTL_LOBE_CLEARCOAT));
 }
 
+#define TWO_HAIRS                                                                        \
+    "material Dark { hair { hairColorSource = absorption; hairAbsorption = rgb(2, 3, 4);" \
+    " hairLongitudinalRoughness = 0.2; hairIor = 1.5; hairGainTT = 0.8; } }\n"           \
+    "material Pale { hair { hairColorSource = absorption; hairAbsorption = rgb(0.2);"     \
+    " hairLongitudinalRoughness = 0.6; hairIor = 1.6; hairGainR = 0.5; } }\n"
+
+/* Hair layers: the block's kind, schema defaults inside a hair block, and
+ * "over" per hair parameter in its domain (WEIGHT gains premultiplied,
+ * LINEAR the rest, w = a / A'); presence scales the coverage; mixing hair
+ * with surface layers is refused. */
+static void test_hair_layers(void)
+{
+    CHECK_EQ_INT(compile("material B { hair { hairColor = rgb(0.8, 0.6, 0.3); } }", NULL), 0);
+    CHECK_EQ_INT(blk.kind, MTL_BLOCK_HAIR);
+    CHECK_EQ_INT(blk.active_lobes, bit(MTL_LOBE_HAIR));
+    CHECK_NEAR(blk.params.hairColor.g, 0.6, 1e-7);
+    CHECK_NEAR(blk.params.hairIor, 1.55, 1e-7);       /* schema default */
+    CHECK_NEAR(blk.params.hairGainTRT, 1, 0);
+    CHECK_EQ_INT(blk.params.hairResidualModel, MTL_HAIRRESIDUAL_ZINKE);
+    CHECK_NEAR(blk.params.diffuseGain, 0, 0);         /* no surface lobe spoke */
+    CHECK_EQ_INT(blk.params.hairColorSource, MTL_HAIRCOLOR_FIBRE);
+
+    const double m = 0.3;
+    CHECK_EQ_INT(compile(TWO_HAIRS "surface S = Pale mask 0.3 over Dark;", NULL), 0);
+    CHECK_EQ_INT(blk.kind, MTL_BLOCK_HAIR);
+    CHECK_NEAR(blk.params.hairGainR, m * 0.5 + (1 - m) * 1, 1e-6);   /* WEIGHT */
+    CHECK_NEAR(blk.params.hairGainTT, m * 1 + (1 - m) * 0.8, 1e-6);
+    CHECK_NEAR(blk.params.hairAbsorption.b, (1 - m) * 4 + m * 0.2, 1e-5); /* LINEAR */
+    CHECK_NEAR(blk.params.hairLongitudinalRoughness, (1 - m) * 0.2 + m * 0.6, 1e-6);
+    CHECK_NEAR(blk.params.hairIor, (1 - m) * 1.5 + m * 1.6, 1e-6);
+    CHECK_EQ_INT(blk.params.hairColorSource, MTL_HAIRCOLOR_ABSORPTION);
+
+    /* Over nothing: gains are premultiplied by the coverage, the rest is the
+     * layer's own (w = 1), and presence multiplies the mask. */
+    CHECK_EQ_INT(compile(TWO_HAIRS "surface S = Dark mask 0.5;", NULL), 0);
+    CHECK_NEAR(blk.params.hairGainTT, 0.5 * 0.8, 1e-6);
+    CHECK_NEAR(blk.params.hairLongitudinalRoughness, 0.2, 1e-6);
+    CHECK_EQ_INT(compile("material P { hair { presence = 0.5; hairGainR = 1; } }\n"
+                         "surface S = P mask 0.5;", NULL), 0);
+    CHECK_NEAR(blk.params.hairGainR, 0.25, 1e-6);
+    /* All gains 0 turn the fibre off, and the kind stays hair. */
+    CHECK_EQ_INT(compile("material Off { hair { hairGainR = 0; hairGainTT = 0; hairGainTRT = 0;"
+                         " hairResidualGain = 0; } }", NULL), 0);
+    CHECK_EQ_INT(blk.kind, MTL_BLOCK_HAIR);
+    CHECK_EQ_INT(blk.active_lobes, 0);
+    /* A global-only layer goes with hair. */
+    CHECK_EQ_INT(compile(TWO_HAIRS "material Cut { global { presence = 0.5; } }\n"
+                         "surface S = Cut over Dark;", NULL), 0);
+    CHECK_EQ_INT(blk.kind, MTL_BLOCK_HAIR);
+    CHECK_NEAR(blk.params.presence, 0.5, 1e-6);
+    /* Surface blocks keep kind surface and no hair bit. */
+    CHECK_EQ_INT(compile(TWO_SPECULARS "surface S = High over Low;", NULL), 0);
+    CHECK_EQ_INT(blk.kind, MTL_BLOCK_SURFACE);
+    CHECK_EQ_INT(blk.active_lobes & bit(MTL_LOBE_HAIR), 0);
+    /* Mixed stacks, either order, and disagreeing hair enums. */
+    CHECK(compile(TWO_HAIRS TWO_SPECULARS "surface S = Dark over Low;", NULL) != 0);
+    CHECK(has_message("layer 'Dark' is hair, but this stack has surface layers"));
+    CHECK(compile(TWO_HAIRS TWO_SPECULARS "surface S = Low over Dark;", NULL) != 0);
+    CHECK(has_message("layer 'Low' is a surface, but this stack has hair layers"));
+    CHECK(compile(TWO_HAIRS "material V { hair { hairColorSource = volume; } }\n"
+                  "surface S = V over Dark;", NULL) != 0);
+    CHECK(has_message("layers disagree on surface-wide 'hairColorSource'"));
+}
+
 int main(void)
 {
     cc = mtl_compiler_create(NULL);
@@ -282,6 +346,7 @@ int main(void)
     test_params_select_and_surfaces();
     test_reset_is_repeatable();
     test_spec_worked_example();
+    test_hair_layers();
     mtl_compiler_destroy(&cc);
     CHECK(cc == NULL);
     return test_summary("lowering");

@@ -17,7 +17,7 @@
 #include "mtl/block.h"
 
 /* mtl_block has no padding, so whole records compare with memcmp. */
-_Static_assert(sizeof(mtl_block) == MTL_BLOCK_NAME_MAX + 4 + sizeof(mtl_params) +
+_Static_assert(sizeof(mtl_block) == MTL_BLOCK_NAME_MAX + 4 + 4 + sizeof(mtl_params) +
                                         sizeof(mtl_span_ref) * MTL_PARAM_COUNT + 4 +
                                         MTL_BLOCK_STRINGS_MAX + sizeof(mtl_program),
                "mtl_block has padding");
@@ -486,11 +486,11 @@ static void test_encode_decode(void)
     CHECK(data != NULL);
     if (!data)
         return;
-    CHECK_EQ_INT(size, 48 + 64 + 4 * MTL_PARAM_SLOTS + 16 * MTL_PARAM_COUNT + b.strings_used);
+    CHECK_EQ_INT(size, 48 + 64 + 4 + 4 * MTL_PARAM_SLOTS + 16 * MTL_PARAM_COUNT + b.strings_used);
     /* The header, byte by byte. */
     CHECK(memcmp(data, "MTLB\r\n\x1a\n", 8) == 0);
     CHECK_EQ_INT(le32(data + 8), MTL_BLOCK_VERSION);
-    CHECK(data[8] == 2 && data[9] == 0 && data[10] == 0 && data[11] == 0);
+    CHECK(data[8] == 3 && data[9] == 0 && data[10] == 0 && data[11] == 0);
     CHECK_EQ_INT(le32(data + 12), 48);
     CHECK_EQ_INT(le32(data + 16), mtl_schema_hash());
     CHECK_EQ_INT(le32(data + 20), MTL_PARAM_SLOTS);
@@ -501,8 +501,9 @@ static void test_encode_decode(void)
     CHECK_EQ_INT(le32(data + 40), size - 48);
     CHECK_EQ_INT(le32(data + 44), crc32(crc32(0, Z_NULL, 0), data + 48, (uInt)(size - 48)));
     CHECK(memcmp(data + 48, "McQueen\0\0", 9) == 0);
+    CHECK_EQ_INT(le32(data + 48 + 64), MTL_BLOCK_SURFACE); /* the kind */
     float gain; /* diffuseGain is slot 0, little-endian IEEE-754 */
-    uint32_t word = le32(data + 48 + 64);
+    uint32_t word = le32(data + 48 + 64 + 4);
     memcpy(&gain, &word, 4);
     CHECK(gain == 1.0f);
 
@@ -610,10 +611,10 @@ static void test_foreign_files(void)
     EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is not an mtl block file (bad magic)");
     FRESH();
     copy[8] = 7; /* a newer format: nothing else recomputed */
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is block format version 7; this mtl reads version 2");
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' is block format version 7; this mtl reads version 3");
     FRESH();
     put_le32(copy + 12, 64);
-    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 64-byte header; version 2 headers are 48 bytes");
+    EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' has a 64-byte header; version 3 headers are 48 bytes");
     FRESH();
     put_le32(copy + 16, mtl_schema_hash() ^ 1u);
     snprintf(want, sizeof want, "'x.mtlb' was built with a different parameter schema (hash %08lx; "
@@ -657,7 +658,7 @@ static void test_foreign_files(void)
     /* A consistent file (checksum recomputed) whose value is impossible. */
     FRESH();
     uint32_t nan_bits = 0x7fc00000u;
-    put_le32(copy + 48 + 64 + 4 * mtl_param_get(MTL_P_glassIor)->slot, nan_bits);
+    put_le32(copy + 48 + 64 + 4 + 4 * mtl_param_get(MTL_P_glassIor)->slot, nan_bits);
     put_le32(copy + 44, (uint32_t)crc32(crc32(0, Z_NULL, 0), copy + 48, (uInt)(size - 48)));
     EXPECT_DECODE_ERROR(copy, size, "'x.mtlb' holds an invalid block: parameter 'glassIor' is not "
                                     "a finite number (nan)");
@@ -819,6 +820,79 @@ static void test_files(void)
     unlink(path);
 }
 
+/* A hair block: its mask is the hair bit from the hair gains, it round-trips
+ * through the file form with its kind, and the kinds keep their parameters
+ * apart (validation, set_param). */
+static void test_hair_kind(void)
+{
+    mtl_block b;
+    mtl_block_init(&b);
+    CHECK_EQ_INT(b.kind, MTL_BLOCK_SURFACE);
+    CHECK_EQ_INT(b.active_lobes & bit(MTL_LOBE_HAIR), 0); /* hair gains never light a surface */
+    b.kind = MTL_BLOCK_HAIR;
+    b.active_lobes = mtl_block_kind_active(MTL_BLOCK_HAIR, &b.params);
+    CHECK_EQ_INT(b.active_lobes, bit(MTL_LOBE_HAIR)); /* the defaults scatter */
+    mtl_error err = {""};
+    CHECK_MSG(mtl_block_validate(&b, &err) == 0, "%s", err.message);
+    /* Each gain alone lights it; the residual needs the compensation too. */
+    mtl_params p = b.params;
+    p.hairGainR = p.hairGainTT = p.hairGainTRT = 0;
+    CHECK_EQ_INT(mtl_block_kind_active(MTL_BLOCK_HAIR, &p), bit(MTL_LOBE_HAIR));
+    p.hairEnergyCompensation = 0;
+    CHECK_EQ_INT(mtl_block_kind_active(MTL_BLOCK_HAIR, &p), 0);
+    p.hairGainTT = 0.5f;
+    CHECK_EQ_INT(mtl_block_kind_active(MTL_BLOCK_HAIR, &p), bit(MTL_LOBE_HAIR));
+    p.hairGainTT = NAN;
+    CHECK_EQ_INT(mtl_block_kind_active(MTL_BLOCK_HAIR, &p), 0);
+    CHECK_EQ_INT(mtl_block_kind_active(7, &b.params), 0);
+    CHECK_STR(mtl_block_kind_name(MTL_BLOCK_HAIR), "hair");
+    CHECK(mtl_block_kind_name(2) == NULL);
+
+    /* The mask must match the kind: the surface bits a hair block's diffuse
+     * defaults would imply are not its. */
+    mtl_block bad = b;
+    bad.active_lobes |= bit(MTL_LOBE_DIFFUSE);
+    EXPECT_INVALID(&bad, "marks lobe 'diffuse' active");
+    bad = b;
+    bad.kind = 2;
+    EXPECT_INVALID(&bad, "block kind 2 is neither 0 (surface) nor 1 (hair)");
+    bad = b;
+    bad.kind = MTL_BLOCK_SURFACE;
+    EXPECT_INVALID(&bad, "marks lobe 'diffuse' inactive");
+    bad.active_lobes = mtl_block_compute_active(&bad.params) | bit(MTL_LOBE_HAIR);
+    EXPECT_INVALID(&bad, "marks lobe 'hair' active, but its parameters make it inactive");
+
+    /* set_param keeps to the kind. */
+    CHECK_EQ_INT(mtl_block_set_param(&b, "hairGainR", "0.25", NULL, &err), 0);
+    CHECK(b.params.hairGainR == 0.25f);
+    CHECK_EQ_INT(mtl_block_set_param(&b, "hairColorSource", "melanin", NULL, &err), 0);
+    CHECK_EQ_INT(b.params.hairColorSource, MTL_HAIRCOLOR_MELANIN);
+    CHECK_EQ_INT(mtl_block_set_param(&b, "diffuseGain", "0.5", NULL, &err), -1);
+    CHECK_STR(err.message, "'diffuseGain' is a surface-lobe parameter; this is a hair block");
+    CHECK_EQ_INT(mtl_block_set_param(&b, "presence", "0.5", NULL, &err), 0);
+    mtl_block s;
+    mtl_block_init(&s);
+    CHECK_EQ_INT(mtl_block_set_param(&s, "hairIor", "1.6", NULL, &err), -1);
+    CHECK_STR(err.message, "'hairIor' is a hair parameter; this is a surface block");
+
+    /* File round trip keeps the kind; a damaged kind is refused. */
+    size_t size = mtl_block_encoded_size(&b);
+    unsigned char *data = malloc(size);
+    CHECK(data && mtl_block_encode(&b, data, size, &err) == size);
+    if (!data)
+        return;
+    CHECK_EQ_INT(le32(data + 48 + 64), MTL_BLOCK_HAIR);
+    mtl_block back;
+    CHECK_MSG(mtl_block_decode(data, size, "h.mtlb", &back, &err) == 0, "%s", err.message);
+    CHECK(memcmp(&back, &b, sizeof back) == 0);
+    put_le32(data + 48 + 64, 5);
+    put_le32(data + 44, (uint32_t)crc32(crc32(0, Z_NULL, 0), data + 48, (uInt)(size - 48)));
+    CHECK_EQ_INT(mtl_block_decode(data, size, "h.mtlb", &back, &err), -1);
+    CHECK_STR(err.message, "'h.mtlb' holds an invalid block: block kind 5 is neither 0 "
+                           "(surface) nor 1 (hair)");
+    free(data);
+}
+
 int main(void)
 {
     test_init();
@@ -835,6 +909,7 @@ int main(void)
     test_corruption();
     test_foreign_files();
     test_random_payloads();
+    test_hair_kind();
     snprintf(test_dir, sizeof test_dir, "/tmp/mtl-test-block-XXXXXX");
     if (mkdtemp(test_dir)) {
         test_files();

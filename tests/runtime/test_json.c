@@ -213,7 +213,7 @@ static void sample_block(mtl_block *b)
 
 static void test_structure(void)
 {
-    static const char *const top[] = {"format", "version", "surface", "activeLobes",
+    static const char *const top[] = {"format", "version", "surface", "kind", "activeLobes",
                                       "lobes", "surfaceWide", "sources", "program"};
     mtl_block b;
     sample_block(&b);
@@ -223,20 +223,20 @@ static void test_structure(void)
         return;
     json_check j;
     CHECK_MSG(json_valid(text, &j), "invalid JSON near: %.40s", j.p);
-    CHECK_EQ_INT(j.top_count, 8);
-    for (int i = 0; i < 8 && i < j.top_count; i++)
+    CHECK_EQ_INT(j.top_count, 9);
+    for (int i = 0; i < 9 && i < j.top_count; i++)
         CHECK_STR(j.top_keys[i], top[i]);
     CHECK_EQ_INT(j.lobe_count, MTL_LOBE_REAL_COUNT);
     for (int i = 0; i < MTL_LOBE_REAL_COUNT && i < j.lobe_count; i++)
         CHECK_STR(j.lobe_keys[i], mtl_lobe_name((mtl_lobe)i));
     CHECK_EQ_INT(j.active_keys, MTL_LOBE_REAL_COUNT);
 
-    CHECK(strncmp(text, "{\n  \"format\": \"mtl-block\",\n  \"version\": 2,\n"
-                        "  \"surface\": \"McQueen\",\n"
+    CHECK(strncmp(text, "{\n  \"format\": \"mtl-block\",\n  \"version\": 3,\n"
+                        "  \"surface\": \"McQueen\",\n  \"kind\": \"surface\",\n"
                         "  \"activeLobes\": [\"diffuse\", \"specular\"],\n"
                         "  \"lobes\": {\n    \"diffuse\": {\n      \"active\": true,\n"
                         "      \"diffuseGain\": 1,\n"
-                        "      \"diffuseColor\": [0.7, 0.02, 0.01],\n", 218) == 0);
+                        "      \"diffuseColor\": [0.7, 0.02, 0.01],\n", 238) == 0);
     CHECK(strstr(text, "    \"backDiffuse\": {\n      \"active\": false,\n") != NULL);
     CHECK(strstr(text, "      \"specularModelType\": \"beckmann\"\n    },\n") != NULL);
     CHECK(strstr(text, "      \"roughSpecularModelType\": \"ggx\"\n") != NULL);
@@ -253,9 +253,14 @@ static void test_structure(void)
     const char *presence = strstr(text, "\"presence\"");
     CHECK(presence && presence == strstr(text, "\"surfaceWide\": {\n    \"presence\"") + 21);
     CHECK(presence && !strstr(presence + 1, "\"presence\""));
-    /* Every parameter appears exactly once. */
+    /* Every parameter of a surface appears exactly once; hair ones not at all. */
     for (int i = 0; i < MTL_PARAM_COUNT; i++) {
         char key[80];
+        if (mtl_param_get((mtl_param_id)i)->lobe == MTL_LOBE_HAIR) {
+            snprintf(key, sizeof key, "\"%s\"", mtl_param_get((mtl_param_id)i)->name);
+            CHECK_MSG(!strstr(text, key), "hair key %s in a surface block", key);
+            continue;
+        }
         snprintf(key, sizeof key, "\n%*s\"%s\": ",
                  mtl_param_get((mtl_param_id)i)->lobe == MTL_LOBE_GLOBAL ? 4 : 6, "",
                  mtl_param_get((mtl_param_id)i)->name);
@@ -277,7 +282,7 @@ static void test_empty_and_default(void)
         return;
     json_check j;
     CHECK(json_valid(text, &j));
-    CHECK(strstr(text, "  \"surface\": \"\",\n  \"activeLobes\": [],\n") != NULL);
+    CHECK(strstr(text, "  \"surface\": \"\",\n  \"kind\": \"surface\",\n  \"activeLobes\": [],\n") != NULL);
     CHECK(strstr(text, "  \"sources\": {},\n  \"program\": {\n    \"instructions\": 0\n  }\n}\n") != NULL);
     CHECK(strstr(text, "\"diffuseColor\": [0.18, 0.18, 0.18]") != NULL);
     free(text);
@@ -354,6 +359,42 @@ static void test_checker(void)
     CHECK(json_valid("{\"a\": [1, -0.5e+3, true, false, null, {}, []], \"b\": \"\\u00e9\"}", &j));
 }
 
+/* A hair block: kind "hair", the one lobe "hair" with every hair parameter
+ * once, and no surface lobe. */
+static void test_hair(void)
+{
+    mtl_block b;
+    mtl_block_init(&b);
+    b.kind = MTL_BLOCK_HAIR;
+    b.params.hairColorSource = MTL_HAIRCOLOR_MELANIN;
+    b.params.hairEumelanin = 1.3f;
+    b.active_lobes = mtl_block_kind_active(b.kind, &b.params);
+    char *text = mtl_block_to_json(&b);
+    CHECK(text != NULL);
+    if (!text)
+        return;
+    json_check j;
+    CHECK_MSG(json_valid(text, &j), "invalid JSON near: %.40s", j.p);
+    CHECK_EQ_INT(j.lobe_count, 1);
+    CHECK_STR(j.lobe_keys[0], "hair");
+    CHECK(strstr(text, "  \"kind\": \"hair\",\n  \"activeLobes\": [\"hair\"],\n"
+                       "  \"lobes\": {\n    \"hair\": {\n      \"active\": true,\n"
+                       "      \"hairColorSource\": \"melanin\",\n") != NULL);
+    CHECK(strstr(text, "      \"hairEumelanin\": 1.3,\n") != NULL);
+    CHECK(strstr(text, "      \"hairResidualModel\": \"zinke\",\n") != NULL);
+    CHECK(strstr(text, "\"diffuseGain\"") == NULL);
+    for (int i = 0; i < MTL_PARAM_COUNT; i++) {
+        const mtl_param_info *row = mtl_param_get((mtl_param_id)i);
+        if (row->lobe != MTL_LOBE_HAIR)
+            continue;
+        char key[80];
+        snprintf(key, sizeof key, "\n      \"%s\": ", row->name);
+        const char *at = strstr(text, key);
+        CHECK_MSG(at && !strstr(at + 1, key), "key %s", key + 1);
+    }
+    free(text);
+}
+
 int main(void)
 {
     test_checker();
@@ -361,5 +402,6 @@ int main(void)
     test_empty_and_default();
     test_escapes();
     test_numbers();
+    test_hair();
     return test_summary("test_json");
 }

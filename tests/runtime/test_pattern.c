@@ -277,7 +277,7 @@ static void test_round_trip_and_checksum(void)
     mtl_error err = {""};
     CHECK(data && mtl_block_encode(&g.b, data, size, &err) == size);
     if (!data) return;
-    CHECK_EQ_INT(le32(data + 8), 2); /* format version */
+    CHECK_EQ_INT(le32(data + 8), 3); /* format version */
     CHECK_EQ_INT(le32(data + 32), 16 + 4 * 2 + 12 * 1 + 8 * g.b.program.op_count);
     mtl_block back;
     CHECK_MSG(mtl_block_decode(data, size, "p.mtlb", &back, &err) == 0, "%s", err.message);

@@ -94,8 +94,9 @@ static void test_lobes(void)
 {
     static const char *const names[] = {"diffuse",     "backDiffuse", "specular", "roughSpecular",
                                         "clearcoat",   "iridescence", "fuzz",     "subsurface",
-                                        "singleScatter", "glass",     "global"};
-    CHECK_EQ_INT(MTL_LOBE_COUNT, 11);
+                                        "singleScatter", "glass",     "global",   "hair"};
+    CHECK_EQ_INT(MTL_LOBE_COUNT, 12);
+    CHECK_EQ_INT(MTL_LOBE_HAIR, MTL_LOBE_GLOBAL + 1);
     CHECK_EQ_INT(MTL_LOBE_REAL_COUNT, 10);
     for (int i = 0; i < MTL_LOBE_COUNT; i++) {
         CHECK_STR(mtl_lobe_name((mtl_lobe)i), names[i]);
@@ -107,7 +108,8 @@ static void test_lobes(void)
     CHECK_EQ_INT(mtl_lobe_find("diffuses", 7), MTL_LOBE_DIFFUSE);
     CHECK_EQ_INT(mtl_lobe_find("glas", 4), -1);
     /* Every real lobe has a WEIGHT parameter that can switch it off. */
-    for (int lobe = 0; lobe < MTL_LOBE_REAL_COUNT; lobe++) {
+    for (int lobe = 0; lobe < MTL_LOBE_COUNT; lobe++) {
+        if (lobe == MTL_LOBE_GLOBAL) continue;
         int weights = 0;
         for (int i = 0; i < MTL_PARAM_COUNT; i++) {
             const mtl_param_info *row = mtl_param_get((mtl_param_id)i);

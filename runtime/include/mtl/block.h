@@ -3,7 +3,10 @@
  *
  * A block is a plain, position-independent record: the parameters of the ten
  * lobes (mtl/schema.h), the mask of lobes that are active, and a table that maps
- * every parameter back to the .mtl source that gave it its value. The compiler
+ * every parameter back to the .mtl source that gave it its value. A block has
+ * a kind: a surface (the ten lobes; mtl/bsdf.h evaluates it) or hair (the
+ * fibre model's parameter group, lobe "hair"; mtl/hair_block.h turns it into
+ * mtl_hair_params). The compiler
  * produces blocks; the runtime reads them and never parses text.
  *
  * What varies over the surface (uv expressions, textures) is a pattern
@@ -16,7 +19,7 @@
  *   u32 schema hash (mtl_schema_hash), u32 parameter slot count, u32 span count,
  *   u32 string bytes, u32 program bytes (0: no pattern program), u32 active-lobe
  *   mask, u32 payload size, u32 CRC-32 of the payload;
- *   payload: surface name (64 bytes), parameter slots (4 bytes each, IEEE-754
+ *   payload: surface name (64 bytes), u32 kind (mtl_block_kind), parameter slots (4 bytes each, IEEE-754
  *   floats or int32 enums), spans (16 bytes each), string bytes, then the
  *   program when its byte count is not 0: u32 op count, u32 constant count,
  *   u32 register count, u32 texture count, the constants (4 bytes each), the
@@ -43,8 +46,9 @@ extern "C" {
 #endif
 
 /* Format version written by this build; the reader accepts only this one.
- * 2: the program section (version 1 blocks had none and are refused). */
-#define MTL_BLOCK_VERSION 2u
+ * 2: the program section (version 1 blocks had none and are refused).
+ * 3: the block kind after the surface name (surface or hair). */
+#define MTL_BLOCK_VERSION 3u
 /* Bytes of the surface name, including its NUL. */
 #define MTL_BLOCK_NAME_MAX 64
 /* Bytes of the string pool (source file paths of the span table). */
@@ -164,7 +168,8 @@ const char *mtl_opcode_name(uint32_t code);
 /* Number of source registers an opcode reads (src[0..n)); 0 for an unknown one. */
 int mtl_opcode_sources(uint32_t code);
 
-/* The lobes whose parameter slots the program stores into (bit per mtl_lobe). */
+/* The lobes whose parameter slots the program stores into (bit per mtl_lobe;
+ * the surface lobes and hair, never GLOBAL). */
 uint32_t mtl_program_lobes(const mtl_program *p);
 
 /* Non-zero when the program stores into a slot of parameter `id`. */
@@ -181,12 +186,23 @@ typedef struct mtl_span_ref {
     uint32_t length; /* length in bytes of the binding's text */
 } mtl_span_ref;
 
+/* What a block describes. */
+typedef enum mtl_block_kind {
+    MTL_BLOCK_SURFACE = 0, /* the ten PxrSurface lobes (a stack of surface layers) */
+    MTL_BLOCK_HAIR = 1     /* a hair fibre: the parameters of lobe "hair" (a stack of
+                              hair layers); the surface lobes are unused and inactive */
+} mtl_block_kind;
+
+/* "surface" or "hair" (the JSON form's "kind"), or NULL for another value. */
+const char *mtl_block_kind_name(uint32_t kind);
+
 /* A compiled surface. Zero-filling is not a valid block: start from
  * mtl_block_init. */
 typedef struct mtl_block {
     char surface[MTL_BLOCK_NAME_MAX];    /* NUL-terminated surface name */
+    uint32_t kind;                       /* mtl_block_kind; MTL_BLOCK_SURFACE by default */
     uint32_t active_lobes;               /* bit (1u << lobe) per active lobe; never the
-                                            GLOBAL bit; see mtl_block_compute_active */
+                                            GLOBAL bit; see mtl_block_kind_active */
     mtl_params params;                   /* every parameter's flattened value */
     mtl_span_ref spans[MTL_PARAM_COUNT]; /* per parameter id: where its value came from */
     uint32_t strings_used;               /* bytes of strings in use */
@@ -196,22 +212,30 @@ typedef struct mtl_block {
                                             its parameter's default in `params` */
 } mtl_block;
 
-/* Defaults for every parameter, no spans, no strings, name "", and the active
- * mask that the defaults imply. */
+/* Defaults for every parameter, no spans, no strings, name "", kind surface,
+ * and the active mask that the defaults imply. */
 void mtl_block_init(mtl_block *b);
 
-/* The active-lobe mask that b->params imply: a lobe is active when the
+/* The surface-lobe mask that b->params imply: a lobe is active when the
  * parameters that scale it (its WEIGHT parameters, with its colour where the
- * lobe has one) are not all zero. Pure function of params. */
+ * lobe has one) are not all zero. Pure function of params; never the GLOBAL
+ * or HAIR bit. */
 uint32_t mtl_block_compute_active(const mtl_params *p);
 
-/* Check every field: finite values, hard ranges and enum indices of every
+/* The active mask of a block of kind `kind` with parameters p: for a surface,
+ * mtl_block_compute_active(p); for hair, the HAIR bit when the fibre scatters
+ * (hairGainR, hairGainTT or hairGainTRT above 0, or both hairResidualGain and
+ * hairEnergyCompensation above 0), else 0. 0 for an unknown kind. */
+uint32_t mtl_block_kind_active(uint32_t kind, const mtl_params *p);
+
+/* Check every field: a known kind, finite values, hard ranges and enum indices of every
  * parameter (mtl/schema.h), a NUL-terminated name, span offsets inside the
  * string pool, the program (counts within bounds, known opcodes, every register
  * read written before, slots of non-enum parameters, texture indices and
  * channels inside the table, finite constants, texture strings in the pool),
- * and an active mask equal to mtl_block_compute_active plus the lobes the
- * program stores into (mtl_program_lobes). Returns 0,
+ * and an active mask equal to mtl_block_kind_active plus the lobes the
+ * program stores into (mtl_program_lobes), where a surface block's program
+ * stores no hair parameter and a hair block's no surface-lobe one. Returns 0,
  * or -1 with a message naming the first bad field.
  * Values must also lie inside their documented range [lo, hi]: the compiler
  * and mtl_block_set_param clamp to it, so a block holds only clamped values.
@@ -250,13 +274,16 @@ int mtl_block_read_file(const char *path, mtl_block *out, mtl_error *err);
  * colour), or an enum word. The value is checked against the hard range (error)
  * and the documented range (clamped; *clamped set to 1 when not NULL); the span
  * becomes MTL_SPAN_NONE and the active mask is recomputed. A parameter the
- * program writes is refused (it varies per point). Returns 0 or -1. */
+ * program writes is refused (it varies per point), and so is a hair parameter
+ * of a surface block or a surface-lobe parameter of a hair block (the global
+ * parameters belong to both). Returns 0 or -1. */
 int mtl_block_set_param(mtl_block *b, const char *name, const char *value, int *clamped,
                         mtl_error *err);
 
 /* The JSON form: {"format": "mtl-block", "version": N, "surface": NAME,
- * "activeLobes": [...], "lobes": {ten lobes, each {"active": bool, params by
- * PxrSurface name}}, "surfaceWide": {the global parameters}, "sources": {param:
+ * "kind": "surface" or "hair", "activeLobes": [...], "lobes": {for a surface
+ * the ten lobes, for hair the one lobe "hair"; each {"active": bool, params by
+ * PxrSurface/PxrMarschnerHair name}}, "surfaceWide": {the global parameters}, "sources": {param:
  * "file:line:col"}, "program": {"instructions": N, and when N > 0 "registers",
  * "constants", "textures" and "listing", one line of text per op}}. A
  * parameter the program writes prints as the string "varying" (per channel for

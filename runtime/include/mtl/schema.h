@@ -16,9 +16,13 @@
 extern "C" {
 #endif
 
-/* The ten PxrSurface lobes, plus the surface-wide pseudo-lobe "global".
- * X(ENUM_SUFFIX, name): `name` is the lobe's block name in .mtl text and its key
- * in the JSON form. The order is the bit order of mtl_block.active_lobes. */
+/* The ten PxrSurface lobes, the surface-wide pseudo-lobe "global", and "hair",
+ * the one lobe of a hair block (the PxrMarschnerHair-class fibre model of
+ * mtl/hair.h; its parameters are a group of their own, never mixed with the
+ * ten surface lobes in one block). X(ENUM_SUFFIX, name): `name` is the lobe's
+ * block name in .mtl text and its key in the JSON form. The order is the bit
+ * order of mtl_block.active_lobes; hair comes after global so that the ten
+ * surface lobes keep bits 0..9 and MTL_LOBE_REAL_COUNT. */
 #define MTL_LOBE_LIST(X)              \
     X(DIFFUSE, diffuse)               \
     X(BACK_DIFFUSE, backDiffuse)      \
@@ -30,7 +34,8 @@ extern "C" {
     X(SUBSURFACE, subsurface)         \
     X(SINGLE_SCATTER, singleScatter)  \
     X(GLASS, glass)                   \
-    X(GLOBAL, global)
+    X(GLOBAL, global)                 \
+    X(HAIR, hair)
 
 typedef enum mtl_lobe {
 #define MTL_X_(e, n) MTL_LOBE_##e,
@@ -39,7 +44,7 @@ typedef enum mtl_lobe {
     MTL_LOBE_COUNT
 } mtl_lobe;
 
-/* Number of real lobes (everything before MTL_LOBE_GLOBAL). */
+/* Number of real surface lobes (everything before MTL_LOBE_GLOBAL). */
 #define MTL_LOBE_REAL_COUNT ((int)MTL_LOBE_GLOBAL)
 
 /* Value types of parameters. */
@@ -86,7 +91,9 @@ typedef enum mtl_hard {
     X(FRESNEL, "artistic physical")                  \
     X(NDF, "beckmann ggx")                           \
     X(SUBSURFACE, "jensen deon burley pathTraced")   \
-    X(IRIDESCENCE, "artistic physical")
+    X(IRIDESCENCE, "artistic physical")              \
+    X(HAIR_COLOR, "fibre absorption melanin volume") \
+    X(HAIR_RESIDUAL, "zinke kajiya")
 
 typedef enum mtl_enumset {
 #define MTL_X_(e, w) MTL_ENUMSET_##e,
@@ -100,6 +107,11 @@ enum { MTL_FRESNEL_ARTISTIC = 0, MTL_FRESNEL_PHYSICAL = 1 };
 enum { MTL_NDF_BECKMANN = 0, MTL_NDF_GGX = 1 };
 enum { MTL_SSS_JENSEN = 0, MTL_SSS_DEON = 1, MTL_SSS_BURLEY = 2, MTL_SSS_PATH_TRACED = 3 };
 enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
+/* hairColorSource and hairResidualModel: the orders of mtl_hair_color_source
+ * and mtl_hair_residual_model in mtl/hair.h (runtime/src/hair_block.c checks). */
+enum { MTL_HAIRCOLOR_FIBRE = 0, MTL_HAIRCOLOR_ABSORPTION = 1, MTL_HAIRCOLOR_MELANIN = 2,
+       MTL_HAIRCOLOR_VOLUME = 3 };
+enum { MTL_HAIRRESIDUAL_ZINKE = 0, MTL_HAIRRESIDUAL_KAJIYA = 1 };
 
 /* The specular families share their rows; P is the PxrSurface prefix. */
 #define MTL_SPECULAR_ROWS(X, P, L, rough)                                                  \
@@ -224,6 +236,43 @@ enum { MTL_IRIDESCENCE_ARTISTIC = 0, MTL_IRIDESCENCE_PHYSICAL = 1 };
       "Anisotropy of the glass interface.")                                                \
     X(glassIor, FLOAT, GLASS, LINEAR, 1.5f, 0, 0, 1, 4, POSITIVE, NONE,                      \
       "The one index of refraction used for both reflection and refraction.")             \
+    X(hairColorSource, ENUM, HAIR, NONE, 0, 0, 0, 0, 3, NONE, HAIR_COLOR,                   \
+      "Where the fibre absorption comes from: fibre (hairColor is the single-fibre "       \
+      "colour), absorption (hairAbsorption as given), melanin (hairEumelanin and "         \
+      "hairPheomelanin) or volume (hairColor is the perceived colour of a groom).")       \
+    X(hairColor, COLOR, HAIR, LINEAR, 0.5f, 0.5f, 0.5f, 0, 1, NONNEG, NONE,                  \
+      "Fibre colour (hairColorSource fibre) or perceived groom colour (volume).")          \
+    X(hairAbsorption, COLOR, HAIR, LINEAR, 0, 0, 0, 0, 10000, NONNEG, NONE,                  \
+      "Absorption coefficient sigma_a per unit fibre radius (hairColorSource absorption).")\
+    X(hairEumelanin, FLOAT, HAIR, LINEAR, 0, 0, 0, 0, 100, NONNEG, NONE,                     \
+      "Eumelanin concentration (melanin): about 0.3 blond, 1.3 brown, 8 black.")          \
+    X(hairPheomelanin, FLOAT, HAIR, LINEAR, 0, 0, 0, 0, 100, NONNEG, NONE,                   \
+      "Pheomelanin concentration (melanin): red hair.")                                   \
+    X(hairIor, FLOAT, HAIR, LINEAR, 1.55f, 0, 0, 1, 3, POSITIVE, NONE,                       \
+      "Index of refraction of the fibre.")                                                 \
+    X(hairCuticleTilt, FLOAT, HAIR, LINEAR, 2, 0, 0, -10, 10, NONE, NONE,                    \
+      "Tilt of the cuticle scales in degrees (R shifts by -2x, TT by +x, TRT by +4x).")    \
+    X(hairLongitudinalRoughness, FLOAT, HAIR, LINEAR, 0.3f, 0, 0, 0, 1, NONE, NONE,          \
+      "Longitudinal roughness beta_m (the width of the highlights along the fibre).")     \
+    X(hairAzimuthalRoughness, FLOAT, HAIR, LINEAR, 0.3f, 0, 0, 0, 1, NONE, NONE,             \
+      "Azimuthal roughness beta_n (the spread around the fibre).")                        \
+    X(hairGlintGain, FLOAT, HAIR, LINEAR, 0.5f, 0, 0, 0, 1, NONNEG, NONE,                    \
+      "Fraction of the TRT energy moved into the two glint peaks.")                        \
+    X(hairGlintWidth, FLOAT, HAIR, LINEAR, 15, 0, 0, 1, 60, POSITIVE, NONE,                  \
+      "Full width at half maximum of each glint peak in azimuth, in degrees.")            \
+    X(hairResidualGain, FLOAT, HAIR, WEIGHT, 1, 0, 0, 0, 1, NONNEG, NONE,                    \
+      "Gain of the residual diffuse lobe (the energy R, TT, TRT and glints leave).")      \
+    X(hairResidualModel, ENUM, HAIR, NONE, 0, 0, 0, 0, 1, NONE, HAIR_RESIDUAL,               \
+      "Shape of the residual lobe: zinke (Lambertian cylinder) or kajiya (Kajiya-Kay).")   \
+    X(hairEnergyCompensation, FLOAT, HAIR, LINEAR, 1, 0, 0, 0, 1, NONNEG, NONE,              \
+      "Strength of the hair's energy compensation: the residual takes the energy of "      \
+      "paths with three or more internal segments (0 off, 1 full).")                      \
+    X(hairGainR, FLOAT, HAIR, WEIGHT, 1, 0, 0, 0, 1, NONNEG, NONE,                           \
+      "Gain of R, the reflection off the cuticle.")                                        \
+    X(hairGainTT, FLOAT, HAIR, WEIGHT, 1, 0, 0, 0, 1, NONNEG, NONE,                          \
+      "Gain of TT, the transmission through the fibre.")                                   \
+    X(hairGainTRT, FLOAT, HAIR, WEIGHT, 1, 0, 0, 0, 1, NONNEG, NONE,                         \
+      "Gain of TRT and of the glints, the internal reflection.")                           \
     X(presence, FLOAT, GLOBAL, LINEAR, 1, 0, 0, 0, 1, NONNEG, NONE,                          \
       "Geometric presence (cut-out opacity) of the whole surface.")                        \
     X(specularEnergyCompensation, FLOAT, GLOBAL, LINEAR, 0, 0, 0, 0, 1, NONNEG, NONE,        \
