@@ -1,0 +1,172 @@
+/*
+ * runtime/src/hair/hair_invert.c - absorption from artist inputs (mtl/hair.h):
+ * the exact single-fibre colour and its inverse, melanin concentrations
+ * (d'Eon et al. 2011), and Chiang et al. 2016's volume-colour fit.
+ *
+ * Single-fibre colour (docs/hair.md). At normal incidence (theta_o = 0:
+ * theta_t = 0, eta' = eta) the attenuations of TT, TRT, glints and the full
+ * residual sum to the geometric series
+ *   A_TT + A_TRT + A_3 = (1 - f)^2 T / (1 - f T),
+ *   f = F(cos gamma, eta), T = exp(-2 sigma_a cos gamma_t), sin gamma_t = h / eta,
+ * whose clear-fibre value (T = 1) is 1 - f. The colour is its mean over h
+ * uniform in [-1, 1] divided by the clear mean; with h = sin gamma the
+ * integrand is smooth in gamma, and a 48-node Gauss-Legendre rule over
+ * gamma in [0, pi/2] (the integrand is even in h) is exact to ~1e-12 here.
+ * It decreases strictly with sigma_a, so the inverse is a safeguarded Newton
+ * iteration with its analytic derivative.
+ */
+#include <math.h>
+
+#include "hair_internal.h"
+
+#define INV_PI 3.14159265358979323846
+#define INV_NODES 24 /* Gauss-Legendre nodes per half of [0, pi/2] (48 in all) */
+/* Colour bounds of the inversion: ln 0 = -inf (REFERENCES.md sec. 16). */
+#define INV_MIN_COLOR 1e-4
+#define INV_MAX_SIGMA 1e4
+#define INV_TOL 1e-7 /* relative colour tolerance of the Newton iteration */
+
+/* Nodes x and weights w of the n-point Gauss-Legendre rule on [-1, 1]: the
+ * roots of P_n by Newton's method from the usual first guesses (no tables,
+ * no state; a few microseconds). */
+static void gauss_legendre(int n, double *x, double *w)
+{
+    for (int i = 0; i < (n + 1) / 2; i++) {
+        double z = cos(INV_PI * (i + 0.75) / (n + 0.5)), pp = 1;
+        for (int it = 0; it < 100; it++) {
+            double p1 = 1, p2 = 0;
+            for (int j = 1; j <= n; j++) {
+                double p3 = p2;
+                p2 = p1;
+                p1 = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
+            }
+            pp = n * (z * p1 - p2) / (z * z - 1);
+            double dz = p1 / pp;
+            z -= dz;
+            if (fabs(dz) < 1e-15)
+                break;
+        }
+        x[i] = -z, x[n - 1 - i] = z;
+        w[i] = w[n - 1 - i] = 2 / ((1 - z * z) * pp * pp);
+    }
+}
+
+static double fresnel_at(double cos_i, double eta)
+{
+    if (!(cos_i > 0))
+        return 1;
+    double sin_t2 = (1 - cos_i * cos_i) / (eta * eta);
+    double cos_t = sqrt(fmax(0.0, 1 - sin_t2));
+    double rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    double rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    return fmin(1.0, 0.5 * (rs * rs + rp * rp));
+}
+
+/* The h-averaged colour integrals for sigma_a: *num = mean (1 - f)^2 T /
+ * (1 - f T), *den = mean (1 - f), *dnum = d num / d sigma_a. */
+static void colour_integrals(const double *x, const double *w, double sigma_a, double eta,
+                             double *num, double *den, double *dnum)
+{
+    *num = *den = *dnum = 0;
+    for (int half = 0; half < 2; half++) {
+        for (int k = 0; k < INV_NODES; k++) {
+            /* gamma in [half pi/4, (half + 1) pi/4]: two panels of the quarter turn */
+            double g = (INV_PI / 8) * (2 * half + 1 + x[k]), wk = w[k] * (INV_PI / 8) * cos(g);
+            double h = sin(g), f = fresnel_at(cos(g), eta);
+            double cos_gt = sqrt(fmax(0.0, 1 - h * h / (eta * eta)));
+            double T = exp(-2 * sigma_a * cos_gt), d = 1 - f * T;
+            double a = (1 - f) * (1 - f);
+            *num += wk * (d > 0 ? a * T / d : 0);
+            *dnum += wk * (d > 0 ? -2 * cos_gt * T * a / (d * d) : 0);
+            *den += wk * (1 - f);
+        }
+    }
+}
+
+/* The single-fibre colour of one channel. */
+double hair_fibre_color_channel(double sigma_a, double eta)
+{
+    double num, den, dnum, x[INV_NODES], w[INV_NODES];
+    gauss_legendre(INV_NODES, x, w);
+    colour_integrals(x, w, sigma_a, eta, &num, &den, &dnum);
+    return den > 0 ? fmin(1.0, num / den) : 1;
+}
+
+/* eta as mtl_hair_setup reads it: [1, 3], 0 or NaN the default 1.55. */
+static double eta_of(float eta)
+{
+    return eta > 0 ? (eta < 1 ? 1 : (eta <= 3 ? eta : 3)) : 1.55;
+}
+
+static double clamp_nan(double x, double lo, double hi, double fallback)
+{
+    return x >= lo ? (x <= hi ? x : hi) : (x < lo ? lo : fallback);
+}
+
+/* mtl_hair_fibre_color (mtl/hair.h). */
+mtl_rgb mtl_hair_fibre_color(mtl_rgb sigma_a, float eta)
+{
+    double e = eta_of(eta);
+    return (mtl_rgb){(float)hair_fibre_color_channel(clamp_nan(sigma_a.r, 0, INV_MAX_SIGMA, 0), e),
+                     (float)hair_fibre_color_channel(clamp_nan(sigma_a.g, 0, INV_MAX_SIGMA, 0), e),
+                     (float)hair_fibre_color_channel(clamp_nan(sigma_a.b, 0, INV_MAX_SIGMA, 0), e)};
+}
+
+/* sigma_a with colour c in [1e-4, 1]: Newton on sigma, kept in a bracket
+ * [lo, hi] that bisection shrinks whenever a step leaves it. */
+static double invert_channel(double c, double eta)
+{
+    if (c >= 1)
+        return 0;
+    double lo = 0, hi = INV_MAX_SIGMA, sigma = -log(c) / 1.6, x[INV_NODES], w[INV_NODES];
+    gauss_legendre(INV_NODES, x, w);
+    for (int it = 0; it < 100; it++) {
+        double num, den, dnum;
+        colour_integrals(x, w, sigma, eta, &num, &den, &dnum);
+        double r = num / den - c;
+        if (fabs(r) <= INV_TOL * c)
+            break;
+        if (r > 0)
+            lo = sigma; /* colour too bright: more absorption */
+        else
+            hi = sigma;
+        double next = dnum < 0 ? sigma - r * den / dnum : 0.5 * (lo + hi);
+        sigma = (next > lo && next < hi) ? next : 0.5 * (lo + hi);
+    }
+    return sigma;
+}
+
+/* mtl_hair_sigma_a_from_fibre_color (mtl/hair.h). */
+mtl_rgb mtl_hair_sigma_a_from_fibre_color(mtl_rgb color, float eta)
+{
+    double e = eta_of(eta);
+    return (mtl_rgb){(float)invert_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), e),
+                     (float)invert_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), e),
+                     (float)invert_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), e)};
+}
+
+/* mtl_hair_sigma_a_from_melanin (mtl/hair.h). */
+mtl_rgb mtl_hair_sigma_a_from_melanin(float eumelanin, float pheomelanin)
+{
+    double ce = clamp_nan(eumelanin, 0, 100, 0), cp = clamp_nan(pheomelanin, 0, 100, 0);
+    return (mtl_rgb){(float)(ce * 0.419 + cp * 0.187), (float)(ce * 0.697 + cp * 0.4),
+                     (float)(ce * 1.37 + cp * 1.05)};
+}
+
+/* Chiang 2016 eq. 9 for one channel. */
+static double chiang_channel(double c, double b)
+{
+    double d = 5.969 - 0.215 * b + 2.532 * b * b - 10.73 * pow(b, 3) + 5.574 * pow(b, 4) +
+               0.245 * pow(b, 5);
+    double x = log(c) / d;
+    return x * x;
+}
+
+/* mtl_hair_sigma_a_from_color (mtl/hair.h). */
+mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n)
+{
+    double b = clamp_nan(beta_n, 0.01, 1, 0.3);
+    return (mtl_rgb){(float)chiang_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), b),
+                     (float)chiang_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), b),
+                     (float)chiang_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
+}

@@ -1,0 +1,20 @@
+# Hair (issue 9): the fibre model of mtl/hair.h. Suite 'hair'.
+# MTL_STAT_SCALE scales the sample counts as in tests/statistical; the
+# furnace quadrature is split into shards ("K/N") so that two cores share it.
+hair_test_deps = [mtl_runtime_dep, stat_core_dep]
+test_hair_furnace = executable('test_hair_furnace', 'test_hair_furnace.c',
+  include_directories : [inc_tests, inc_runtime],
+  c_args : common_defines,
+  dependencies : hair_test_deps)
+foreach k : ['1', '2', '3']
+  test('test_hair_furnace-' + k + 'of3', test_hair_furnace, args : [k + '/3'],
+    suite : 'hair', timeout : 300)
+endforeach
+test_hair_chi2 = executable('test_hair_chi2', 'test_hair_chi2.c',
+  include_directories : [inc_tests, inc_runtime],
+  c_args : common_defines,
+  dependencies : hair_test_deps)
+foreach k : ['1', '2', '3']
+  test('test_hair_chi2-' + k + 'of3', test_hair_chi2, args : [k + '/3'],
+    suite : 'hair', timeout : 300)
+endforeach
