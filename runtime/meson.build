@@ -26,6 +26,7 @@ mtl_runtime_sources = files(
   'src/lobes/b2r.c',
   'src/hair/hair.c',
   'src/hair/hair_invert.c',
+  'src/hair_block.c',
   'src/subsurface/bssrdf.c',
   'src/subsurface/profiles.c',
   'src/subsurface/walk.c',
@@ -62,6 +63,6 @@ mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
   'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h', 'include/mtl/pattern.h',
-  'include/mtl/bssrdf.h', 'include/mtl/hair.h', subdir : 'mtl')
+  'include/mtl/bssrdf.h', 'include/mtl/hair.h', 'include/mtl/hair_block.h', subdir : 'mtl')
 install_headers('include/mtl/preview.h', 'include/mtl/texture.h', subdir : 'mtl')
 install_data('config.ocio', install_dir : get_option('datadir') / 'mtl')

@@ -2,7 +2,7 @@
 # test_bsdf_wo_cache: mtl_bsdf_set_wo changes no result of the public BSDF calls.
 # test_pattern: the pattern VM, programs in the file form, set-up of a block with one.
 foreach t : ['test_schema', 'test_block', 'test_json', 'test_color', 'test_bsdf_wo_cache',
-    'test_pattern']
+    'test_pattern', 'test_hair_block']
   exe = executable(t, t + '.c',
     include_directories : inc_tests,
     c_args : common_defines,
