@@ -34,6 +34,7 @@ mtl_runtime_sources = files(
   'src/preview/image_io_loader.c',
   'src/preview/envmap.c',
   'src/preview/scene.c',
+  'src/preview/hair_scene.c',
   'src/preview/integrator.c',
   'src/preview/preview.c',
 )

@@ -189,7 +189,8 @@ static int apply(parser *p, const cli_option *o, const char *value)
     case CLI_OPT_THREADS:
     case CLI_OPT_VIEW:
     case CLI_OPT_AOV:
-    case CLI_OPT_MAX_DEPTH: break; /* read from a->value by `mtl preview` */
+    case CLI_OPT_MAX_DEPTH:
+    case CLI_OPT_SHADOWS: break; /* read from a->value by `mtl preview` */
     case CLI_OPT_COUNT: break;
     }
     return CLI_EXIT_OK;

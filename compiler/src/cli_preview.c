@@ -95,9 +95,20 @@ static int parse_scene(const cli_command *cmd, const char *text, mtl_preview_opt
         o->scene = MTL_PREVIEW_SCENE_BALL;
     else if (strcmp(text, "grid") == 0)
         o->scene = MTL_PREVIEW_SCENE_GRID;
+    else if (strcmp(text, "hair") == 0)
+        o->scene = MTL_PREVIEW_SCENE_HAIR;
     else
-        return cli_usage_error(cmd, "--scene expects 'ball' or 'grid', got '%s'", text);
+        return cli_usage_error(cmd, "--scene expects 'ball', 'grid' or 'hair', got '%s'", text);
     return CLI_EXIT_OK;
+}
+
+static int parse_shadows(const cli_command *cmd, const char *text, mtl_preview_options *o)
+{
+    if (strcmp(text, "on") == 0 || strcmp(text, "off") == 0) {
+        o->hair_unshadowed = strcmp(text, "off") == 0;
+        return CLI_EXIT_OK;
+    }
+    return cli_usage_error(cmd, "--shadows expects 'on' or 'off', got '%s'", text);
 }
 
 /* "DISPLAY/VIEW"; whether the config has them is checked once it is loaded. */
@@ -233,6 +244,7 @@ static int parse_request(const cli_command *cmd, const cli_args *a, preview_requ
     if (rc == 0) rc = parse_counts(cmd, v, &r->opt);
     if (rc == 0 && v[CLI_OPT_ENV]) rc = parse_env(v[CLI_OPT_ENV], &r->opt);
     if (rc == 0 && v[CLI_OPT_SCENE]) rc = parse_scene(cmd, v[CLI_OPT_SCENE], &r->opt);
+    if (rc == 0 && v[CLI_OPT_SHADOWS]) rc = parse_shadows(cmd, v[CLI_OPT_SHADOWS], &r->opt);
     if (rc == 0 && v[CLI_OPT_VIEW]) rc = parse_view(cmd, v[CLI_OPT_VIEW], r);
     if (rc == 0 && v[CLI_OPT_AOV]) rc = parse_aovs(cmd, v[CLI_OPT_AOV], r);
     if (rc == 0 && r->opt.scene == MTL_PREVIEW_SCENE_GRID && a->surface)
@@ -485,9 +497,12 @@ static int load_ball(const cli_args *args, const char *path, preview_request *r,
     if (!b) return cli_input_error("out of memory");
     mtl_compiler *c = NULL;
     int rc = cli_load_block_keep(args, path, b, wants_masks(r) ? &c : NULL);
-    if (rc == CLI_EXIT_OK && b->kind == MTL_BLOCK_HAIR)
-        rc = cli_input_error("%s: surface '%s' is hair; the hair preview scene is not built "
-                             "yet", path, b->surface);
+    if (rc == CLI_EXIT_OK && r->opt.scene == MTL_PREVIEW_SCENE_HAIR && b->kind != MTL_BLOCK_HAIR)
+        rc = cli_input_error("%s: surface '%s' is not hair; --scene hair renders a hair "
+                             "material (a 'hair' block)", path, b->surface);
+    if (rc == CLI_EXIT_OK && b->kind == MTL_BLOCK_HAIR && (r->opt.aov_lobes || wants_masks(r)))
+        rc = cli_input_error("%s: surface '%s' is hair: the hair scene renders no --aov "
+                             "images", path, b->surface);
     if (rc == CLI_EXIT_OK) l->count++;
     if (rc == CLI_EXIT_OK && wants_masks(r)) rc = pick_masks(r, c, path);
     mtl_compiler_destroy(&c);
@@ -497,7 +512,7 @@ static int load_ball(const cli_args *args, const char *path, preview_request *r,
 static int load_blocks(const cli_args *args, preview_request *r, block_list *l)
 {
     const char *path = args->files[0];
-    if (r->opt.scene == MTL_PREVIEW_SCENE_BALL) return load_ball(args, path, r, l);
+    if (r->opt.scene != MTL_PREVIEW_SCENE_GRID) return load_ball(args, path, r, l);
     if (strcmp(path, "stdlib") == 0 && access(path, F_OK) != 0) path = stdlib_folder(args);
     return is_folder(path) ? add_folder(args, path, l) : add_file_surfaces(args, path, l);
 }

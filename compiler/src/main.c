@@ -110,7 +110,11 @@ static const cli_command command_table[] = {
      "need a .mtl FILE (a .mtlb block keeps no layers) and --scene ball.\n"
      "--scene grid renders a labelled contact sheet of every surface of FILE, of\n"
      "every .mtl file when FILE is a folder, or of the standard library for FILE\n"
-     "'stdlib'; --size is then the whole sheet. Progress goes to stderr on a\n"
+     "'stdlib'; --size is then the whole sheet (hair surfaces are left out).\n"
+     "A hair material (a 'hair' block) renders on a ball of procedural fibres\n"
+     "(--scene hair, its default): 5000 curves grown from a sphere, path-traced\n"
+     "with the fibre model; --shadows off lights every fibre unoccluded (direct\n"
+     "light only). Progress goes to stderr on a\n"
      "terminal, then the time and camera samples per second. Nothing is written\n"
      "when anything fails or the render is interrupted (Ctrl-C: exit 130).",
      "FILE", 1, 1,
@@ -118,7 +122,7 @@ static const cli_command command_table[] = {
          CLI_OPT_BIT(CLI_OPT_OUTPUT) | CLI_OPT_BIT(CLI_OPT_EXR) | CLI_OPT_BIT(CLI_OPT_SIZE) |
          CLI_OPT_BIT(CLI_OPT_SPP) | CLI_OPT_BIT(CLI_OPT_ENV) | CLI_OPT_BIT(CLI_OPT_SCENE) |
          CLI_OPT_BIT(CLI_OPT_THREADS) | CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_VIEW) |
-         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH),
+         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH) | CLI_OPT_BIT(CLI_OPT_SHADOWS),
      cli_run_preview},
     {"texgen", "make a procedural texture: sticker, dirt or flakes", "KIND -o OUT [options]",
      "Write the procedural texture KIND to OUT through OpenImageIO (atomically):\n"

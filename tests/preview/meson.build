@@ -1,6 +1,6 @@
 # Preview tests: the OIIO image shim and the environment light.
 inc_preview = include_directories('../../runtime/src/preview')
-foreach t : ['test_image_io', 'test_envmap']
+foreach t : ['test_image_io', 'test_envmap', 'test_hair_scene']
   exe = executable(t, t + '.c',
     include_directories : [inc_tests, inc_preview],
     c_args : common_defines,
@@ -12,7 +12,7 @@ endforeach
 # AOVs, render regression against tests/preview/ref/ (regenerate with
 # make_refs.sh).
 foreach t : ['test_preview_furnace', 'test_preview_threads', 'test_preview_masks',
-             'test_preview_regress', 'test_preview_pattern']
+             'test_preview_regress', 'test_preview_pattern', 'test_preview_hair']
   exe = executable(t, t + '.c',
     include_directories : [inc_tests, inc_preview],
     c_args : common_defines,

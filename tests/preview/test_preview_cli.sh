@@ -145,6 +145,39 @@ exists s.png "grid of the stdlib"
 run 2 "grid with --surface" "$mcq" --scene grid --surface McQueen -o g.png
 clean
 
+# Hair: a hair material renders on the ball of fibres by default and with
+# --scene hair, the same for 1 and 2 threads; --shadows off; is left out of a
+# contact sheet with a note; bad combinations are errors with nothing written.
+blond=$ROOT/stdlib_materials/Blond.mtl
+run 0 "hair by default" "$blond" $small --threads 1 -o h1.png --exr h1.exr
+exists h1.png "hair by default"
+exists h1.exr "hair by default"
+run 0 "hair scene" "$blond" $small --scene hair --threads 2 -o h2.png
+cases=$((cases + 1))
+cmp -s "$work/h1.png" "$work/h2.png" || fail "hair: 1 and 2 threads (or the default scene) differ"
+run 0 "hair without shadows" "$blond" $small --shadows off -o h3.png
+cases=$((cases + 1))
+cmp -s "$work/h1.png" "$work/h3.png" && fail "hair: --shadows off changed nothing"
+mkdir -p "$work/sheet"
+cp "$blond" "$ROOT/stdlib_materials/Plastic.mtl" "$work/sheet/"
+run 0 "hair left out of a grid" sheet --scene grid --size 40x20 --spp 1 -o g.png
+says "hair surface 'Blond' left out of the grid" "hair left out of a grid"
+rm -f "$work/sheet/Blond.mtl" "$work/sheet/Plastic.mtl"
+clean
+run 1 "surface in the hair scene" "$mcq" $small --scene hair -o x.png --exr x.exr
+says "is not hair" "surface in the hair scene"
+run 1 "hair with aovs" "$blond" $small --aov diffuse -o x.png --exr x.exr
+says "renders no --aov" "hair with aovs"
+run 1 "hair with masks" "$blond" $small --aov mask -o x.png
+run 2 "bad --shadows" "$blond" $small --shadows maybe -o x.png
+says "--shadows expects 'on' or 'off'" "bad --shadows"
+run 1 "hair eval" "$blond" $small -o x.png --env nowhere.exr
+absent "hair bad input"
+cases=$((cases + 1))
+"$MTL" eval "$blond" --wo 0,0,1 --wi 0,0,1 >"$work/out" 2>"$work/err"
+[ $? -eq 1 ] || fail "mtl eval of a hair block: expected exit 1"
+says "is hair; 'mtl eval' evaluates surface BSDFs" "mtl eval of a hair block"
+
 # Bad input: a clear message, the right status, nothing written.
 run 1 "missing environment" "$mcq" $small --env nowhere.exr -o x.png --exr x.exr
 says "nowhere.exr" "missing environment"

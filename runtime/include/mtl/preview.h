@@ -73,8 +73,15 @@ typedef enum mtl_preview_env {
 
 /* What is rendered. */
 typedef enum mtl_preview_scene {
-    MTL_PREVIEW_SCENE_BALL = 0, /* one ball with blocks[0] (default) */
-    MTL_PREVIEW_SCENE_GRID = 1  /* a contact sheet: one cell, one ball per block */
+    MTL_PREVIEW_SCENE_BALL = 0, /* one ball with blocks[0] (default); for a hair block
+                                   (kind MTL_BLOCK_HAIR) the ball of fibres of HAIR */
+    MTL_PREVIEW_SCENE_GRID = 1, /* a contact sheet: one cell, one ball per block (surface
+                                   blocks only) */
+    MTL_PREVIEW_SCENE_HAIR = 2  /* a ball of procedural fibres (5000 curves of 8 segments
+                                   grown from a sphere, each a ray-facing ribbon of radius
+                                   0.0045, in a BVH) made of one hair block, on the ground;
+                                   the fibre model of mtl/hair.h. The block must be constant
+                                   (no pattern program), and no AOVs are rendered */
 } mtl_preview_scene;
 
 /* Whether the ground plane is there. */
@@ -114,6 +121,10 @@ typedef struct mtl_preview_options {
 
     mtl_preview_scene scene;   /* default MTL_PREVIEW_SCENE_BALL */
     mtl_preview_ground ground; /* default MTL_PREVIEW_GROUND_AUTO */
+    int hair_unshadowed;       /* HAIR: non-zero lights every fibre unoccluded: rays after
+                                  the camera's see neither fibres nor ground, so a path ends
+                                  at its first scattering event (direct light without
+                                  shadows); 0 (default): full paths with shadows */
     const char *const *labels; /* GRID: one label per block (NULL entries: none), drawn by
                                   mtl_preview_write_display; NULL: no labels */
 

@@ -317,6 +317,186 @@ static rgb radiance(const integrator *it, const material *m, ray r, pcg32 *rng, 
     return sum;
 }
 
+/* ------------------------------------------------------- hair scene -- */
+
+/* A vertex of a hair-scene path: a fibre or the ground. */
+typedef struct hair_vertex {
+    int on_fibre;
+    hair_hit fibre;
+    hit ground;
+    vec3 x, y, z; /* fibre frame: +x the tangent, +z toward wo across the fibre */
+    mtl_hair_state state;
+} hair_vertex;
+
+/* The nearest fibre or ground hit of r (fibres other than `ignore`); 0 when
+ * the ray leaves the scene. `see_fibres` 0: the ground alone. */
+static int hair_trace(const integrator *it, const ray *r, uint32_t ignore, int see_fibres,
+                      hair_vertex *v)
+{
+    float tmax = RAY_TMAX;
+    v->on_fibre = see_fibres && hair_world_intersect(it->hair, r, tmax, ignore, &v->fibre);
+    if (v->on_fibre) tmax = v->fibre.t;
+    if (scene_intersect_ground(it->world, r, tmax, &v->ground)) v->on_fibre = 0;
+    else if (!v->on_fibre) return 0;
+    return 1;
+}
+
+/* The fibre frame at a hit seen from wo: z is wo's part across the tangent. */
+static void fibre_frame(hair_vertex *v, vec3 wo)
+{
+    vec3 x = v->fibre.tangent;
+    v->x = x;
+    v->z = vec3_normalize(vec3_madd(wo, x, -vec3_dot(wo, x)));
+    v->y = vec3_cross(v->z, x);
+}
+
+static vec3 to_fibre(const hair_vertex *v, vec3 w)
+{
+    return vec3_make(vec3_dot(w, v->x), vec3_dot(w, v->y), vec3_dot(w, v->z));
+}
+
+static vec3 from_fibre(const hair_vertex *v, vec3 w)
+{
+    return vec3_madd(vec3_madd(vec3_scale(v->x, w.x), v->y, w.y), v->z, w.z);
+}
+
+/* Where a ray leaving vertex v starts, and which curve it must not hit. */
+static ray hair_spawn(const hair_vertex *v, vec3 dir, uint32_t *ignore)
+{
+    *ignore = v->on_fibre ? v->fibre.curve : HAIR_NO_CURVE;
+    if (v->on_fibre) {
+        ray r = {v->fibre.point, dir};
+        return r;
+    }
+    return scene_spawn(&v->ground, dir);
+}
+
+/* Whether the camera or a bounce ray skips a fibre: probability 1 - presence. */
+static int hair_passes(const integrator *it, pcg32 *rng)
+{
+    return it->hair_presence < 1.0f && pcg32_float(rng) >= it->hair_presence;
+}
+
+/* Visibility of the environment from v along wi: 0 behind the ground, times
+ * 1 - presence per fibre crossed (none with hair_unshadowed). */
+static float hair_transmittance(const integrator *it, const hair_vertex *from, vec3 wi)
+{
+    if (it->hair_unshadowed) return 1.0f;
+    uint32_t ignore;
+    ray r = hair_spawn(from, wi, &ignore);
+    if (it->hair_presence >= 1.0f) {
+        hit g;
+        return scene_intersect_ground(it->world, &r, RAY_TMAX, &g) ||
+                       hair_world_occluded(it->hair, &r, RAY_TMAX, ignore)
+                   ? 0.0f
+                   : 1.0f;
+    }
+    float t = 1.0f;
+    for (int i = 0; i < MAX_PASSES; i++) {
+        hair_vertex v;
+        if (!hair_trace(it, &r, ignore, 1, &v)) return t;
+        if (!v.on_fibre) return 0;
+        t *= 1.0f - it->hair_presence;
+        if (!(t > 0)) return 0;
+        r = hair_spawn(&v, wi, &ignore);
+    }
+    return 0;
+}
+
+/* S (fibre) or f cos (ground) and the pdf of wi at v. */
+static rgb hair_vertex_eval(const hair_vertex *v, vec3 wo, vec3 wi, float *pdf)
+{
+    if (v->on_fibre) {
+        rgb value;
+        mtl_hair_eval(&v->state, to_fibre(v, wo), to_fibre(v, wi), &value, pdf);
+        return value;
+    }
+    int upper = wo.y > 0 && wi.y > 0;
+    *pdf = upper ? wi.y * inv_pi : 0;
+    return upper ? rgb_scale(scene_ground_albedo(&v->ground), wi.y * inv_pi) : rgb_make(0, 0, 0);
+}
+
+/* Sample wi at v: *weight is value / pdf (with the ground's cosine). */
+static int hair_vertex_sample(const hair_vertex *v, vec3 wo, pcg32 *rng, vec3 *wi, rgb *weight,
+                              float *pdf)
+{
+    float u[4];
+    for (int k = 0; k < 4; k++) u[k] = pcg32_float(rng);
+    if (v->on_fibre) {
+        vec3 local;
+        rgb value;
+        if (!mtl_hair_sample(&v->state, to_fibre(v, wo), u, &local, &value, pdf) || !(*pdf > 0))
+            return 0;
+        *wi = from_fibre(v, local);
+        *weight = rgb_scale(value, 1.0f / *pdf);
+        return 1;
+    }
+    surface g;
+    g.at = &v->ground, g.is_ball = 0, g.albedo = scene_ground_albedo(&v->ground);
+    mtl_bsdf_sample_result sm;
+    if (!ground_sample(&g, wo, u, &sm) || !(sm.pdf > 0)) return 0;
+    *wi = sm.wi, *pdf = sm.pdf;
+    *weight = rgb_scale(sm.value, sm.wi.y / sm.pdf);
+    return 1;
+}
+
+/* One environment sample at v, weighted against v's sampling pdf. */
+static rgb hair_direct(const integrator *it, const hair_vertex *v, vec3 wo, pcg32 *rng)
+{
+    rgb none = {0, 0, 0};
+    float u0 = pcg32_float(rng), u1 = pcg32_float(rng), pdf_light = 0, pdf = 0;
+    vec3 wi;
+    rgb le = envmap_sample(it->env, u0, u1, &wi, &pdf_light);
+    if (!(pdf_light > 0) || rgb_is_black(le)) return none;
+    rgb f = hair_vertex_eval(v, wo, wi, &pdf);
+    if (rgb_is_black(f)) return none;
+    float vis = hair_transmittance(it, v, wi);
+    if (!(vis > 0)) return none;
+    return rgb_scale(rgb_mul(f, le), vis * power_heuristic(pdf_light, pdf) / pdf_light);
+}
+
+/* Radiance along camera ray r in the hair scene; *on_fibre: whether the
+ * first scattering event is on a fibre. */
+static rgb hair_radiance(const integrator *it, ray r, pcg32 *rng, int *on_fibre)
+{
+    rgb sum = {0, 0, 0}, beta = {1, 1, 1};
+    float bsdf_pdf = 0;
+    int from_camera = 1, passes = 0;
+    uint32_t ignore = HAIR_NO_CURVE;
+    for (uint32_t depth = 0;;) {
+        hair_vertex v;
+        int see_fibres = depth == 0 || !it->hair_unshadowed;
+        if (!hair_trace(it, &r, ignore, see_fibres, &v) || (depth > 0 && it->hair_unshadowed)) {
+            rgb le = envmap_eval(it->env, r.dir);
+            if (!from_camera) le = rgb_scale(le, power_heuristic(bsdf_pdf, envmap_pdf(it->env, r.dir)));
+            sum = rgb_add(sum, rgb_mul(beta, le));
+            break;
+        }
+        if (v.on_fibre && passes < MAX_PASSES && hair_passes(it, rng)) {
+            passes++;
+            r = hair_spawn(&v, r.dir, &ignore);
+            continue;
+        }
+        if (depth == 0) *on_fibre = v.on_fibre;
+        if (depth >= it->max_depth) break;
+        vec3 wo = vec3_scale(r.dir, -1.0f), wi;
+        if (v.on_fibre) {
+            fibre_frame(&v, wo);
+            (void)mtl_hair_setup(&v.state, it->hair_params, v.fibre.h);
+        }
+        sum = rgb_add(sum, rgb_mul(beta, hair_direct(it, &v, wo, rng)));
+        rgb weight;
+        if (!hair_vertex_sample(&v, wo, rng, &wi, &weight, &bsdf_pdf)) break;
+        beta = rgb_mul(beta, weight);
+        from_camera = 0;
+        depth++;
+        if (rgb_is_black(beta)) break;
+        if (depth >= RR_START_DEPTH && !roulette(&beta, rng)) break;
+        r = hair_spawn(&v, wi, &ignore);
+    }
+    return sum;
+}
+
 /* Running sums of one pixel's samples. */
 typedef struct pixel_sums {
     double sum[3], sq[3];                   /* radiance and its square, valid paths */
@@ -375,8 +555,34 @@ static void finish_pixel(const pixel_sums *ps, uint32_t n, int want_aovs, pixel_
                                 (float)(ps->lobes[l][2] / n));
 }
 
+/* A pixel of the hair scene: the same streams, sums and moments as a ball's. */
+static void hair_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out)
+{
+    uint32_t cx, cy;
+    if (scene_cell_of(&it->world->grid, x, y, &cx, &cy) < 0) return;
+    pcg32 rng;
+    pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
+    pixel_sums ps;
+    memset(&ps, 0, sizeof ps);
+    for (uint32_t s = 0; s < it->spp; s++) {
+        if (s % CANCEL_CHECK_SAMPLES == CANCEL_CHECK_SAMPLES - 1 && it->cancel && *it->cancel)
+            break;
+        path_aov aov = {NULL, 0, 0, {{0, 0, 0}}, {0, 0, 0}};
+        float jx = pcg32_float(&rng), jy = pcg32_float(&rng);
+        rgb l = hair_radiance(it, scene_camera_ray(it->world, cx, cy, jx, jy), &rng,
+                              &aov.on_ball);
+        add_sample(&ps, &aov, l);
+    }
+    finish_pixel(&ps, it->spp, 0, out);
+}
+
 void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out)
 {
+    if (it->hair) {
+        memset(out, 0, sizeof *out);
+        hair_pixel(it, x, y, out);
+        return;
+    }
     memset(out, 0, sizeof *out);
     uint32_t cx, cy;
     int cell = scene_cell_of(&it->world->grid, x, y, &cx, &cy);

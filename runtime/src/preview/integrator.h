@@ -18,6 +18,8 @@
 #include <stdint.h>
 
 #include "envmap.h"
+#include "hair_scene.h"
+#include "mtl/hair.h"
 #include "scene.h"
 
 typedef struct integrator {
@@ -37,7 +39,22 @@ typedef struct integrator {
                            (the uv footprint of pattern programs); 0: point samples */
     volatile sig_atomic_t *cancel; /* non-NULL: a pixel stops early once it is set (the
                                       render is then thrown away) */
+    /* The hair scene (mtl/preview.h, MTL_PREVIEW_SCENE_HAIR): when `hair` is not
+     * NULL, every pixel sees the ball of fibres instead of world's ball. */
+    const hair_world *hair;
+    const mtl_hair_params *hair_params; /* the fibre, its absorption resolved
+                                           (MTL_HAIR_COLOR_ABSORPTION) */
+    float hair_presence;                /* the block's presence: cut-out of every fibre */
+    int hair_unshadowed;                /* non-zero: rays after the camera's see no fibre
+                                           and no ground (light reaches every fibre) */
 } integrator;
+
+/* The hair scene's estimator, per scattering event on a fibre: one
+ * environment sample and one mtl_hair_sample, combined with the power
+ * heuristic, the fibre frame +x along the segment's tangent and +z toward wo
+ * across it, the offset h from the hit (hair_scene.h); no cosine (the fibre
+ * scattering function S includes it, mtl/hair.h). The ground is the ball
+ * scene's checker Lambert; presence is a cut-out, as for the ball. */
 
 /* One pixel's estimate. */
 typedef struct pixel_result {

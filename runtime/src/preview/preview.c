@@ -14,7 +14,9 @@
 #include <unistd.h>
 
 #include "envmap.h"
+#include "hair_scene.h"
 #include "image_io.h"
+#include "mtl/hair_block.h"
 #include "integrator.h"
 #include "scene.h"
 
@@ -97,7 +99,7 @@ static int resolve_options(const mtl_preview_options *in, resolved *r, mtl_error
         return mtl_error_set(err, "preview: furnace radiance must be finite and >= 0");
     if (!isfinite(o->env_rotation))
         return mtl_error_set(err, "preview: environment rotation must be finite");
-    if ((unsigned)o->env > MTL_PREVIEW_ENV_FILE || (unsigned)o->scene > MTL_PREVIEW_SCENE_GRID ||
+    if ((unsigned)o->env > MTL_PREVIEW_ENV_FILE || (unsigned)o->scene > MTL_PREVIEW_SCENE_HAIR ||
         (unsigned)o->ground > MTL_PREVIEW_GROUND_OFF)
         return mtl_error_set(err, "preview: unknown environment, scene or ground setting");
     if (o->env == MTL_PREVIEW_ENV_FILE && (!o->env_path || !o->env_path[0]))
@@ -109,18 +111,64 @@ static int resolve_options(const mtl_preview_options *in, resolved *r, mtl_error
     return check_masks(o, err);
 }
 
+/* The hair scene's one block: hair, constant, and no AOVs asked for. */
+static int check_hair_block(const mtl_block *b, const resolved *r, mtl_error *err)
+{
+    if (b->kind != MTL_BLOCK_HAIR)
+        return mtl_error_set(err, "preview: the hair scene renders a hair block; '%.63s' is a "
+                             "surface", b->surface);
+    if (b->program.op_count != 0)
+        return mtl_error_set(err, "preview: the hair scene renders constant hair blocks; "
+                             "'%.63s' has a pattern program (its parameters vary)", b->surface);
+    if (r->o.aov_lobes || r->o.mask_count)
+        return mtl_error_set(err, "preview: the hair scene renders no lobe or mask AOVs");
+    return 0;
+}
+
+/* A hair block on a ball, or in a contact sheet of balls, is an error. */
+static int check_surface_block(const mtl_block *b, mtl_error *err)
+{
+    if (b->kind == MTL_BLOCK_HAIR)
+        return mtl_error_set(err, "preview: '%.63s' is a hair block: a ball of a contact "
+                             "sheet shows surfaces only (render hair with the hair scene)",
+                             b->surface);
+    return 0;
+}
+
 static int check_blocks(const mtl_block *const *blocks, uint32_t count, const resolved *r,
                         mtl_error *err)
 {
     if (!blocks || count == 0) return mtl_error_set(err, "preview: no block to render");
-    if (r->o.scene == MTL_PREVIEW_SCENE_BALL && count != 1)
-        return mtl_error_set(err, "preview: the ball scene renders one block, got %u", count);
+    if (r->o.scene != MTL_PREVIEW_SCENE_GRID && count != 1)
+        return mtl_error_set(err, "preview: the %s scene renders one block, got %u",
+                             r->o.scene == MTL_PREVIEW_SCENE_HAIR ? "hair" : "ball", count);
     if (count > MTL_PREVIEW_MAX_BLOCKS)
         return mtl_error_set(err, "preview: %u blocks is above the limit %u", count,
                              MTL_PREVIEW_MAX_BLOCKS);
     for (uint32_t i = 0; i < count; i++)
         if (!blocks[i]) return mtl_error_set(err, "preview: block %u is NULL", i);
+    if (r->o.scene == MTL_PREVIEW_SCENE_HAIR) return check_hair_block(blocks[0], r, err);
+    for (uint32_t i = 0; i < count; i++)
+        if (check_surface_block(blocks[i], err) != 0) return -1;
     return 0;
+}
+
+/* The fibre of a hair block with its absorption worked out once (the
+ * inversions are far too slow for every hit; mtl/hair.h). */
+static void hair_fibre(const mtl_block *b, mtl_hair_params *p)
+{
+    (void)mtl_hair_params_from_block(b, p, NULL);
+    switch (p->color_source) {
+    case MTL_HAIR_COLOR_FIBRE: p->sigma_a = mtl_hair_sigma_a_from_fibre_color(p->color, p->eta); break;
+    case MTL_HAIR_COLOR_MELANIN:
+        p->sigma_a = mtl_hair_sigma_a_from_melanin(p->eumelanin, p->pheomelanin);
+        break;
+    case MTL_HAIR_COLOR_VOLUME:
+        p->sigma_a = mtl_hair_sigma_a_from_color(p->color, p->roughness_azimuthal);
+        break;
+    case MTL_HAIR_COLOR_ABSORPTION: break;
+    }
+    p->color_source = MTL_HAIR_COLOR_ABSORPTION;
 }
 
 static int create_env(const resolved *r, envmap **env, mtl_error *err)
@@ -361,8 +409,12 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     if (!out) return mtl_error_set(err, "preview: no output image");
     memset(out, 0, sizeof *out);
     resolved r;
-    if (resolve_options(opt, &r, err) != 0 || check_blocks(blocks, block_count, &r, err) != 0)
-        return -1;
+    if (resolve_options(opt, &r, err) != 0) return -1;
+    /* A hair block's ball is the ball of fibres. */
+    if (r.o.scene == MTL_PREVIEW_SCENE_BALL && blocks && block_count == 1 && blocks[0] &&
+        blocks[0]->kind == MTL_BLOCK_HAIR)
+        r.o.scene = MTL_PREVIEW_SCENE_HAIR;
+    if (check_blocks(blocks, block_count, &r, err) != 0) return -1;
     scene world;
     memset(&world, 0, sizeof world);
     scene_layout(&world.grid, r.o.width, r.o.height, block_count);
@@ -371,7 +423,17 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     world.blocks = blocks;
     world.block_count = block_count;
     envmap *env = NULL;
-    if (create_env(&r, &env, err) != 0) return -1;
+    hair_world *hair = NULL;
+    mtl_hair_params fibre;
+    memset(&fibre, 0, sizeof fibre);
+    if (r.o.scene == MTL_PREVIEW_SCENE_HAIR) {
+        if (hair_world_create(&hair, err) != 0) return -1;
+        hair_fibre(blocks[0], &fibre);
+    }
+    if (create_env(&r, &env, err) != 0) {
+        hair_world_destroy(&hair);
+        return -1;
+    }
     mtl_bsdf_options bsdf = r.o.bsdf;
     bsdf.mode = MTL_TRANSPORT_RADIANCE;
     /* Each block's BSDF set up once (its lobe set-up does not depend on the
@@ -382,6 +444,7 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     if (!prepared || !block_bsdf) {
         free(prepared), free(block_bsdf);
         envmap_destroy(&env);
+        hair_world_destroy(&hair);
         return mtl_error_set(err, "preview: out of memory for %u materials", block_count);
     }
     mtl_shading_point up;
@@ -396,12 +459,14 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
     /* the camera's up axis is scaled by tan(half fov): a cell's height spans 2 |up| */
     float spread = 2.0f * sqrtf(vec3_dot(world.cam.up, world.cam.up)) / (float)world.grid.cell_h;
     integrator it = {&world, env, r.o.spp, r.o.max_depth, r.o.seed, r.o.aov_lobes != 0,
-                     bsdf, block_bsdf, prepared, spread, r.o.cancel};
+                     bsdf, block_bsdf, prepared, spread, r.o.cancel,
+                     hair, &fibre, blocks[0]->params.presence, r.o.hair_unshadowed};
     int rc = alloc_image(&r, out, err);
     if (rc == 0) rc = place_labels(&r, &world.grid, out, err);
     if (rc == 0) rc = render_image(&it, &r, out, err);
     free(prepared), free(block_bsdf);
     envmap_destroy(&env);
+    hair_world_destroy(&hair);
     if (rc != 0) mtl_preview_image_free(out);
     return rc;
 }

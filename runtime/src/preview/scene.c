@@ -136,6 +136,11 @@ hit scene_intersect(const scene *s, const ray *r, float tmax)
     return h;
 }
 
+int scene_intersect_ground(const scene *s, const ray *r, float tmax, hit *h)
+{
+    return s->has_ground && intersect_ground(r, tmax, h);
+}
+
 void scene_shading_frame(hit *h)
 {
     if (h->kind == HIT_GROUND) {

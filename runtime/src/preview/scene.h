@@ -97,6 +97,11 @@ ray scene_camera_ray(const scene *s, uint32_t cx, uint32_t cy, float jx, float j
 /* The nearest hit of r with t in (0, tmax); kind HIT_NONE when none. */
 hit scene_intersect(const scene *s, const ray *r, float tmax);
 
+/* The ground alone (when the scene has one): 1 with *h filled (kind
+ * HIT_GROUND) for a hit with t in (0, tmax), else 0. The hair scene's
+ * fibres stand on it. */
+int scene_intersect_ground(const scene *s, const ray *r, float tmax, hit *h);
+
 /* Fill the tangent and surface coordinates of a hit that is to be shaded. */
 void scene_shading_frame(hit *h);
 
