@@ -44,7 +44,7 @@ enum {
     X(EXR, "exr", 0, "OUT.exr", "also write the scene-linear image (and AOVs) as EXR")     \
     X(SIZE, "size", 0, "WxH", "image size in pixels (default 256x256)")                     \
     X(SPP, "spp", 0, "N", "camera samples per pixel (default 64)")                         \
-    X(ENV, "env", 0, "FILE|studio|furnace", "environment light (default studio)")          \
+    X(ENV, "env", 0, "FILE|studio|sky|furnace", "environment light (default studio)")          \
     X(SCENE, "scene", 0, "ball|grid|hair", "one ball, a contact sheet, or a ball of fibres (default ball; hair for a hair block)")\
     X(THREADS, "threads", 0, "N", "render threads (default: the online CPUs)")             \
     X(VIEW, "view", 0, "DISPLAY/VIEW", "OCIO display and view (default sRGB/Standard)")    \

@@ -84,6 +84,8 @@ static int parse_env(const char *text, mtl_preview_options *o)
         o->env = MTL_PREVIEW_ENV_STUDIO;
     else if (strcmp(text, "furnace") == 0)
         o->env = MTL_PREVIEW_ENV_FURNACE;
+    else if (strcmp(text, "sky") == 0)
+        o->env = MTL_PREVIEW_ENV_SKY;
     else
         o->env = MTL_PREVIEW_ENV_FILE, o->env_path = text;
     return CLI_EXIT_OK;

@@ -95,8 +95,9 @@ static const cli_command command_table[] = {
      "FILE -o OUT.png [--exr OUT.exr] [options]",
      "Render FILE (a .mtl file is compiled, a .mtlb block read; --surface and --set\n"
      "apply) on a material ball: a unit sphere on a grey checker ground, lit by an\n"
-     "environment (--env: an equirectangular EXR or HDR file, the built-in 'studio',\n"
-     "or 'furnace', a uniform white light with no ground). Unidirectional path\n"
+     "environment (--env: an equirectangular EXR or HDR file, the built-in 'studio'\n"
+     "or 'sky' (daylight with a sun), or 'furnace', a uniform white light with no\n"
+     "ground). Unidirectional path\n"
      "tracing, BSDF and light sampling combined by MIS, Russian roulette after 3\n"
      "bounces, at most --max-depth bounces. The same --seed gives the same image for\n"
      "any --threads. -o writes 8 bits through the OCIO --view (the project's\n"

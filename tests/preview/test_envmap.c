@@ -395,6 +395,54 @@ done:
     envmap_destroy(&again);
 }
 
+/* The built-in sky: finite, deterministic, a sun far brighter than the sky
+ * where it is said to be, blue above, dark below, and sampled as its pixels
+ * say (chi-square over 16 x 16 blocks). */
+static void test_sky(void)
+{
+    envmap *e = NULL, *again = NULL;
+    mtl_error err = {""};
+    CHECK_EQ_INT(envmap_create_sky(&e, &err), 0);
+    CHECK_EQ_INT(envmap_create_sky(&again, &err), 0);
+    if (!e || !again)
+        goto done;
+    enum { W = 512, H = 256 };
+    static double prob[W * H], hist[W * H];
+    int bad = 0, differ = 0;
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            mtl_vec3 d = direction((i + 0.5) / W, (j + 0.5) / H);
+            mtl_rgb v = envmap_eval(e, d), v2 = envmap_eval(again, d);
+            differ += memcmp(&v, &v2, sizeof v) != 0;
+            bad += !(isfinite(v.r) && isfinite(v.g) && isfinite(v.b) && v.r >= 0 && v.g >= 0 &&
+                     v.b >= 0);
+        }
+    CHECK_EQ_INT(bad, 0);
+    CHECK_EQ_INT(differ, 0);
+    double el = 35 * PI_D / 180, phi = 215 * PI_D / 180;
+    mtl_vec3 sun = {(float)(cos(el) * cos(phi)), (float)sin(el), (float)(-cos(el) * sin(phi))};
+    mtl_vec3 zenith = {0, 1, 0}, nadir = {0, -1, 0};
+    mtl_rgb s = envmap_eval(e, sun), z = envmap_eval(e, zenith), n = envmap_eval(e, nadir);
+    printf("sky: sun %.1f, zenith (%.2f, %.2f, %.2f), nadir %.3f\n", s.r, z.r, z.g, z.b, n.r);
+    CHECK(s.r > 100 * z.b);
+    CHECK(z.b > 2 * z.r);
+    CHECK(n.g < 0.1f);
+    CHECK_NEAR(pixel_probabilities(e, W, H, prob), 1.0, 1e-4);
+    int count = 1000000 / sample_scale();
+    draw_samples(e, W, H, count, hist);
+    enum { BW = W / 16, BH = H / 16 };
+    static double block_prob[BW * BH], block_hist[BW * BH];
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            block_prob[(j / 16) * BW + i / 16] += prob[j * W + i];
+            block_hist[(j / 16) * BW + i / 16] += hist[j * W + i];
+        }
+    chi_square(block_hist, block_prob, BW * BH, count, "sky");
+done:
+    envmap_destroy(&e);
+    envmap_destroy(&again);
+}
+
 /* Unreadable, garbage, non-finite and negative maps are refused by name. */
 static void test_bad_files(void)
 {
@@ -451,6 +499,7 @@ int main(void)
     test_constant();
     test_black_map();
     test_studio();
+    test_sky();
     test_bad_files();
     remove_folder();
     return test_summary("test_envmap");

@@ -68,7 +68,9 @@ extern "C" {
 typedef enum mtl_preview_env {
     MTL_PREVIEW_ENV_STUDIO = 0,  /* built-in procedural studio: soft boxes, a horizon (default) */
     MTL_PREVIEW_ENV_FURNACE = 1, /* uniform radiance furnace_radiance from every direction */
-    MTL_PREVIEW_ENV_FILE = 2     /* the equirectangular EXR/HDR image env_path (via OIIO) */
+    MTL_PREVIEW_ENV_FILE = 2,    /* the equirectangular EXR/HDR image env_path (via OIIO) */
+    MTL_PREVIEW_ENV_SKY = 3      /* built-in exterior daylight: blue sky, a sun disc of 2.5
+                                    degrees radius at 35 degrees elevation, dark earth */
 } mtl_preview_env;
 
 /* What is rendered. */

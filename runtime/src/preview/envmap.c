@@ -293,6 +293,51 @@ int envmap_create_studio(envmap **out, mtl_error *err)
     return make_envmap(pixels, STUDIO_WIDTH, STUDIO_HEIGHT, 0.0, "studio", out, err);
 }
 
+/* The sky: an exterior daylight. A blue sky that pales toward the horizon,
+ * a warm sun disc of SUN_RADIUS_DEG at SUN_AZIMUTH_DEG / SUN_ELEVATION_DEG
+ * (front left and above, like the studio's key), and a dark earth below the
+ * horizon. Radiances are scene-linear with roughly a clear day's ratio of sun
+ * to sky irradiance (about 1.5 : 1 on a surface facing the sun). */
+#define SUN_AZIMUTH_DEG 215.0
+#define SUN_ELEVATION_DEG 35.0
+#define SUN_RADIUS_DEG 2.5
+static const float sun_radiance[3] = {420.0f, 390.0f, 340.0f};
+
+static void sky_pixel(mtl_vec3 d, float *px)
+{
+    double phi = SUN_AZIMUTH_DEG * PI_D / 180.0, el = SUN_ELEVATION_DEG * PI_D / 180.0;
+    double sx = cos(el) * cos(phi), sy = sin(el), sz = -cos(el) * sin(phi);
+    double to_sun = d.x * sx + d.y * sy + d.z * sz;
+    float elevation = (float)(asin(d.y < -1.0f ? -1.0 : (d.y > 1.0f ? 1.0 : d.y)) * 180.0 / PI_D);
+    float up = elevation > 0.0f ? elevation / 90.0f : 0.0f;
+    float h = smoothstep(-1.0f, 1.0f, elevation);
+    static const float zenith[3] = {0.18f, 0.32f, 0.75f}, horizon[3] = {0.65f, 0.72f, 0.80f};
+    static const float earth[3] = {0.06f, 0.05f, 0.035f};
+    float k = sqrtf(up);
+    for (int c = 0; c < 3; c++) {
+        float sky = horizon[c] + k * (zenith[c] - horizon[c]);
+        px[c] = earth[c] + h * (sky - earth[c]);
+    }
+    if (to_sun > cos(SUN_RADIUS_DEG * PI_D / 180.0))
+        for (int c = 0; c < 3; c++) px[c] = sun_radiance[c];
+}
+
+/* The built-in sky; see envmap.h. Deterministic, like the studio. */
+int envmap_create_sky(envmap **out, mtl_error *err)
+{
+    if (!out)
+        return mtl_error_set(err, "envmap_create_sky needs somewhere to put the map");
+    *out = NULL;
+    float *pixels = malloc(sizeof(float) * 3 * STUDIO_WIDTH * STUDIO_HEIGHT);
+    if (!pixels)
+        return mtl_error_set(err, "out of memory making the sky environment");
+    for (uint32_t j = 0; j < STUDIO_HEIGHT; j++)
+        for (uint32_t i = 0; i < STUDIO_WIDTH; i++)
+            sky_pixel(map_direction((i + 0.5) / STUDIO_WIDTH, (j + 0.5) / STUDIO_HEIGHT),
+                      pixels + 3 * ((size_t)j * STUDIO_WIDTH + i));
+    return make_envmap(pixels, STUDIO_WIDTH, STUDIO_HEIGHT, 0.0, "sky", out, err);
+}
+
 /* The furnace: one pixel of `value`, sampled uniformly; see envmap.h. */
 int envmap_create_constant(float value, envmap **out, mtl_error *err)
 {

@@ -32,6 +32,10 @@ int envmap_create_file(const char *path, float rotation, envmap **out, mtl_error
 /* The built-in studio: a dim grey gradient sky, a horizon, a ground bounce and
  * two or three soft rectangular light boxes; resolution 512 x 256. */
 int envmap_create_studio(envmap **out, mtl_error *err);
+/* The built-in sky: a blue daylight sky, a warm sun disc of 2.5 degrees radius
+ * at 35 degrees elevation (front left), dark earth below the horizon;
+ * resolution 512 x 256. */
+int envmap_create_sky(envmap **out, mtl_error *err);
 /* A uniform environment of radiance `value` in every direction. */
 int envmap_create_constant(float value, envmap **out, mtl_error *err);
 void envmap_destroy(envmap **e);

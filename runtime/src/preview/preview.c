@@ -99,7 +99,7 @@ static int resolve_options(const mtl_preview_options *in, resolved *r, mtl_error
         return mtl_error_set(err, "preview: furnace radiance must be finite and >= 0");
     if (!isfinite(o->env_rotation))
         return mtl_error_set(err, "preview: environment rotation must be finite");
-    if ((unsigned)o->env > MTL_PREVIEW_ENV_FILE || (unsigned)o->scene > MTL_PREVIEW_SCENE_HAIR ||
+    if ((unsigned)o->env > MTL_PREVIEW_ENV_SKY || (unsigned)o->scene > MTL_PREVIEW_SCENE_HAIR ||
         (unsigned)o->ground > MTL_PREVIEW_GROUND_OFF)
         return mtl_error_set(err, "preview: unknown environment, scene or ground setting");
     if (o->env == MTL_PREVIEW_ENV_FILE && (!o->env_path || !o->env_path[0]))
@@ -178,6 +178,8 @@ static int create_env(const resolved *r, envmap **env, mtl_error *err)
         return envmap_create_file(r->o.env_path, r->o.env_rotation, env, err);
     case MTL_PREVIEW_ENV_FURNACE:
         return envmap_create_constant(r->o.furnace_radiance, env, err);
+    case MTL_PREVIEW_ENV_SKY:
+        return envmap_create_sky(env, err);
     case MTL_PREVIEW_ENV_STUDIO: break;
     }
     return envmap_create_studio(env, err);
