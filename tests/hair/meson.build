@@ -18,3 +18,13 @@ foreach k : ['1', '2', '3']
   test('test_hair_chi2-' + k + 'of3', test_hair_chi2, args : [k + '/3'],
     suite : 'hair', timeout : 300)
 endforeach
+# Stability, reciprocity (they reach the internal residual densities and Mp)
+# and the inversions.
+foreach t : ['test_hair_robust', 'test_hair_invert']
+  test(t,
+    executable(t, t + '.c',
+      include_directories : [inc_tests, inc_runtime],
+      c_args : common_defines,
+      dependencies : hair_test_deps),
+    suite : 'hair', timeout : 300)
+endforeach

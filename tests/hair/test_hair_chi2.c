@@ -27,13 +27,16 @@
 typedef struct hcase {
     double rough, h, tilt, theta_o;
     int residual;
+    int only; /* 0: every lobe; 1: the residual alone; 2: TRT and glints alone */
 } hcase;
 
 static const hcase CASES[] = {
-    {0.05, 0.2, 2, 0.3, 0},   {0.1, -0.7, 2, -0.8, 1}, {0.1, 1, 10, 0.5, 0},
-    {0.3, 0, 2, 0, 0},        {0.3, 0.9, -10, 1.2, 1}, {0.3, -1, 2, -1.4, 0},
-    {0.6, 0.5, 2, 0.9, 1},    {0.6, -0.2, 10, -0.3, 0}, {1, 0.4, 2, 0.2, 0},
-    {1, -0.999, 0, 1.5, 1},   {0.2, 0.6, 4, 1.5707963, 0}, {0.15, -0.4, 2, -0.2, 1},
+    {0.05, 0.2, 2, 0.3, 0, 0},   {0.1, -0.7, 2, -0.8, 1, 0}, {0.1, 1, 10, 0.5, 0, 0},
+    {0.3, 0, 2, 0, 0, 0},        {0.3, 0.9, -10, 1.2, 1, 0}, {0.3, -1, 2, -1.4, 0, 0},
+    {0.6, 0.5, 2, 0.9, 1, 0},    {0.6, -0.2, 10, -0.3, 0, 0}, {1, 0.4, 2, 0.2, 0, 0},
+    {1, -0.999, 0, 1.5, 1, 0},   {0.2, 0.6, 4, 1.5707963, 0, 0}, {0.15, -0.4, 2, -0.2, 1, 0},
+    /* one lobe family alone, so that its sampler carries the whole histogram */
+    {0.3, 0.3, 2, 0.7, 0, 1}, {0.3, -0.6, 2, -0.4, 1, 1}, {0.1, 0.1, 2, 0.2, 0, 2},
 };
 #define NCASES ((int)(sizeof CASES / sizeof CASES[0]))
 
@@ -43,6 +46,10 @@ static mtl_hair_params case_params(const hcase *c)
     mtl_hair_params p = ht_white(c->rough, c->tilt, c->residual);
     p.sigma_a = (mtl_rgb){0.25f, 0.55f, 1.2f};
     p.glint_gain = 0.7f;
+    if (c->only == 1)
+        p.gain_r = p.gain_tt = p.gain_trt = 0;
+    if (c->only == 2)
+        p.gain_r = p.gain_tt = 0;
     return p;
 }
 
@@ -133,11 +140,14 @@ int main(int argc, char **argv)
         return 2;
     double t0 = stat_seconds(), alpha = stat_sidak(ALPHA_RUN, NCASES);
     long n = stat_count(SAMPLES_BASE, SAMPLES_MIN);
-    stat_grid g = stat_grid_for(n, SAMPLES_PER_CELL);
-    long *obs = calloc((size_t)(g.nz * g.nphi), sizeof(long));
+    /* The residual alone is broad: coarser cells give the test more power
+     * against a smooth distortion of its sampler. */
+    stat_grid fine = stat_grid_for(n, SAMPLES_PER_CELL), coarse = stat_grid_for(n, 8 * SAMPLES_PER_CELL);
+    long *obs = calloc((size_t)(fine.nz * fine.nphi), sizeof(long));
     stat_tally t = {0, 0, 0};
     for (int i = shard - 1; i < NCASES; i += nshards) {
         const hcase *c = &CASES[i];
+        stat_grid g = c->only == 1 ? coarse : fine;
         mtl_hair_params p = case_params(c);
         mtl_hair_state s;
         mtl_hair_setup(&s, &p, (float)c->h);
@@ -152,9 +162,10 @@ int main(int argc, char **argv)
         stat_chi2_result r;
         stat_chi2_run(&g, obs, missing, n, &e, alpha, &r);
         stat_report(&t, r.pass && d.bad == 0,
-                    "chi2 r=%.2f h=%+.3f tilt=%g theta_o=%+.2f %s: chi2=%.1f dof=%d p=%.3g "
+                    "chi2 r=%.2f h=%+.3f tilt=%g theta_o=%+.2f %s%s: chi2=%.1f dof=%d p=%.3g "
                     "(alpha %.2g) int=%.5f missing=%ld evals=%ld %s %s", c->rough, c->h, c->tilt,
-                    c->theta_o, c->residual ? "kajiya" : "zinke", r.chi2, r.dof, r.pvalue, alpha,
+                    c->theta_o, c->residual ? "kajiya" : "zinke",
+                    c->only == 1 ? " residual-only" : (c->only == 2 ? " trt+glint-only" : ""), r.chi2, r.dof, r.pvalue, alpha,
                     r.integral, missing, e.evals, r.why, r.pass ? "" : r.worst);
         stat_report(&t, mismatch == 0, "sample == eval r=%.2f h=%+.3f: %ld of %ld samples differ",
                     c->rough, c->h, mismatch, n);

@@ -18,6 +18,7 @@
  */
 #include <stdio.h>
 
+#include "../../runtime/src/hair/hair_internal.h"
 #include "../../runtime/src/lobes/fibre.h"
 #include "hair_test.h"
 
@@ -44,6 +45,25 @@ static void check_mp_normalisation(stat_tally *t)
         }
     }
     stat_report(t, worst <= 1e-4, "Mp normalisation, v in [5e-4, 10], 4 theta_o: max |int - 1| = %.2e (tol 1e-4)", worst);
+}
+
+/* 1b. The residual densities alone integrate to 1 over the sphere (their
+ * weight in a white fibre, A_3, is too small for check 2 to see a
+ * normalisation error in them): midpoint rule, 2000 x 2000 in (theta, dphi). */
+static void check_residual_normalisation(stat_tally *t)
+{
+    const int n = 2000;
+    for (int m = 0; m < 2; m++) {
+        double sum = 0, dt = HT_PI / n, dp = 2 * HT_PI / n;
+        for (int a = 0; a < n; a++) {
+            double th = -HT_PI / 2 + (a + 0.5) * dt, inner = 0;
+            for (int b = 0; b < n; b++)
+                inner += hair_residual_density(m, cos(th), -HT_PI + (b + 0.5) * dp);
+            sum += inner * dp * cos(th) * dt;
+        }
+        stat_report(t, fabs(sum - 1) <= 1e-5, "residual density %s: integral %.8f (tol 1e-5)",
+                    m ? "kajiya" : "zinke", sum);
+    }
 }
 
 /* 2. The independent quadrature over the grid. */
@@ -133,6 +153,7 @@ int main(int argc, char **argv)
     double t0 = stat_seconds();
     if (shard == 1) {
         check_mp_normalisation(&t);
+        check_residual_normalisation(&t);
         check_sampled(&t);
     }
     check_quadrature(&t, shard, nshards);

@@ -119,7 +119,7 @@ typedef struct mtl_hair_state {
 
 /* Set up s for params p (NULL: defaults) at offset h in [-1, 1] (clamped; NaN:
  * 0). With MTL_HAIR_COLOR_FIBRE this runs the fibre-colour inversion (about
- * 10 us); a renderer should convert once with mtl_hair_sigma_a_from_fibre_color
+ * 20 us); a renderer should convert once with mtl_hair_sigma_a_from_fibre_color
  * and pass MTL_HAIR_COLOR_ABSORPTION. Returns 1, or 0 when the fibre scatters
  * nothing (every gain 0); s is valid either way. */
 int mtl_hair_setup(mtl_hair_state *s, const mtl_hair_params *p, float h);

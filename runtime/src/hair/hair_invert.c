@@ -13,7 +13,7 @@
  * integrand is smooth in gamma, and a 48-node Gauss-Legendre rule over
  * gamma in [0, pi/2] (the integrand is even in h) is exact to ~1e-12 here.
  * It decreases strictly with sigma_a, so the inverse is a safeguarded Newton
- * iteration with its analytic derivative.
+ * iteration on ln(colour), with the analytic derivative.
  */
 #include <math.h>
 
@@ -33,7 +33,7 @@ static void gauss_legendre(int n, double *x, double *w)
 {
     for (int i = 0; i < (n + 1) / 2; i++) {
         double z = cos(INV_PI * (i + 0.75) / (n + 0.5)), pp = 1;
-        for (int it = 0; it < 100; it++) {
+        for (int it = 0; it < 20; it++) {
             double p1 = 1, p2 = 0;
             for (int j = 1; j <= n; j++) {
                 double p3 = p2;
@@ -43,7 +43,7 @@ static void gauss_legendre(int n, double *x, double *w)
             pp = n * (z * p1 - p2) / (z * z - 1);
             double dz = p1 / pp;
             z -= dz;
-            if (fabs(dz) < 1e-15)
+            if (fabs(dz) < 1e-12) /* quadratic convergence: z is now good to ~1e-16 */
                 break;
         }
         x[i] = -z, x[n - 1 - i] = z;
@@ -62,33 +62,52 @@ static double fresnel_at(double cos_i, double eta)
     return fmin(1.0, 0.5 * (rs * rs + rp * rp));
 }
 
-/* The h-averaged colour integrals for sigma_a: *num = mean (1 - f)^2 T /
- * (1 - f T), *den = mean (1 - f), *dnum = d num / d sigma_a. */
-static void colour_integrals(const double *x, const double *w, double sigma_a, double eta,
-                             double *num, double *den, double *dnum)
+/* What the colour integrals need at each of the 48 nodes in gamma, for one
+ * eta: the quadrature weight (times cos gamma = dh / d gamma), the Fresnel
+ * reflectance f and cos gamma_t. Independent of sigma_a, so computed once per
+ * inversion. */
+typedef struct colour_nodes {
+    double weight[2 * INV_NODES], f[2 * INV_NODES], cos_gt[2 * INV_NODES];
+} colour_nodes;
+
+static void colour_nodes_make(double eta, colour_nodes *n)
 {
-    *num = *den = *dnum = 0;
+    double x[INV_NODES], w[INV_NODES];
+    gauss_legendre(INV_NODES, x, w);
     for (int half = 0; half < 2; half++) {
         for (int k = 0; k < INV_NODES; k++) {
             /* gamma in [half pi/4, (half + 1) pi/4]: two panels of the quarter turn */
-            double g = (INV_PI / 8) * (2 * half + 1 + x[k]), wk = w[k] * (INV_PI / 8) * cos(g);
-            double h = sin(g), f = fresnel_at(cos(g), eta);
-            double cos_gt = sqrt(fmax(0.0, 1 - h * h / (eta * eta)));
-            double T = exp(-2 * sigma_a * cos_gt), d = 1 - f * T;
-            double a = (1 - f) * (1 - f);
-            *num += wk * (d > 0 ? a * T / d : 0);
-            *dnum += wk * (d > 0 ? -2 * cos_gt * T * a / (d * d) : 0);
-            *den += wk * (1 - f);
+            int j = half * INV_NODES + k;
+            double g = (INV_PI / 8) * (2 * half + 1 + x[k]), h = sin(g);
+            n->weight[j] = w[k] * (INV_PI / 8) * cos(g);
+            n->f[j] = fresnel_at(cos(g), eta);
+            n->cos_gt[j] = sqrt(fmax(0.0, 1 - h * h / (eta * eta)));
         }
+    }
+}
+
+/* The h-averaged colour integrals for sigma_a: *num = mean (1 - f)^2 T /
+ * (1 - f T), *den = mean (1 - f), *dnum = d num / d sigma_a. */
+static void colour_integrals(const colour_nodes *n, double sigma_a, double *num, double *den,
+                             double *dnum)
+{
+    *num = *den = *dnum = 0;
+    for (int j = 0; j < 2 * INV_NODES; j++) {
+        double f = n->f[j], wk = n->weight[j];
+        double T = exp(-2 * sigma_a * n->cos_gt[j]), d = 1 - f * T, a = (1 - f) * (1 - f);
+        *num += wk * (d > 0 ? a * T / d : 0);
+        *dnum += wk * (d > 0 ? -2 * n->cos_gt[j] * T * a / (d * d) : 0);
+        *den += wk * (1 - f);
     }
 }
 
 /* The single-fibre colour of one channel. */
 double hair_fibre_color_channel(double sigma_a, double eta)
 {
-    double num, den, dnum, x[INV_NODES], w[INV_NODES];
-    gauss_legendre(INV_NODES, x, w);
-    colour_integrals(x, w, sigma_a, eta, &num, &den, &dnum);
+    colour_nodes n;
+    double num, den, dnum;
+    colour_nodes_make(eta, &n);
+    colour_integrals(&n, sigma_a, &num, &den, &dnum);
     return den > 0 ? fmin(1.0, num / den) : 1;
 }
 
@@ -114,23 +133,25 @@ mtl_rgb mtl_hair_fibre_color(mtl_rgb sigma_a, float eta)
 
 /* sigma_a with colour c in [1e-4, 1]: Newton on sigma, kept in a bracket
  * [lo, hi] that bisection shrinks whenever a step leaves it. */
-static double invert_channel(double c, double eta)
+static double invert_channel(const colour_nodes *n, double c)
 {
     if (c >= 1)
         return 0;
-    double lo = 0, hi = INV_MAX_SIGMA, sigma = -log(c) / 1.6, x[INV_NODES], w[INV_NODES];
-    gauss_legendre(INV_NODES, x, w);
+    double lo = 0, hi = INV_MAX_SIGMA, sigma = -log(c) / 1.6;
     for (int it = 0; it < 100; it++) {
         double num, den, dnum;
-        colour_integrals(x, w, sigma, eta, &num, &den, &dnum);
-        double r = num / den - c;
-        if (fabs(r) <= INV_TOL * c)
+        colour_integrals(n, sigma, &num, &den, &dnum);
+        if (!(num > 0))
+            hi = sigma; /* T underflowed: far too much absorption */
+        else if (fabs(num / den - c) <= INV_TOL * c)
             break;
+        /* ln C is nearly linear in sigma (C ~ exp(-k sigma)): Newton on it. */
+        double r = num > 0 ? log(num / den) - log(c) : -1;
         if (r > 0)
             lo = sigma; /* colour too bright: more absorption */
         else
             hi = sigma;
-        double next = dnum < 0 ? sigma - r * den / dnum : 0.5 * (lo + hi);
+        double next = (num > 0 && dnum < 0) ? sigma - r * num / dnum : 0.5 * (lo + hi);
         sigma = (next > lo && next < hi) ? next : 0.5 * (lo + hi);
     }
     return sigma;
@@ -139,10 +160,11 @@ static double invert_channel(double c, double eta)
 /* mtl_hair_sigma_a_from_fibre_color (mtl/hair.h). */
 mtl_rgb mtl_hair_sigma_a_from_fibre_color(mtl_rgb color, float eta)
 {
-    double e = eta_of(eta);
-    return (mtl_rgb){(float)invert_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), e),
-                     (float)invert_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), e),
-                     (float)invert_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), e)};
+    colour_nodes n;
+    colour_nodes_make(eta_of(eta), &n);
+    return (mtl_rgb){(float)invert_channel(&n, clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5)),
+                     (float)invert_channel(&n, clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5)),
+                     (float)invert_channel(&n, clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5))};
 }
 
 /* mtl_hair_sigma_a_from_melanin (mtl/hair.h). */
