@@ -28,3 +28,11 @@ foreach t : ['test_hair_robust', 'test_hair_invert']
       dependencies : hair_test_deps),
     suite : 'hair', timeout : 300)
 endforeach
+# The volume-colour inversion against a fresh simulation of the volume it was
+# fitted to (tools/hair/hair_volume.c).
+test('test_hair_volume',
+  executable('test_hair_volume', 'test_hair_volume.c', hair_volume_src,
+    include_directories : [inc_tests, inc_runtime, inc_hair_tool],
+    c_args : common_defines,
+    dependencies : hair_test_deps),
+  suite : 'hair', timeout : 300)

@@ -11,8 +11,8 @@
  *      over h (48 midpoint nodes in gamma = asin h, weight cos gamma), and
  *      divided by the same for a clear fibre. It must give c within 1e-4
  *      (absolute; the measured error is printed).
- *   3. Melanin: the tabulated coefficients, linearity; volume colour (Chiang
- *      2016): sigma_a = 0 at c = 1, decreasing in c, finite at c = 0.
+ *   3. Melanin: the tabulated coefficients, linearity; volume colour (the
+ *      project fit): sigma_a = 0 at c = 1, non-increasing in c, finite at c = 0.
  */
 #include <stdio.h>
 
@@ -95,7 +95,7 @@ static void check_maps(stat_tally *t)
         prev = s.r;
     }
     mtl_rgb one = mtl_hair_sigma_a_from_color((mtl_rgb){1, 1, 1}, 0.3f);
-    stat_report(t, mono && one.r == 0, "volume colour (Chiang 2016): finite, non-increasing in c "
+    stat_report(t, mono && one.r == 0, "volume colour (project fit): finite, non-increasing in c "
                 "over [0, 1], 0 at c = 1");
 }
 

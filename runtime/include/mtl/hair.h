@@ -162,11 +162,13 @@ mtl_rgb mtl_hair_fibre_color(mtl_rgb sigma_a, float eta);
 mtl_rgb mtl_hair_sigma_a_from_fibre_color(mtl_rgb color, float eta);
 
 /* Absorption for a perceived groom colour `color` (each channel clamped to
- * [1e-4, 1]) at azimuthal roughness beta_n (clamped to [0.01, 1]): Chiang et
- * al. 2016 eq. 9, a fit of multiple-scattered hair-volume colour,
- * sigma_a = (ln c / (5.969 - 0.215 b + 2.532 b^2 - 10.73 b^3 + 5.574 b^4
- * + 0.245 b^5))^2. It targets a volume, not one fibre; docs/hair.md says what
- * the project has measured of it. */
+ * [1e-4, 1]) at azimuthal roughness beta_n (clamped to [0.01, 1]): the
+ * multiple-scattering inversion of the course notes, fitted by the project
+ * (tools/hair/mtl_hair_fit) to a semi-infinite slab of randomly oriented
+ * fibres (the other parameters at their defaults) under a white sky, in
+ * Chiang et al. 2016's form sigma_a = (ln c / d(beta_n, c))^2. The slab's
+ * colour matches the request within 0.0085 over c in [0.05, 0.91] and beta_n
+ * in [0.1, 1] (docs/hair.md; tests/hair/test_hair_volume re-simulates it). */
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n);
 
 #ifdef __cplusplus

@@ -1,7 +1,8 @@
 /*
  * runtime/src/hair/hair_invert.c - absorption from artist inputs (mtl/hair.h):
  * the exact single-fibre colour and its inverse, melanin concentrations
- * (d'Eon et al. 2011), and Chiang et al. 2016's volume-colour fit.
+ * (d'Eon et al. 2011), and the project's volume-colour fit in the form of
+ * Chiang et al. 2016.
  *
  * Single-fibre colour (docs/hair.md). At normal incidence (theta_o = 0:
  * theta_t = 0, eta' = eta) the attenuations of TT, TRT, glints and the full
@@ -175,11 +176,22 @@ mtl_rgb mtl_hair_sigma_a_from_melanin(float eumelanin, float pheomelanin)
                      (float)(ce * 1.37 + cp * 1.05)};
 }
 
-/* Chiang 2016 eq. 9 for one channel. */
-static double chiang_channel(double c, double b)
+/* The project's volume-colour fit (tools/hair/mtl_hair_fit --paths 20000
+ * --seed 1, docs/hair.md): Chiang 2016's form sigma_a = (ln c / d)^2 with
+ *   d(b, c) = 6.56321 + 1.01124 b - 3.89001 b^2 + 3.14015 c - 1.90068 c^2 - 0.55437 b c,
+ * fitted to a semi-infinite slab of random fibres over b in [0.1, 1] and c in
+ * [0.05, 0.91]; outside that colour range d is held at its edge value. Its
+ * colour error over the fitted points is at most 0.0085 (mean 0.0031). */
+#define VOLUME_FIT_C_MIN 0.05
+#define VOLUME_FIT_C_MAX 0.91
+
+static double volume_fit_channel(double c, double b)
 {
-    double d = 5.969 - 0.215 * b + 2.532 * b * b - 10.73 * pow(b, 3) + 5.574 * pow(b, 4) +
-               0.245 * pow(b, 5);
+    if (c >= 1)
+        return 0;
+    double cc = fmin(VOLUME_FIT_C_MAX, fmax(VOLUME_FIT_C_MIN, c));
+    double d = 6.56321 + 1.01124 * b - 3.89001 * b * b + 3.14015 * cc - 1.90068 * cc * cc -
+               0.55437 * b * cc;
     double x = log(c) / d;
     return x * x;
 }
@@ -188,7 +200,7 @@ static double chiang_channel(double c, double b)
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n)
 {
     double b = clamp_nan(beta_n, 0.01, 1, 0.3);
-    return (mtl_rgb){(float)chiang_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), b),
-                     (float)chiang_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), b),
-                     (float)chiang_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
+    return (mtl_rgb){(float)volume_fit_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), b),
+                     (float)volume_fit_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), b),
+                     (float)volume_fit_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
 }
