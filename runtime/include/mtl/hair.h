@@ -135,7 +135,7 @@ void mtl_hair_eval(const mtl_hair_state *s, mtl_vec3 wo, mtl_vec3 wi, mtl_rgb *v
  * mean attenuation over the channels, the others draw the lobe's direction
  * exactly. Returns 1 with *wi, *value = S(wo, wi) and *pdf equal to what
  * mtl_hair_eval gives for (wo, *wi), or 0 with zeros when nothing was sampled.
- * value and pdf may be NULL. */
+ * wi must not be NULL; value and pdf may be. */
 int mtl_hair_sample(const mtl_hair_state *s, mtl_vec3 wo, const float u[4], mtl_vec3 *wi,
                     mtl_rgb *value, float *pdf);
 
