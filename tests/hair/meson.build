@@ -18,3 +18,21 @@ foreach k : ['1', '2', '3']
   test('test_hair_chi2-' + k + 'of3', test_hair_chi2, args : [k + '/3'],
     suite : 'hair', timeout : 300)
 endforeach
+# Stability, reciprocity (they reach the internal residual densities and Mp)
+# and the inversions.
+foreach t : ['test_hair_robust', 'test_hair_invert']
+  test(t,
+    executable(t, t + '.c',
+      include_directories : [inc_tests, inc_runtime],
+      c_args : common_defines,
+      dependencies : hair_test_deps),
+    suite : 'hair', timeout : 300)
+endforeach
+# The volume-colour inversion against a fresh simulation of the volume it was
+# fitted to (tools/hair/hair_volume.c).
+test('test_hair_volume',
+  executable('test_hair_volume', 'test_hair_volume.c', hair_volume_src,
+    include_directories : [inc_tests, inc_runtime, inc_hair_tool],
+    c_args : common_defines,
+    dependencies : hair_test_deps),
+  suite : 'hair', timeout : 300)

@@ -119,7 +119,7 @@ typedef struct mtl_hair_state {
 
 /* Set up s for params p (NULL: defaults) at offset h in [-1, 1] (clamped; NaN:
  * 0). With MTL_HAIR_COLOR_FIBRE this runs the fibre-colour inversion (about
- * 10 us); a renderer should convert once with mtl_hair_sigma_a_from_fibre_color
+ * 20 us); a renderer should convert once with mtl_hair_sigma_a_from_fibre_color
  * and pass MTL_HAIR_COLOR_ABSORPTION. Returns 1, or 0 when the fibre scatters
  * nothing (every gain 0); s is valid either way. */
 int mtl_hair_setup(mtl_hair_state *s, const mtl_hair_params *p, float h);
@@ -135,7 +135,7 @@ void mtl_hair_eval(const mtl_hair_state *s, mtl_vec3 wo, mtl_vec3 wi, mtl_rgb *v
  * mean attenuation over the channels, the others draw the lobe's direction
  * exactly. Returns 1 with *wi, *value = S(wo, wi) and *pdf equal to what
  * mtl_hair_eval gives for (wo, *wi), or 0 with zeros when nothing was sampled.
- * value and pdf may be NULL. */
+ * wi must not be NULL; value and pdf may be. */
 int mtl_hair_sample(const mtl_hair_state *s, mtl_vec3 wo, const float u[4], mtl_vec3 *wi,
                     mtl_rgb *value, float *pdf);
 
@@ -162,11 +162,13 @@ mtl_rgb mtl_hair_fibre_color(mtl_rgb sigma_a, float eta);
 mtl_rgb mtl_hair_sigma_a_from_fibre_color(mtl_rgb color, float eta);
 
 /* Absorption for a perceived groom colour `color` (each channel clamped to
- * [1e-4, 1]) at azimuthal roughness beta_n (clamped to [0.01, 1]): Chiang et
- * al. 2016 eq. 9, a fit of multiple-scattered hair-volume colour,
- * sigma_a = (ln c / (5.969 - 0.215 b + 2.532 b^2 - 10.73 b^3 + 5.574 b^4
- * + 0.245 b^5))^2. It targets a volume, not one fibre; docs/hair.md says what
- * the project has measured of it. */
+ * [1e-4, 1]) at azimuthal roughness beta_n (clamped to [0.01, 1]): the
+ * multiple-scattering inversion of the course notes, fitted by the project
+ * (tools/hair/mtl_hair_fit) to a semi-infinite slab of randomly oriented
+ * fibres (the other parameters at their defaults) under a white sky, in
+ * Chiang et al. 2016's form sigma_a = (ln c / d(beta_n, c))^2. The slab's
+ * colour matches the request within 0.0085 over c in [0.05, 0.91] and beta_n
+ * in [0.1, 1] (docs/hair.md; tests/hair/test_hair_volume re-simulates it). */
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n);
 
 #ifdef __cplusplus
