@@ -45,12 +45,12 @@ enum {
     X(SIZE, "size", 0, "WxH", "image size in pixels (default 256x256)")                     \
     X(SPP, "spp", 0, "N", "camera samples per pixel (default 64)")                         \
     X(ENV, "env", 0, "FILE|studio|sky|furnace", "environment light (default studio)")          \
-    X(SCENE, "scene", 0, "ball|grid|hair", "one ball, a contact sheet, or a ball of fibres (default ball; hair for a hair block)")\
+    X(SCENE, "scene", 0, "ball|grid|hair", "a ball, a contact sheet, or fibres (default ball; hair for hair)")\
     X(THREADS, "threads", 0, "N", "render threads (default: the online CPUs)")             \
     X(VIEW, "view", 0, "DISPLAY/VIEW", "OCIO display and view (default sRGB/Standard)")    \
     X(AOV, "aov", 0, "AOV,...", "AOV images: lobe names, mask, mask.NAME, or all")          \
     X(MAX_DEPTH, "max-depth", 0, "N", "most scattering events per path (default 8)")      \
-    X(SHADOWS, "shadows", 0, "on|off", "hair scene: off lights every fibre unoccluded, direct light only (default on)")\
+    X(SHADOWS, "shadows", 0, "on|off", "hair scene: off lights fibres unoccluded (default on)")\
     X(UV, "uv", 0, "U,V", "surface coordinates a pattern program sees (default 0,0)")     \
     X(SANDBOX, "sandbox", 0, "DIR", "read imports and textures only from inside DIR (repeatable)")
 
