@@ -16,6 +16,7 @@ mtl_runtime_sources = files(
   'src/lobes/glass.c',
   'src/lobes/diffuse.c',
   'src/lobes/back_diffuse.c',
+  'src/lobes/fibre.c',
   'src/lobes/fuzz.c',
   'src/lobes/iridescence.c',
   'src/lobes/subsurface.c',
@@ -23,6 +24,9 @@ mtl_runtime_sources = files(
   'src/lobes/energy.c', 'src/lobes/energy_tables.c', 'src/lobes/energy_trap_table.c',
   'src/lobes/layering.c',
   'src/lobes/b2r.c',
+  'src/hair/hair.c',
+  'src/hair/hair_invert.c',
+  'src/hair_block.c',
   'src/subsurface/bssrdf.c',
   'src/subsurface/profiles.c',
   'src/subsurface/walk.c',
@@ -30,6 +34,7 @@ mtl_runtime_sources = files(
   'src/preview/image_io_loader.c',
   'src/preview/envmap.c',
   'src/preview/scene.c',
+  'src/preview/hair_scene.c',
   'src/preview/integrator.c',
   'src/preview/bssrdf_event.c',
   'src/preview/preview.c',
@@ -60,6 +65,6 @@ mtl_runtime_dep = declare_dependency(link_with : mtl_runtime_lib,
   dependencies : [zlib_dep, ocio_dep, m_dep, thread_dep, dl_dep])
 install_headers('include/mtl/schema.h', 'include/mtl/block.h', 'include/mtl/error.h',
   'include/mtl/color.h', 'include/mtl/bsdf.h', 'include/mtl/suggest.h', 'include/mtl/pattern.h',
-  'include/mtl/bssrdf.h', subdir : 'mtl')
+  'include/mtl/bssrdf.h', 'include/mtl/hair.h', 'include/mtl/hair_block.h', subdir : 'mtl')
 install_headers('include/mtl/preview.h', 'include/mtl/texture.h', subdir : 'mtl')
 install_data('config.ocio', install_dir : get_option('datadir') / 'mtl')

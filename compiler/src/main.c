@@ -95,24 +95,28 @@ static const cli_command command_table[] = {
      "FILE -o OUT.png [--exr OUT.exr] [options]",
      "Render FILE (a .mtl file is compiled, a .mtlb block read; --surface and --set\n"
      "apply) on a material ball: a unit sphere on a grey checker ground, lit by an\n"
-     "environment (--env: an equirectangular EXR or HDR file, the built-in 'studio',\n"
-     "or 'furnace', a uniform white light with no ground). Unidirectional path\n"
-     "tracing, BSDF and light sampling combined by MIS, Russian roulette after 3\n"
-     "bounces, at most --max-depth bounces. The same --seed gives the same image for\n"
-     "any --threads. -o writes 8 bits through the OCIO --view (the project's\n"
-     "config.ocio unless $OCIO names another); --exr writes scene-linear floats.\n"
-     "--aov adds one image per lobe (lobe names; 'all': every active lobe and every\n"
-     "layer mask) or per layer mask ('mask': every layer's; 'mask.NAME': one, NAME\n"
-     "being the layer's material, then NAME.2, NAME.3, ... bottom to top when layers\n"
-     "share a material): EXR layers with --exr, else OUT.LOBE.png and\n"
-     "OUT.mask.NAME.png files. A mask image is the layer's mask times the ball's\n"
-     "coverage of the pixel: data, written raw (clamped to [0, 1], no --view). Masks\n"
-     "need a .mtl FILE (a .mtlb block keeps no layers) and --scene ball.\n"
-     "--scene grid renders a labelled contact sheet of every surface of FILE, of\n"
-     "every .mtl file when FILE is a folder, or of the standard library for FILE\n"
-     "'stdlib'; --size is then the whole sheet. Progress goes to stderr on a\n"
-     "terminal, then the time and camera samples per second. Nothing is written\n"
-     "when anything fails or the render is interrupted (Ctrl-C: exit 130).\n"
+     "environment (--env: an equirectangular EXR or HDR file, the built-in 'studio'\n"
+     "or 'sky' (daylight with a sun), or 'furnace', a uniform white light with no\n"
+     "ground). Unidirectional path tracing, BSDF and light sampling combined by MIS,\n"
+     "Russian roulette after 3 bounces, at most --max-depth bounces. The same --seed\n"
+     "gives the same image for any --threads. -o writes 8 bits through the OCIO\n"
+     "--view (the project's config.ocio unless $OCIO names another); --exr writes\n"
+     "scene-linear floats. --aov adds one image per lobe (lobe names; 'all': every\n"
+     "active lobe and every layer mask) or per layer mask ('mask': every layer's;\n"
+     "'mask.NAME': one, NAME being the layer's material, then NAME.2, NAME.3, ...\n"
+     "bottom to top when layers share a material): EXR layers with --exr, else\n"
+     "OUT.LOBE.png and OUT.mask.NAME.png files. A mask image is the layer's mask\n"
+     "times the ball's coverage of the pixel: data, written raw (clamped to [0, 1],\n"
+     "no --view). Masks need a .mtl FILE (a .mtlb block keeps no layers) and --scene\n"
+     "ball. --scene grid renders a labelled contact sheet of every surface of FILE,\n"
+     "of every .mtl file when FILE is a folder, or of the standard library for FILE\n"
+     "'stdlib'; --size is then the whole sheet (hair surfaces are left out). A hair\n"
+     "material (a 'hair' block) renders on a ball of procedural fibres (--scene hair,\n"
+     "its default): 5000 curves grown from a sphere, path-traced with the fibre\n"
+     "model; --shadows off lights every fibre unoccluded (direct light only).\n"
+     "Progress goes to stderr on a terminal, then the time and camera samples per\n"
+     "second. Nothing is written when anything fails or the render is interrupted\n"
+     "(Ctrl-C: exit 130).\n"
      "--subsurface: 'auto' traces the subsurface lobe's BSSRDF (probe rays, or a\n"
      "random walk for pathTraced) and blends it to its Lambert equivalent where\n"
      "the mean free path is below the pixel footprint; 'bssrdf' never blends;\n"
@@ -122,7 +126,7 @@ static const cli_command command_table[] = {
          CLI_OPT_BIT(CLI_OPT_OUTPUT) | CLI_OPT_BIT(CLI_OPT_EXR) | CLI_OPT_BIT(CLI_OPT_SIZE) |
          CLI_OPT_BIT(CLI_OPT_SPP) | CLI_OPT_BIT(CLI_OPT_ENV) | CLI_OPT_BIT(CLI_OPT_SCENE) |
          CLI_OPT_BIT(CLI_OPT_THREADS) | CLI_OPT_BIT(CLI_OPT_SEED) | CLI_OPT_BIT(CLI_OPT_VIEW) |
-         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH) |
+         CLI_OPT_BIT(CLI_OPT_AOV) | CLI_OPT_BIT(CLI_OPT_MAX_DEPTH) | CLI_OPT_BIT(CLI_OPT_SHADOWS) |
          CLI_OPT_BIT(CLI_OPT_SUBSURFACE),
      cli_run_preview},
     {"texgen", "make a procedural texture: sticker, dirt, flakes or scratches",

@@ -182,6 +182,11 @@ int scene_ball_segment(vec3 org, vec3 dir, float tmax, hit out[2])
     return n;
 }
 
+int scene_intersect_ground(const scene *s, const ray *r, float tmax, hit *h)
+{
+    return s->has_ground && intersect_ground(r, tmax, h);
+}
+
 void scene_shading_frame(hit *h)
 {
     if (h->kind == HIT_GROUND) {

@@ -106,6 +106,11 @@ hit scene_intersect_ball(const ray *r, float tmax);
  * normal, t; kind HIT_BALL) and returns n in [0, 2]. For probe rays. */
 int scene_ball_segment(vec3 org, vec3 dir, float tmax, hit out[2]);
 
+/* The ground alone (when the scene has one): 1 with *h filled (kind
+ * HIT_GROUND) for a hit with t in (0, tmax), else 0. The hair scene's
+ * fibres stand on it. */
+int scene_intersect_ground(const scene *s, const ray *r, float tmax, hit *h);
+
 /* Fill the tangent and surface coordinates of a hit that is to be shaded. */
 void scene_shading_frame(hit *h);
 
