@@ -379,7 +379,7 @@ static int material_variants(stat_case *cases, int n, const char *file, const mt
     return added;
 }
 
-/* Compile every stdlib material into cases[n..]; returns the new count. */
+/* Compile every stdlib surface material into cases[n..]; returns the new count. */
 static int add_materials(stat_case *cases, int n)
 {
     const char *dir = MTL_SOURCE_DIR "/stdlib_materials";
@@ -399,6 +399,8 @@ static int add_materials(stat_case *cases, int n)
             n = -1;
             break;
         }
+        /* Hair materials are not BSDFs: the hair suite (tests/hair) checks them. */
+        if (b.kind == MTL_BLOCK_HAIR) continue;
         snprintf(label, sizeof label, "%.*s", (int)(strlen(names[i]) - 4), names[i]);
         material_case(&cases[n++], label, &b);
         int added = material_variants(cases, n, names[i], &b);
