@@ -463,6 +463,46 @@ static void test_fuzz(void)
     printf("\n");
 }
 
+/* wo along the normal has no azimuth. The lobe must not depend on how the
+ * tangent frame is turned about N: f(N, wi) is the same for wi turned about N
+ * (it was not when phi_o = 0 was picked: 0.0118 against 0.00034 for one pair
+ * at cone 45); the sampler, which then draws phi uniformly, agrees with eval
+ * and with the quadrature albedo. */
+static void test_fuzz_along_normal(void)
+{
+    static const float cones[] = {8, 45};
+    for (int c = 0; c < 2; c++) {
+        any_state s;
+        mtl_params p = fuzz_params(cones[c]);
+        CHECK(FUZZ.setup(&s, &p) != 0);
+        vec3 wo = v3(0, 0, 1);
+        double worst = 0;
+        for (int k = 0; k < 64; k++) {
+            vec3 wi = dir_at(0.05 + 0.9 * (k % 8) / 7.0, 0.37 * k);
+            lobe_eval a, b;
+            FUZZ.eval(&s, wo, wi, &a);
+            for (int r = 1; r < 6; r++) {
+                double t = 1.1 * r, ct = cos(t), st = sin(t);
+                vec3 turned = v3((float)(ct * wi.x - st * wi.y), (float)(st * wi.x + ct * wi.y),
+                                 wi.z);
+                FUZZ.eval(&s, wo, turned, &b);
+                double d = fabs(a.f.g - b.f.g) / fmax(a.f.g, 1e-12);
+                if (d > worst) worst = d;
+            }
+        }
+        CHECK_MSG(worst < 1e-4, "fuzz cone %g, wo = N: value turned about N differs by %.3g",
+                  cones[c], worst);
+        double mass, col[3];
+        double e = sphere_albedo(&FUZZ, &s, wo, 4096, 64, &mass, col);
+        double accept, est = sampled_albedo(&FUZZ, &s, wo, 40000, &accept);
+        CHECK_MSG(fabs(est - e) < 0.03 * e + 2e-3, "fuzz cone %g, wo = N: sampled %.5f vs %.5f",
+                  cones[c], est, e);
+        CHECK_MSG(fabs(mass - accept) < 0.01, "fuzz cone %g, wo = N: pdf mass %.4f, accepted %.4f",
+                  cones[c], mass, accept);
+        check_sample_consistency(&FUZZ, &s, wo, 2000);
+    }
+}
+
 /* ------------------------------------------------------ single scatter -- */
 
 /* Unpolarised dielectric reflectance from outside, written out for the test. */
@@ -982,5 +1022,8 @@ int main(void)
     test_reciprocity();
     test_fuzz_adjoint();
     test_nan_fuzz();
+    /* last: it draws from the shared random stream, and the tests above keep
+     * the directions they have always drawn */
+    test_fuzz_along_normal();
     return test_summary("test_lobes_basic");
 }

@@ -47,22 +47,26 @@
 /* Default cone angle (schema default) when the parameter is NaN. */
 #define FUZZ_DEFAULT_CONE_DEG 8.0f
 /* Tangent-plane length below which a direction counts as parallel to N: its
- * azimuth is undefined and phi = 0 is used (sec. 9); its cos_theta_fibre is
- * below 1e-20, so f is 0 there anyway. */
+ * azimuth is undefined (sec. 9). Any one azimuth picked for it would make the
+ * value depend on how the renderer's tangent frame is turned about N (f of
+ * wo = N is colour Mp N_R cos_theta_fibre(wi), not 0), so the azimuthal term
+ * of such a pair is N_R's mean over phi, 1 / (2 pi), and the sampler draws
+ * the azimuth of wi uniformly when wo has none. */
 #define FUZZ_MIN_AZIMUTH_LEN 1e-20f
 
-/* Unit azimuth direction of w in the tangent plane; (1, 0) when w is
- * (nearly) parallel to N, so phi = 0 for it. */
-static void azimuth_of(vec3 w, float *cx, float *cy)
+/* Unit azimuth direction of w in the tangent plane; returns 0 (and (1, 0))
+ * when w is (nearly) parallel to N and has none. */
+static int azimuth_of(vec3 w, float *cx, float *cy)
 {
     float l = sqrtf(w.x * w.x + w.y * w.y);
     if (l > FUZZ_MIN_AZIMUTH_LEN) {
         *cx = w.x / l;
         *cy = w.y / l;
-    } else {
-        *cx = 1;
-        *cy = 0;
+        return 1;
     }
+    *cx = 1;
+    *cy = 0;
+    return 0;
 }
 
 /* cos(theta) of a unit direction in fibre coordinates: sqrt(1 - (w.z)^2). */
@@ -86,10 +90,10 @@ static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode,
     if (!(wo.z > 0 && wi.z > 0))
         return;
     float ox, oy, ix, iy;
-    azimuth_of(wo, &ox, &oy);
-    azimuth_of(wi, &ix, &iy);
+    int both = azimuth_of(wo, &ox, &oy) & azimuth_of(wi, &ix, &iy);
     double cos_phi = (double)ox * ix + (double)oy * iy;
-    double n_r = 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi)));
+    double n_r = both ? 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi)))
+                      : 0.5 / 3.14159265358979323846; /* N_R's mean over phi */
     double cos_i = fibre_cos(wi), cos_o = fibre_cos(wo);
     double p = fibre_mp(wi.z, cos_i, wo.z, cos_o, s->v) * n_r;
     if (!(p > 0 && p < 1e30))
@@ -130,7 +134,8 @@ void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_e
 
 /* Sample S_R over the whole sphere: theta_i from Mp (u[0], u[1]), phi from N_R
  * by phi = 2 asin(2 u[2] - 1) (the inverse of the CDF (1 + sin(phi/2)) / 2),
- * phi_i = phi_o + phi. Directions below the surface are rejected (returns 0). */
+ * phi_i = phi_o + phi (uniform when wo has no azimuth, as fuzz_core's mean
+ * N_R). Directions below the surface are rejected (returns 0). */
 int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mode,
                 lobe_sample *out)
 {
@@ -144,9 +149,9 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
     if (!(sin_i > 0))
         return 0;
     double cos_i = sqrt(fmax(0.0, (1 - sin_i) * (1 + sin_i)));
-    double phi = 2 * asin(fmin(1.0, fmax(-1.0, 2.0 * u2 - 1)));
     float ox, oy;
-    azimuth_of(wo, &ox, &oy);
+    double phi = azimuth_of(wo, &ox, &oy) ? 2 * asin(fmin(1.0, fmax(-1.0, 2.0 * u2 - 1)))
+                                          : 2 * 3.14159265358979323846 * u2; /* uniform */
     double c = cos(phi), sn = sin(phi);
     vec3 wi = v3((float)(cos_i * (ox * c - oy * sn)), (float)(cos_i * (ox * sn + oy * c)),
                  (float)sin_i);
