@@ -106,7 +106,7 @@ static void check_params(const mtl_block *b, const mtl_params *out)
     flat = *b;
     flat.params = *out;
     memset(&flat.program, 0, sizeof flat.program);
-    flat.active_lobes = mtl_block_compute_active(out);
+    flat.active_lobes = mtl_block_kind_active(b->kind, out); /* surface lobes, or hair */
     if (mtl_block_validate(&flat, &err) != 0) abort();
 }
 
