@@ -22,16 +22,22 @@
  * - The cuticle shift is ignored (sec. 9).
  *
  * Mp N_R is a solid-angle density over the whole sphere (d(sin theta) d(phi) =
- * dw), so sampling draws it exactly (d'Eon et al. 2013 for Mp, phi = 2 asin(2u - 1)
- * for N_R) and rejects directions below the surface; pdf = Mp N_R above the
- * surface, so the pdf integrates to the accepted fraction (< 1). f / pdf is
+ * dw), drawn exactly (d'Eon et al. 2013 for Mp, phi = 2 asin(2u - 1) for N_R).
+ * A direction drawn below the surface is folded up (sin theta_i -> -sin
+ * theta_i, same azimuth) instead of being rejected, so the sampler's density
+ * over the upper hemisphere is (Mp(sin_i) + Mp(-sin_i)) N_R, which integrates
+ * to 1. Rejecting them made the lobe's samples mostly empty where its mirror
+ * cone lies below the horizon (wo at mu 0.5 and a narrow cone: well under 1 %
+ * accepted), which left one-sample estimates without MIS dominated by a few
+ * rare samples (Velvet's furnace without MIS at mu 0.5). f / pdf is at most
  * colour * cos_theta_fibre(wi), and the albedo is <= colour / 2.
  *
  * Reciprocity: S_R is symmetric in (wi, wo) but the cos_theta_fibre(wi) factor
  * is not, so the lobe is NOT reciprocal: f(wo, wi) / |wi.xy| = f(wi, wo) / |wo.xy|.
  * In importance transport the lobe returns the adjoint f*(wo, wi) = f(wi, wo)
- * (REFERENCES.md sec. 13), so light and camera paths agree. pdf_rev equals pdf,
- * since Mp N_R is symmetric.
+ * (REFERENCES.md sec. 13), so light and camera paths agree. pdf_rev equals pdf
+ * (Mp(sin_i; sin_o), Mp(-sin_i; sin_o) and N_R are all symmetric) except within
+ * FUZZ_AZIMUTH_FADE of the normal, where the sampler's azimuth fades.
  *
  * Mp and its sampler are the hair model's (lobes/fibre.c): log space, double
  * precision, with the log-I0 asymptotic series correct (REFERENCES.md sec. 16).
@@ -46,27 +52,39 @@
 #define FUZZ_MAX_CONE_DEG 89.0f
 /* Default cone angle (schema default) when the parameter is NaN. */
 #define FUZZ_DEFAULT_CONE_DEG 8.0f
-/* Tangent-plane length below which a direction counts as parallel to N: its
- * azimuth is undefined (sec. 9). Any one azimuth picked for it would make the
- * value depend on how the renderer's tangent frame is turned about N (f of
- * wo = N is colour Mp N_R cos_theta_fibre(wi), not 0), so the azimuthal term
- * of such a pair is N_R's mean over phi, 1 / (2 pi), and the sampler draws
- * the azimuth of wi uniformly when wo has none. */
-#define FUZZ_MIN_AZIMUTH_LEN 1e-20f
+/* Tangent-plane length below which a direction's azimuth fades out. The
+ * azimuth of a direction along N is undefined (sec. 9), and near N it is
+ * decided by rounding: the same direction written in a frame turned about N
+ * gets an unrelated azimuth once its x and y are a few ulps. Any one azimuth
+ * picked there would make the value depend on how the renderer's tangent
+ * frame is turned (f at wo = N is colour Mp N_R cos_theta_fibre(wi), not 0).
+ * So within this length of N the azimuthal term fades to its mean over phi,
+ * 1 / (2 pi), by a smoothstep in the length: at 1e-3 (0.06 degrees from N)
+ * the lobe is unchanged, and a rounding-sized length weighs ~1e-7. */
+#define FUZZ_AZIMUTH_FADE 1e-3
+#define FUZZ_INV_2PI 0.15915494309189533577
 
-/* Unit azimuth direction of w in the tangent plane; returns 0 (and (1, 0))
- * when w is (nearly) parallel to N and has none. */
-static int azimuth_of(vec3 w, float *cx, float *cy)
+/* Unit azimuth direction of w in the tangent plane; (1, 0) when w is parallel
+ * to N (its weight, azimuth_weight, is then 0). */
+static void azimuth_of(vec3 w, float *cx, float *cy)
 {
     float l = sqrtf(w.x * w.x + w.y * w.y);
-    if (l > FUZZ_MIN_AZIMUTH_LEN) {
+    if (l > 0) {
         *cx = w.x / l;
         *cy = w.y / l;
-        return 1;
+    } else {
+        *cx = 1;
+        *cy = 0;
     }
-    *cx = 1;
-    *cy = 0;
-    return 0;
+}
+
+/* How much w's azimuth counts: 0 along N, 1 from FUZZ_AZIMUTH_FADE on. */
+static double azimuth_weight(vec3 w)
+{
+    double l = sqrt((double)w.x * w.x + (double)w.y * w.y);
+    if (!(l < FUZZ_AZIMUTH_FADE)) return 1;
+    double t = l / FUZZ_AZIMUTH_FADE;
+    return t * t * (3 - 2 * t);
 }
 
 /* cos(theta) of a unit direction in fibre coordinates: sqrt(1 - (w.z)^2). */
@@ -77,28 +95,36 @@ static double fibre_cos(vec3 w)
     return c2 > 0 ? sqrt(c2) : 0;
 }
 
-/* pdf = S_R = Mp N_R for wo, wi above the surface, and f = colour S_R cos_i
+/* pdf = (Mp(sin_i) + Mp(-sin_i)) N_R for wo, wi above the surface (the
+ * folded sampler's density), and f = colour S_R cos_i
  * (radiance) or its adjoint colour S_R cos_o (importance; sec. 13: a
  * non-reciprocal BSDF is evaluated as f*(wo, wi) = f(wi, wo) on light paths).
  * cos(phi / 2) = sqrt((1 + cos phi) / 2) with cos phi from the unit azimuths,
  * which needs no atan2 and no wrap of phi into [-pi, pi]. */
 static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, rgb *f,
-                      float *pdf)
+                      float *pdf, float *pdf_rev)
 {
     *f = rgb_gray(0);
-    *pdf = 0;
+    *pdf = *pdf_rev = 0;
     if (!(wo.z > 0 && wi.z > 0))
         return;
     float ox, oy, ix, iy;
-    int both = azimuth_of(wo, &ox, &oy) & azimuth_of(wi, &ix, &iy);
+    azimuth_of(wo, &ox, &oy);
+    azimuth_of(wi, &ix, &iy);
     double cos_phi = (double)ox * ix + (double)oy * iy;
-    double n_r = both ? 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi)))
-                      : 0.5 / 3.14159265358979323846; /* N_R's mean over phi */
+    double n_r = 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi))) - FUZZ_INV_2PI;
+    double a_o = azimuth_weight(wo), a_i = azimuth_weight(wi);
+    /* the value's azimuthal term (symmetric), and the sampler's from wo and from wi */
+    double n_val = FUZZ_INV_2PI + a_o * a_i * n_r, n_fwd = FUZZ_INV_2PI + a_o * n_r;
+    double n_rev = FUZZ_INV_2PI + a_i * n_r;
     double cos_i = fibre_cos(wi), cos_o = fibre_cos(wo);
-    double p = fibre_mp(wi.z, cos_i, wo.z, cos_o, s->v) * n_r;
-    if (!(p > 0 && p < 1e30))
+    double mp = fibre_mp(wi.z, cos_i, wo.z, cos_o, s->v);
+    double folded = mp + fibre_mp(-(double)wi.z, cos_i, wo.z, cos_o, s->v);
+    double p = mp * n_val;
+    if (!(p > 0 && p < 1e30 && folded < 1e30))
         return;
-    *pdf = (float)p;
+    *pdf = (float)(folded * n_fwd); /* the sampler's density: drawn directly, or folded up */
+    *pdf_rev = (float)(folded * n_rev);
     *f = rgb_scale(s->color, (float)(p * (mode == MTL_TRANSPORT_IMPORTANCE ? cos_o : cos_i)));
 }
 
@@ -121,12 +147,12 @@ int fuzz_setup(fuzz_state *s, const mtl_params *p)
 }
 
 /* Value colour Mp N_R cos_theta_fibre(wi) (importance transport: the adjoint,
- * cos_theta_fibre(wo)), pdf Mp N_R, and pdf_rev = pdf (Mp and N_R are
- * symmetric); zeros unless both directions are above the surface. */
+ * cos_theta_fibre(wo)), pdf (Mp(sin_i) + Mp(-sin_i)) N_R, and pdf_rev the same
+ * from wi (they differ only within FUZZ_AZIMUTH_FADE of N); zeros unless both
+ * directions are above the surface. */
 void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_eval *out)
 {
-    fuzz_core(s, wo, wi, mode, &out->f, &out->pdf);
-    out->pdf_rev = out->pdf;
+    fuzz_core(s, wo, wi, mode, &out->f, &out->pdf, &out->pdf_rev);
 }
 
 /* Smallest pdf of a returned sample (far above FLT_MIN, so denormals never leave). */
@@ -134,8 +160,9 @@ void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_e
 
 /* Sample S_R over the whole sphere: theta_i from Mp (u[0], u[1]), phi from N_R
  * by phi = 2 asin(2 u[2] - 1) (the inverse of the CDF (1 + sin(phi/2)) / 2),
- * phi_i = phi_o + phi (uniform when wo has no azimuth, as fuzz_core's mean
- * N_R). Directions below the surface are rejected (returns 0). */
+ * phi_i = phi_o + phi (uniform with probability 1 - azimuth_weight(wo), as
+ * fuzz_core's density). A direction drawn below the surface is folded up
+ * (sin_i -> -sin_i). */
 int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mode,
                 lobe_sample *out)
 {
@@ -145,17 +172,24 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
         return 0;
     float u0 = clampf_nan(u[0], 0, 1, 0), u1 = clampf_nan(u[1], 0, 1, 0);
     float u2 = clampf_nan(u[2], 0, 1, 0);
-    double sin_i = fibre_sample_mp(s->v, wo.z, fibre_cos(wo), u0, u1);
+    double sin_i = fabs(fibre_sample_mp(s->v, wo.z, fibre_cos(wo), u0, u1)); /* folded up */
     if (!(sin_i > 0))
         return 0;
     double cos_i = sqrt(fmax(0.0, (1 - sin_i) * (1 + sin_i)));
     float ox, oy;
-    double phi = azimuth_of(wo, &ox, &oy) ? 2 * asin(fmin(1.0, fmax(-1.0, 2.0 * u2 - 1)))
-                                          : 2 * 3.14159265358979323846 * u2; /* uniform */
+    azimuth_of(wo, &ox, &oy);
+    /* phi from N_R with probability azimuth_weight(wo), else uniform (fuzz_core) */
+    double a_o = azimuth_weight(wo), phi;
+    if (u2 < a_o) {
+        double v = fmin(1.0, u2 / a_o);
+        phi = 2 * asin(fmin(1.0, fmax(-1.0, 2.0 * v - 1)));
+    } else {
+        phi = 2 * 3.14159265358979323846 * ((u2 - a_o) / (1 - a_o));
+    }
     double c = cos(phi), sn = sin(phi);
     vec3 wi = v3((float)(cos_i * (ox * c - oy * sn)), (float)(cos_i * (ox * sn + oy * c)),
                  (float)sin_i);
-    fuzz_core(s, wo, wi, mode, &out->f, &out->pdf);
+    fuzz_core(s, wo, wi, mode, &out->f, &out->pdf, &out->pdf_rev);
     /* A pdf this small is a direction the sampler cannot really produce (u at
      * the very edge of [0, 1)); with flush-to-zero it would read as 0. */
     if (!(out->pdf > FUZZ_SAMPLE_PDF_MIN)) {
@@ -163,17 +197,16 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
         return 0;
     }
     out->wi = wi;
-    out->pdf_rev = out->pdf;
     out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
     return 1;
 }
 
-/* Mp N_R for both directions above the surface, else 0. */
+/* fuzz_core's pdf for both directions above the surface, else 0. */
 float fuzz_pdf(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode)
 {
     rgb f;
-    float pdf;
-    fuzz_core(s, wo, wi, mode, &f, &pdf);
+    float pdf, pdf_rev;
+    fuzz_core(s, wo, wi, mode, &f, &pdf, &pdf_rev);
     return pdf;
 }
 
