@@ -64,9 +64,10 @@
 #define FUZZ_AZIMUTH_FADE 1e-3
 #define FUZZ_INV_2PI 0.15915494309189533577
 
-/* Unit azimuth direction of w in the tangent plane; (1, 0) when w is parallel
- * to N (its weight, azimuth_weight, is then 0). */
-static void azimuth_of(vec3 w, float *cx, float *cy)
+/* Unit azimuth direction of w in the tangent plane ((1, 0) when w is parallel
+ * to N), and how much it counts: 0 along N, rising by a smoothstep in the
+ * tangent-plane length to 1 from FUZZ_AZIMUTH_FADE on. */
+static double azimuth_of(vec3 w, float *cx, float *cy)
 {
     float l = sqrtf(w.x * w.x + w.y * w.y);
     if (l > 0) {
@@ -76,12 +77,6 @@ static void azimuth_of(vec3 w, float *cx, float *cy)
         *cx = 1;
         *cy = 0;
     }
-}
-
-/* How much w's azimuth counts: 0 along N, 1 from FUZZ_AZIMUTH_FADE on. */
-static double azimuth_weight(vec3 w)
-{
-    double l = sqrt((double)w.x * w.x + (double)w.y * w.y);
     if (!(l < FUZZ_AZIMUTH_FADE)) return 1;
     double t = l / FUZZ_AZIMUTH_FADE;
     return t * t * (3 - 2 * t);
@@ -109,17 +104,18 @@ static void fuzz_core(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode,
     if (!(wo.z > 0 && wi.z > 0))
         return;
     float ox, oy, ix, iy;
-    azimuth_of(wo, &ox, &oy);
-    azimuth_of(wi, &ix, &iy);
+    double a_o = azimuth_of(wo, &ox, &oy), a_i = azimuth_of(wi, &ix, &iy);
     double cos_phi = (double)ox * ix + (double)oy * iy;
     double n_r = 0.25 * sqrt(fmax(0.0, 0.5 * (1 + cos_phi))) - FUZZ_INV_2PI;
-    double a_o = azimuth_weight(wo), a_i = azimuth_weight(wi);
     /* the value's azimuthal term (symmetric), and the sampler's from wo and from wi */
     double n_val = FUZZ_INV_2PI + a_o * a_i * n_r, n_fwd = FUZZ_INV_2PI + a_o * n_r;
     double n_rev = FUZZ_INV_2PI + a_i * n_r;
     double cos_i = fibre_cos(wi), cos_o = fibre_cos(wo);
-    double mp = fibre_mp(wi.z, cos_i, wo.z, cos_o, s->v);
-    double folded = mp + fibre_mp(-(double)wi.z, cos_i, wo.z, cos_o, s->v);
+    /* Mp at sin_i and at -sin_i share everything but the sign of
+     * sin_i sin_o / v (fibre_mp): one ln I0, two exponentials */
+    double v = s->v, a = (double)wi.z * wo.z / v;
+    double common = fibre_log_i0(cos_i * cos_o / v) - fibre_log_sinh(1 / v) - log(2 * v);
+    double mp = exp(common - a), folded = mp + exp(common + a);
     double p = mp * n_val;
     if (!(p > 0 && p < 1e30 && folded < 1e30))
         return;
@@ -160,7 +156,7 @@ void fuzz_eval(const fuzz_state *s, vec3 wo, vec3 wi, mtl_transport mode, lobe_e
 
 /* Sample S_R over the whole sphere: theta_i from Mp (u[0], u[1]), phi from N_R
  * by phi = 2 asin(2 u[2] - 1) (the inverse of the CDF (1 + sin(phi/2)) / 2),
- * phi_i = phi_o + phi (uniform with probability 1 - azimuth_weight(wo), as
+ * phi_i = phi_o + phi (uniform with probability 1 - azimuth_of's weight of wo, as
  * fuzz_core's density). A direction drawn below the surface is folded up
  * (sin_i -> -sin_i). */
 int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mode,
@@ -177,9 +173,8 @@ int fuzz_sample(const fuzz_state *s, vec3 wo, const float u[3], mtl_transport mo
         return 0;
     double cos_i = sqrt(fmax(0.0, (1 - sin_i) * (1 + sin_i)));
     float ox, oy;
-    azimuth_of(wo, &ox, &oy);
-    /* phi from N_R with probability azimuth_weight(wo), else uniform (fuzz_core) */
-    double a_o = azimuth_weight(wo), phi;
+    /* phi from N_R with probability azimuth_of's weight of wo, else uniform (fuzz_core) */
+    double a_o = azimuth_of(wo, &ox, &oy), phi;
     if (u2 < a_o) {
         double v = fmin(1.0, u2 / a_o);
         phi = 2 * asin(fmin(1.0, fmax(-1.0, 2.0 * v - 1)));
