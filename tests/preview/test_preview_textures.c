@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "harness.h"
+#include "compile_util.h"
 #include "mtl/compiler.h"
 #include "mtl/preview.h"
 #include "mtl/texture.h"
@@ -69,12 +70,7 @@ static int compile(const char *surface, mtl_block *out)
 {
     char path[1200];
     snprintf(path, sizeof path, "%s/halves.mtl", work);
-    mtl_compiler *c = mtl_compiler_create(NULL);
-    int rc = c ? mtl_compiler_compile(c, path, surface, out) : -1;
-    if (rc != 0 && c) mtl_diags_print(mtl_compiler_diags(c), mtl_compiler_sources(c), stderr);
-    mtl_compiler_destroy(&c);
-    CHECK_MSG(rc == 0, "%s did not compile", surface);
-    return rc;
+    return compile_surface_file(path, surface, out);
 }
 
 /* Mean red and blue over the middle rows of columns [x0, x1) of an image of

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "harness.h"
+#include "compile_util.h"
 #include "mtl/bsdf.h"
 #include "mtl/compiler.h"
 #include "mtl/pattern.h"
@@ -63,12 +64,7 @@ static int compile(const char *surface, mtl_block *out)
     if (!f) return -1;
     fputs(text, f);
     fclose(f);
-    mtl_compiler *c = mtl_compiler_create(NULL);
-    int rc = c ? mtl_compiler_compile(c, path, surface, out) : -1;
-    if (rc != 0 && c) mtl_diags_print(mtl_compiler_diags(c), mtl_compiler_sources(c), stderr);
-    mtl_compiler_destroy(&c);
-    CHECK_MSG(rc == 0, "%s did not compile", surface);
-    return rc;
+    return compile_surface_file(path, surface, out);
 }
 
 /* f of block at (u, v), looking straight down, light from 30 degrees. */
