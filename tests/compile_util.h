@@ -9,14 +9,15 @@
 #include "harness.h"
 #include "mtl/compiler.h"
 
-/* Compile `surface` of the file at path into *out; 0, or -1 after a failed check. */
+/* Compile `surface` of the file at path (NULL: the file's own surface or material) into
+ * *out; 0, or -1 after a failed check. */
 static int compile_surface_file(const char *path, const char *surface, mtl_block *out)
 {
     mtl_compiler *c = mtl_compiler_create(NULL);
     int rc = c ? mtl_compiler_compile(c, path, surface, out) : -1;
     if (rc != 0 && c) mtl_diags_print(mtl_compiler_diags(c), mtl_compiler_sources(c), stderr);
     mtl_compiler_destroy(&c);
-    CHECK_MSG(rc == 0, "%s did not compile", surface);
+    CHECK_MSG(rc == 0, "%s did not compile", surface ? surface : path);
     return rc;
 }
 

@@ -68,11 +68,15 @@ typedef enum measure {
     MEASURE_VERTEX_WO,
     MEASURE_VERTEX_FROM,
     MEASURE_PATTERN,
+    MEASURE_EVAL_TABLE,
+    MEASURE_SAMPLE_TABLE,
+    MEASURE_VERTEX_TABLE,
     MEASURE_COUNT
 } measure;
 
 static const char *const measure_names[MEASURE_COUNT] = {
-    "setup", "eval", "sample", "pdf", "vertex", "vertex+wo", "vertex+from", "pattern"};
+    "setup", "eval", "sample", "pdf", "vertex", "vertex+wo", "vertex+from", "pattern",
+    "eval+tab", "sample+tab", "vertex+tab"};
 
 /* The inputs every case is timed with. eval, sample and pdf use the frame
  * normal +z, tangent +x with wo and wi; setup and the vertex use the random
@@ -373,7 +377,7 @@ static double run_pattern(const mtl_block *blk, const mtl_bsdf_options *opt,
 }
 
 static double run_once(measure m, const bench_case *c, const mtl_bsdf *b,
-                       const bench_inputs *in, uint32_t calls)
+                       const mtl_bsdf *tab, const bench_inputs *in, uint32_t calls)
 {
     const mtl_block *blk = &c->block;
     const mtl_bsdf_options *opt = &c->opt;
@@ -386,6 +390,9 @@ static double run_once(measure m, const bench_case *c, const mtl_bsdf *b,
     case MEASURE_VERTEX_WO: return run_vertex(blk, opt, b, VERTEX_WO, in, calls);
     case MEASURE_VERTEX_FROM: return run_vertex(blk, opt, b, VERTEX_FROM, in, calls);
     case MEASURE_PATTERN: return run_pattern(blk, opt, in, calls);
+    case MEASURE_EVAL_TABLE: return run_eval(tab, in, calls);
+    case MEASURE_SAMPLE_TABLE: return run_sample(tab, in, calls);
+    case MEASURE_VERTEX_TABLE: return run_vertex(blk, opt, tab, VERTEX_FROM, in, calls);
     default: return 0;
     }
 }
@@ -398,10 +405,11 @@ static int compare_doubles(const void *a, const void *b)
 
 /* Median ns per call of `repeat` timed runs, after a warm-up run. */
 static double time_measure(measure m, const bench_case *c, const mtl_bsdf *b,
-                           const bench_inputs *in, uint32_t repeat, double *runs)
+                           const mtl_bsdf *tab, const bench_inputs *in, uint32_t repeat,
+                           double *runs)
 {
-    run_once(m, c, b, in, BENCH_INPUTS);
-    for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, c, b, in, BENCH_CALLS);
+    run_once(m, c, b, tab, in, BENCH_INPUTS);
+    for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, c, b, tab, in, BENCH_CALLS);
     qsort(runs, repeat, sizeof *runs, compare_doubles);
     return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
 }
@@ -410,12 +418,19 @@ static void time_case(bench_case *c, const bench_inputs *in, uint32_t repeat, do
 {
     mtl_shading_point sp;
     up_frame(&sp);
-    mtl_bsdf b;
+    mtl_bsdf b, tab;
     c->lobes = mtl_bsdf_setup(&b, &c->block, &sp, &c->opt);
-    for (int m = 0; m < MEASURE_COUNT; m++)
-        c->ns[m] = m == MEASURE_VERTEX_FROM && c->block.program.op_count
-                       ? -1 /* a prepared BSDF does not hold for a varying block */
-                       : time_measure((measure)m, c, &b, in, repeat, runs);
+    mtl_bsdf_options topt = c->opt;
+    topt.tabulate = 1;
+    (void)mtl_bsdf_setup(&tab, &c->block, &sp, &topt);
+    for (int m = 0; m < MEASURE_COUNT; m++) {
+        int prepared = m == MEASURE_VERTEX_FROM || m >= MEASURE_EVAL_TABLE;
+        int table = m >= MEASURE_EVAL_TABLE;
+        if ((prepared && c->block.program.op_count) || (table && !mtl_bsdf_is_tabulated(&tab)))
+            c->ns[m] = -1; /* a prepared BSDF does not hold for a varying block; no table */
+        else
+            c->ns[m] = time_measure((measure)m, c, &b, &tab, in, repeat, runs);
+    }
 }
 
 /* ------------------------------------------------------------- cases -- */
@@ -626,7 +641,9 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
            "vertex+wo = the same with mtl_bsdf_set_wo after the setup;\n"
            "vertex+from = vertex+wo with mtl_bsdf_setup_from a BSDF prepared once\n"
            "(- for a block with a pattern program); ops = pattern program instructions,\n"
-           "pattern = mtl_pattern_run per shading point, uv uniform in [0, 1)^2\n\n",
+           "pattern = mtl_pattern_run per shading point, uv uniform in [0, 1)^2;\n"
+           "+tab = the same calls on a BSDF prepared with mtl_bsdf_options.tabulate\n"
+           "(vertex+tab: vertex+from it; - where the BSDF has no direction table)\n\n",
            repeat, BENCH_CALLS);
     printf("%-9s %-34s %5s %4s", "kind", "case", "lobes", "ops");
     for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);

@@ -28,6 +28,9 @@
  */
 #include <stddef.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "lobes/lobe.h"
 #include "lobes/b2r.h"
@@ -122,6 +125,13 @@ typedef struct dir_terms {
                                       lobes[k].under[j] (layer_half_at) */
 } dir_terms;
 
+/* The direction table (mtl_bsdf_options.tabulate): the terms of
+ * MTL_BSDF_TABLE_NODES cosines, one record of tab_rec floats each (at most
+ * DIR_TABLE_REC_MAX): the EON term, 1 - E of each layer, the selection
+ * probabilities, then the layer halves of the lobes beneath layers, 4 floats
+ * each (h, k), at offsets that are multiples of 4. */
+#define DIR_TABLE_REC_MAX 24
+
 /* The terms of the wo given to mtl_bsdf_set_wo. */
 typedef struct wo_cache {
     int valid;       /* set by mtl_bsdf_set_wo, cleared by setup */
@@ -148,6 +158,17 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int trapped[MAX_SCALINGS];       /* trap[s] is in use: scaling row s is a glossy lobe
                                         with an albedo beneath the (darkening) clearcoat */
     int layer_rowed[MAX_LAYERS];     /* layer_row[j] holds layer j's energy row */
+    int tabulated;                   /* terms_of interpolates the direction table for
+                                        directions above the surface */
+    int tab_rec;                     /* floats per node of the table */
+    int tab_p;                       /* offset of P[0 .. count) in a record */
+    short tab_half[MTL_LOBE_REAL_COUNT][MAX_LAYERS]; /* offset of lobe k's half beneath
+                                        layer j in a record, when lobes[k].under[j] */
+    int tab_pairs;                   /* halves in a record */
+    unsigned char tab_pair_dst[MTL_LOBE_REAL_COUNT * MAX_LAYERS]; /* pair p: k MAX_LAYERS + j */
+    unsigned char tab_pair_src[MTL_LOBE_REAL_COUNT * MAX_LAYERS]; /* pair p: its offset */
+    const float *tab_shared;         /* the table of the BSDF this one was set up from
+                                        (mtl_bsdf_setup_from), or NULL: tab_own */
     /* From here on, mtl_bsdf_setup_from copies only the rows in use. */
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
     rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
@@ -156,7 +177,11 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
                                         mu (layer_trap_row), when trapped */
     rgb layer_row[MAX_LAYERS][ENERGY_N_MU]; /* 1 - specular_energy of layer j at the table
                                         nodes (specular_energy_row), when layer_rowed[j] */
-    wo_cache cache;                  /* last: mtl_bsdf_setup_from does not copy it */
+    wo_cache cache;                  /* mtl_bsdf_setup_from does not copy it */
+    /* The direction table when this BSDF made it (tabulated, tab_shared NULL):
+     * MTL_BSDF_TABLE_NODES records of tab_rec floats. Not copied by
+     * mtl_bsdf_setup_from, whose copies point at it (tab_shared). */
+    float tab_own[MTL_BSDF_TABLE_NODES * DIR_TABLE_REC_MAX];
 } bsdf_impl;
 
 _Static_assert(ENERGY_N_TRANSFER_NODES == ENERGY_N_TRANSFER, "transfer nodes");
@@ -232,8 +257,10 @@ static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
  * w.z (Lambert) needs one dot product, not three. */
 static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
 {
-    w = unit(w);
-    if (is_zero(w)) return 0;
+    if (!(fabsf(v3_dot(w, w) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(w), tested only when */
+        w = v3_normalize(w);                                /* it may be zero */
+        if (is_zero(w)) return 0;
+    }
     *out = v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal));
     return 1;
 }
@@ -573,7 +600,8 @@ static void halves_of(const bsdf_impl *d, dir_terms *t)
  * the caller has it already (a diffuse sample), or negative. need_eval: the
  * terms will be used to evaluate (the layer halves and the EON term), not
  * only for probabilities. */
-static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_eval, dir_terms *t)
+static inline void terms_exact(const bsdf_impl *d, vec3 w, float known, int need_eval,
+                               dir_terms *t)
 {
     t->w = w;
     t->deficit = 0.0f;
@@ -586,6 +614,155 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
     t->halves = need_eval && w.z > 0 && d->layer_count > 0;
     if (t->halves) halves_of(d, t);
     select_probabilities(d, t, t->P);
+}
+
+/* ------------------------------------------------- direction table -- */
+/* Every per-direction term of a mixture without Bump-To-Roughness lobes is a
+ * function of the direction's cosine mu alone (the lobes' selection weights,
+ * the EON term, the layers' 1 - E and the layer halves), so it can be
+ * tabulated at setup and interpolated (table_coord): the table
+ * replaces the per-direction work of terms_exact by one interpolation of a
+ * record. Its error against terms_exact is measured in
+ * tests/runtime/test_bsdf_table.c. */
+
+static const float *dir_table(const bsdf_impl *d)
+{
+    return d->tab_shared ? d->tab_shared : d->tab_own;
+}
+
+/* The table's coordinate of a cosine: mu^(1/4) on [0, N - 1]. Several
+ * terms grow like 1/sqrt(mu) toward grazing (the layer halves' spread law
+ * and the Fresnel rise); their relative interpolation error per cell goes
+ * like (h / sqrt(mu))^2 for nodes evenly spaced in sqrt(mu), the energy
+ * tables' coordinate, and like (2 h / mu^(1/4))^2 in this one. Measured
+ * (test_bsdf_table, the worst over the library): with 32 nodes in sqrt(mu)
+ * 2.5 % (CarPaint at mu_o < 0.01), with 64 nodes 1.1 %, with 64 nodes in
+ * mu^(1/4) 0.62 % (CarPaint; RMS 5.4e-4, albedo 4e-7); a grid geometric in
+ * mu was worse near the normal (8 % with 32 nodes). */
+static inline float table_coord(float mu)
+{
+    return sqrtf(sqrtf(mu < 1 ? mu : 1)) * (MTL_BSDF_TABLE_NODES - 1);
+}
+
+/* The cosine of node n: (n / (N - 1))^4, node 0 just above the horizon (its
+ * terms are the limit mu -> 0+; at mu = 0 the layers' terms are those of a
+ * direction below the surface). */
+static float table_node_mu(int n)
+{
+    float t = (float)n / (MTL_BSDF_TABLE_NODES - 1);
+    return n == 0 ? 1e-8f : (t * t) * (t * t);
+}
+
+/* The record layout of d's mixture; 0 when it does not fit. */
+static int table_layout(bsdf_impl *d)
+{
+    int r = 1 + 3 * d->layer_count;  /* the EON term, then each layer's 1 - E */
+    d->tab_p = r;
+    r += d->count;
+    r = (r + 3) & ~3;
+    d->tab_pairs = 0;
+    for (int k = 0; k < d->count; k++)
+        for (int j = 0; j < MAX_LAYERS; j++) {
+            d->tab_half[k][j] = -1;
+            if (d->lobes[k].layered && j < d->layer_count && d->lobes[k].under[j]) {
+                d->tab_half[k][j] = (short)r;
+                if (r <= DIR_TABLE_REC_MAX) { /* (else refused below) */
+                    d->tab_pair_dst[d->tab_pairs] = (unsigned char)(k * MAX_LAYERS + j);
+                    d->tab_pair_src[d->tab_pairs++] = (unsigned char)r;
+                }
+                r += 4;
+            }
+        }
+    d->tab_rec = r;
+    /* terms_from_table copies P[0 .. MTL_LOBE_REAL_COUNT) and the 3 layers'
+     * 1 - E whatever the counts: they must lie within the record's room */
+    return r <= DIR_TABLE_REC_MAX && d->tab_p + MTL_LOBE_REAL_COUNT <= DIR_TABLE_REC_MAX;
+}
+
+/* Fill d->tab_own from terms_exact at the nodes; sets d->tabulated. */
+static void build_table(bsdf_impl *d)
+{
+    d->tabulated = 0;
+    d->tab_shared = NULL;
+    if (d->count < 2) return; /* a lone lobe has no mixture terms */
+    for (int k = 0; k < d->count; k++)
+        if (d->lobes[k].bumped) return; /* its weight depends on the whole direction */
+    if (!table_layout(d)) return;
+    memset(d->tab_own, 0, sizeof d->tab_own); /* the room past each record too */
+    for (int n = 0; n < MTL_BSDF_TABLE_NODES; n++) {
+        float mu = table_node_mu(n);
+        dir_terms t;
+        terms_exact(d, v3(sqrtf(1 - mu * mu), 0, mu), -1.0f, 1, &t);
+        float *rec = d->tab_own + n * d->tab_rec;
+        rec[0] = t.deficit;
+        for (int j = 0; j < d->layer_count; j++) {
+            rec[1 + 3 * j] = t.layer_out[j].r;
+            rec[2 + 3 * j] = t.layer_out[j].g;
+            rec[3 + 3 * j] = t.layer_out[j].b;
+        }
+        for (int k = 0; k < d->count; k++) rec[d->tab_p + k] = t.P[k];
+        for (int k = 0; k < d->count; k++)
+            for (int j = 0; j < d->layer_count; j++) {
+                int o = d->tab_half[k][j];
+                if (o < 0) continue;
+                rec[o] = t.half[k][j].h.r;
+                rec[o + 1] = t.half[k][j].h.g;
+                rec[o + 2] = t.half[k][j].h.b;
+                rec[o + 3] = t.half[k][j].k;
+            }
+    }
+    d->tabulated = 1;
+}
+
+/* r = a + f (b - a) over DIR_TABLE_REC_MAX floats: a whole record's room,
+ * whatever its length (the table is zeroed past its records, and the room of
+ * the last one is inside tab_own since records are at most that long). */
+static inline void lerp_record(const float *a, const float *b, float f, float *r)
+{
+#if defined(__SSE2__)
+    __m128 vf = _mm_set1_ps(f);
+    for (int o = 0; o < DIR_TABLE_REC_MAX; o += 4) {
+        __m128 va = _mm_loadu_ps(a + o), vb = _mm_loadu_ps(b + o);
+        _mm_storeu_ps(r + o, _mm_add_ps(va, _mm_mul_ps(vf, _mm_sub_ps(vb, va))));
+    }
+#else
+    for (int o = 0; o < DIR_TABLE_REC_MAX; o++) r[o] = a[o] + f * (b[o] - a[o]);
+#endif
+}
+
+_Static_assert(DIR_TABLE_REC_MAX % 4 == 0, "records are whole SSE vectors");
+_Static_assert(sizeof(layer_half) == 4 * sizeof(float), "a half is 4 floats of a record");
+_Static_assert(sizeof(rgb) == 3 * sizeof(float), "rgb is 3 floats");
+
+/* The terms of w (above the surface) interpolated from the table: the record
+ * lerped, then copied into *t by fixed-size copies (the P and layer parts
+ * whole, unused entries included) and one copy per half. */
+static void terms_from_table(const bsdf_impl *d, vec3 w, dir_terms *t)
+{
+    int i;
+    float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
+    const float *a = dir_table(d) + i * d->tab_rec;
+    float v[DIR_TABLE_REC_MAX];
+    lerp_record(a, a + d->tab_rec, f, v);
+    t->w = w;
+    t->deficit = v[0];
+    memcpy(t->layer_out, v + 1, sizeof t->layer_out);
+    memcpy(t->P, v + d->tab_p, sizeof t->P);
+    t->halves = d->layer_count > 0;
+    layer_half *half = &t->half[0][0];
+    for (int p = 0; p < d->tab_pairs; p++)
+        memcpy(half + d->tab_pair_dst[p], v + d->tab_pair_src[p], sizeof *half);
+}
+
+/* The terms of the local unit direction w into *t: from the table when d
+ * has one and w is above the surface (known is then not used: the table's
+ * EON term is the one every call sees), else terms_exact. */
+static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_eval, dir_terms *t)
+{
+    if (d->tabulated && w.z > 0)
+        terms_from_table(d, w, t);
+    else
+        terms_exact(d, w, known, need_eval, t);
 }
 
 static inline int same_bits(mtl_vec3 a, mtl_vec3 b) { return memcmp(&a, &b, sizeof a) == 0; }
@@ -803,6 +980,8 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->lambert = 0;
     d->layer_count = 0;
     d->scaling_count = 0;
+    d->tabulated = 0;
+    d->tab_shared = NULL;
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
@@ -821,6 +1000,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
         d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
         d->lambert_value = sanitize_rgb(rgb_scale(d->lobes[0].state.diffuse.albedo, MTL_INV_PI));
     }
+    if (opt && opt->tabulate) build_table(d);
     return d->count;
 }
 
@@ -838,9 +1018,15 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     const bsdf_impl *p = impl_const(prepared);
     if (d != p) {
         memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
-        memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
-        memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
-        memcpy(d->trap, p->trap, (size_t)p->scaling_count * sizeof d->trap[0]);
+        if (p->tabulated) {
+            /* the rows serve only terms_exact above the surface, which the
+             * table replaces there */
+            d->tab_shared = dir_table(p);
+        } else {
+            memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
+            memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
+            memcpy(d->trap, p->trap, (size_t)p->scaling_count * sizeof d->trap[0]);
+        }
     }
     d->cache.valid = 0;
     if (!build_frame(d, sp)) {
@@ -849,6 +1035,9 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     }
     return d->count;
 }
+
+/* See mtl/bsdf.h. */
+int mtl_bsdf_is_tabulated(const mtl_bsdf *b) { return b && impl_const(b)->tabulated; }
 
 /* Compute what depends on wo alone once; see mtl/bsdf.h. */
 void mtl_bsdf_set_wo(mtl_bsdf *b, mtl_vec3 wo)
@@ -1085,10 +1274,20 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     /* A lone lobe is its own mixture: the sums would give back s itself. */
     int alone = (s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1;
     dir_terms ti;
+    lobe_sample own;
     if (alone && d->count == 1)
         ti.P[0] = 1.0f; /* select_probabilities of a lone lobe, without its terms */
     else
         terms_of(d, s->wi, d_i, !alone || d->lobes[k].layered, &ti);
+    if (d->tabulated && k == d->eon && s->wi.z > 0) {
+        /* the lobe's value used the exact EON term of wi; eval will see the
+         * table's, so the sample takes that one too */
+        lobe_eval e;
+        lobe_eval_call(&d->lobes[k], o->w, s->wi, o->deficit, ti.deficit, d->opt.mode, &e);
+        own = *s;
+        own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
+        s = &own;
+    }
     if (alone) {
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
@@ -1120,10 +1319,13 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     float d_i = -1.0f;
     if (!lobe_sample_call(&d->lobes[k], o, uu, d->opt.mode, &s, &d_i) || !(s.pdf > 0.0f))
         return 0;
-    vec3 wi = unit(s.wi);
-    if (is_zero(wi)) return 0;
-    if (!same_bits(wi, s.wi)) d_i = -1.0f; /* the lobe's term was for the unnormalised wi */
-    s.wi = wi;
+    if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
+        vec3 wi = v3_normalize(s.wi);
+        if (is_zero(wi)) return 0;
+        d_i = -1.0f; /* the lobe's term was for the unnormalised wi */
+        s.wi = wi;
+    }
+    vec3 wi = s.wi;
     finish_sample(d, o, k, &s, d_i, out);
     if (!(out->pdf > 0.0f)) {
         memset(out, 0, sizeof *out);

@@ -40,3 +40,12 @@ foreach t : ['test_microfacet', 'test_specular_glass']
     dependencies : [mtl_runtime_dep])
   test(t, exe, suite : 'runtime', timeout : 120)
 endforeach
+
+# The direction table (mtl_bsdf_options.tabulate) against the exact terms,
+# for every standard material and the McQueen stack.
+test('test_bsdf_table',
+  executable('test_bsdf_table', 'test_bsdf_table.c',
+    include_directories : inc_tests,
+    c_args : common_defines,
+    dependencies : [mtl_compiler_dep]),
+  suite : 'runtime', timeout : 120)

@@ -44,10 +44,19 @@ foreach k : ['1', '2']
     suite : 'statistical', timeout : 900, priority : 10)
 endforeach
 
+stat_by_name = {'chi2' : stat_chi2, 'furnace' : stat_furnace}
 foreach t : ['consistency', 'reciprocity']
-  test('stat-' + t,
-    executable('stat_' + t, 'test_' + t + '.c',
-      c_args : common_defines, dependencies : [stat_dep]),
+  exe = executable('stat_' + t, 'test_' + t + '.c',
+      c_args : common_defines, dependencies : [stat_dep])
+  stat_by_name += {t : exe}
+  test('stat-' + t, exe, suite : 'statistical', timeout : 900, priority : 5)
+endforeach
+
+# The same verdicts on the standard materials set up with their direction
+# table (mtl_bsdf_options.tabulate: the interpolated mixture terms).
+foreach t : ['chi2', 'furnace', 'consistency', 'reciprocity']
+  test('stat-' + t + '-tabulated', stat_by_name[t],
+    env : ['MTL_STAT_TABULATE=1', 'MTL_STAT_FILTER=material'],
     suite : 'statistical', timeout : 900, priority : 5)
 endforeach
 

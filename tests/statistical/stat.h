@@ -241,7 +241,11 @@ int stat_units_build(const stat_case *cases, int ncases, stat_unit **out);
 
 /* The shading point of every test: normal +z, tangent +x. */
 mtl_shading_point stat_shading_point(void);
-/* Set up b for the case's block with the given MIS and transport mode. */
+/* MTL_STAT_TABULATE is set (not "0"): BSDFs are set up with their direction
+ * table (mtl_bsdf_options.tabulate). */
+int stat_tabulate(void);
+/* Set up b for the case's block with the given MIS and transport mode (and
+ * the direction table when stat_tabulate). */
 int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport mode);
 
 /* An evaluation with each lobe's share (mtl_bsdf_eval_lobes). */

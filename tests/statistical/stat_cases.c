@@ -469,6 +469,15 @@ mtl_shading_point stat_shading_point(void)
     return sp;
 }
 
+/* MTL_STAT_TABULATE set (and not "0"): every BSDF is set up with its
+ * direction table (mtl_bsdf_options.tabulate), so that the tests judge the
+ * tabulated mixture. */
+int stat_tabulate(void)
+{
+    const char *t = getenv("MTL_STAT_TABULATE");
+    return t && *t && strcmp(t, "0") != 0;
+}
+
 /* mtl_bsdf_setup with the default selection; returns its lobe count. */
 int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport mode)
 {
@@ -477,6 +486,7 @@ int stat_bsdf_setup(mtl_bsdf *b, const stat_case *c, int no_mis, mtl_transport m
     memset(&opt, 0, sizeof opt);
     opt.no_mis = no_mis;
     opt.mode = mode;
+    opt.tabulate = stat_tabulate();
     return mtl_bsdf_setup(b, &c->block, &sp, &opt);
 }
 

@@ -329,6 +329,7 @@ static int setup_case(bsdfs *b, const stat_case *c, stat_rng *r)
     sp.tangent = (mtl_vec3){(float)b->rot_m[0][0], (float)b->rot_m[1][0], (float)b->rot_m[2][0]};
     mtl_bsdf_options opt;
     memset(&opt, 0, sizeof opt);
+    opt.tabulate = stat_tabulate();
     mtl_bsdf_setup(&b->rot, &c->block, &sp, &opt);
     return b->nlobes;
 }

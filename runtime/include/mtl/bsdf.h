@@ -65,7 +65,24 @@ typedef struct mtl_bsdf_options {
     const mtl_texture_sampler *textures; /* the textures a block's pattern program reads
                                      (mtl/pattern.h); NULL: none, every texture reads the
                                      visible error value (magenta colours, scalars 1) */
+    int tabulate;                 /* non-zero: mtl_bsdf_setup also tabulates what each
+                                     direction gives the mixture (selection
+                                     probabilities, the diffuse lobe's EON term, the
+                                     layer factors' halves: functions of the cosine
+                                     alone) at MTL_BSDF_TABLE_NODES cosines, and eval,
+                                     sample and pdf interpolate them (docs/runtime.md,
+                                     "Direction table"). The set-up costs about that many
+                                     directions' work more, so this is for a BSDF
+                                     prepared once per block for mtl_bsdf_setup_from,
+                                     whose copies then share the table. Ignored (the
+                                     exact terms) for a single lobe, a lobe with
+                                     Bump-To-Roughness moments, or a mixture whose terms
+                                     do not fit the table. */
 } mtl_bsdf_options;
+
+/* Cosines of the direction table (mtl_bsdf_options.tabulate): nodes evenly
+ * spaced in sqrt(mu) from 0 to 1. */
+#define MTL_BSDF_TABLE_NODES 64
 
 /* The shading point. */
 typedef struct mtl_shading_point {
@@ -82,7 +99,7 @@ typedef struct mtl_shading_point {
 
 /* Bytes of storage of a set-up BSDF (sizeof of the runtime's state, checked
  * when the runtime is built). */
-#define MTL_BSDF_STORAGE 8448
+#define MTL_BSDF_STORAGE 14592
 
 /* A BSDF set up at one shading point. Plain storage: put it on the stack. */
 typedef struct mtl_bsdf {
@@ -138,6 +155,12 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
  * whose own set-up failed). Any wo given to mtl_bsdf_set_wo on `prepared` is
  * not carried over. */
 int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp);
+
+/* Non-zero when b interpolates its direction table (mtl_bsdf_options.tabulate
+ * was set and the mixture qualifies). A BSDF set up from a tabulated
+ * `prepared` refers to prepared's table instead of copying it: keep
+ * `prepared` alive and unchanged while such copies are in use. */
+int mtl_bsdf_is_tabulated(const mtl_bsdf *b);
 
 /* Optional: compute, once, what depends on wo alone (the frame change of wo,
  * the selection probabilities P(wo), per-lobe terms such as EON's directional

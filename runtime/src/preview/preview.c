@@ -459,7 +459,11 @@ int mtl_preview_render(const mtl_block *const *blocks, uint32_t block_count,
         block_bsdf[i] = bsdf;
         if (r.o.block_textures && r.o.block_textures[i])
             block_bsdf[i].textures = r.o.block_textures[i];
-        (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &block_bsdf[i]);
+        /* the prepared BSDF with its direction table (mtl_bsdf_options.tabulate):
+         * the hits of a constant block share it through mtl_bsdf_setup_from */
+        mtl_bsdf_options tabulated = block_bsdf[i];
+        tabulated.tabulate = 1;
+        (void)mtl_bsdf_setup(&prepared[i], blocks[i], &up, &tabulated);
         /* the subsurface model inverted once, without LOD (mtl_bssrdf_setup_from) */
         mtl_bssrdf_params bp;
         mtl_bssrdf_params_from_block(&blocks[i]->params, &bp);
