@@ -97,6 +97,10 @@ typedef struct bsdf_lobe {
     int has_density;      /* can be non-zero in eval/pdf: not a pure delta lobe */
     float fixed_weight;   /* selection weight of the wo-independent modes */
     int layered;          /* beneath at least one attenuating layer */
+    int joined;           /* layered, and every layer above it has strength (atten) 1: its
+                             factor with both directions above the surface is separable,
+                             H(wo) H(wi) (times the coat darkening), dir_terms.half[k][JOINED] */
+    int dark_layer;       /* the j whose coat darkening the joined factor carries, or -1 */
     int layer_index;      /* its j in bsdf_impl.layer when it is a layer, else -1 */
     float beta;           /* its spread for the layer factors (layer_beta; 1 diffuse) */
     int has_transfer;     /* a glossy lobe with a transfer slice (layer_solve_scaling) */
@@ -121,8 +125,10 @@ typedef struct dir_terms {
     rgb layer_out[MAX_LAYERS];     /* 1 - specular_energy(layer j, w.z); 1 below the surface */
     float P[MTL_LOBE_REAL_COUNT];  /* select_probabilities(w) */
     int halves;                    /* half is filled in (w above the surface, halves asked) */
-    layer_half half[MTL_LOBE_REAL_COUNT][MAX_LAYERS]; /* of lobe k beneath layer j, when
-                                      lobes[k].under[j] (layer_half_at) */
+    layer_half half[MTL_LOBE_REAL_COUNT][MAX_LAYERS + 1]; /* of lobe k beneath layer j, when
+                                      lobes[k].under[j] (layer_half_at); [k][JOINED] when
+                                      lobes[k].joined: the product of its halves' h, and
+                                      the k of its dark_layer (0 without one) */
 } dir_terms;
 
 /* The direction table (mtl_bsdf_options.tabulate): the terms of
@@ -131,6 +137,9 @@ typedef struct dir_terms {
  * probabilities, then the layer halves of the lobes beneath layers, 4 floats
  * each (h, k), at offsets that are multiples of 4. */
 #define DIR_TABLE_REC_MAX 24
+
+/* The slot of a lobe's joined half in dir_terms.half[k]. */
+#define JOINED MAX_LAYERS
 
 /* The terms of the wo given to mtl_bsdf_set_wo. */
 typedef struct wo_cache {
@@ -162,13 +171,14 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
                                         directions above the surface */
     int tab_rec;                     /* floats per node of the table */
     int tab_p;                       /* offset of P[0 .. count) in a record */
-    short tab_half[MTL_LOBE_REAL_COUNT][MAX_LAYERS]; /* offset of lobe k's half beneath
-                                        layer j in a record, when lobes[k].under[j] */
     int tab_pairs;                   /* halves in a record */
-    unsigned char tab_pair_dst[MTL_LOBE_REAL_COUNT * MAX_LAYERS]; /* pair p: k MAX_LAYERS + j */
-    unsigned char tab_pair_src[MTL_LOBE_REAL_COUNT * MAX_LAYERS]; /* pair p: its offset */
+    unsigned char tab_pair_dst[MTL_LOBE_REAL_COUNT * MAX_LAYERS]; /* half p of a record:
+                                        k (MAX_LAYERS + 1) + j, j = JOINED for a joined lobe */
+    unsigned char tab_pair_src[MTL_LOBE_REAL_COUNT * MAX_LAYERS]; /* half p: its offset */
     const float *tab_shared;         /* the table of the BSDF this one was set up from
                                         (mtl_bsdf_setup_from), or NULL: tab_own */
+    const struct bsdf_lobe *lobes_shared; /* the lobes of the tabulated BSDF this one was
+                                        set up from, or NULL: lobes (LOBES) */
     /* From here on, mtl_bsdf_setup_from copies only the rows in use. */
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
     rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
@@ -187,6 +197,10 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
 _Static_assert(ENERGY_N_TRANSFER_NODES == ENERGY_N_TRANSFER, "transfer nodes");
 _Static_assert(sizeof(bsdf_impl) <= MTL_BSDF_STORAGE, "raise MTL_BSDF_STORAGE in mtl/bsdf.h");
 _Static_assert(_Alignof(bsdf_impl) <= _Alignof(mtl_bsdf), "mtl_bsdf is under-aligned");
+
+/* The lobe list in use: a copy of a tabulated BSDF (mtl_bsdf_setup_from)
+ * reads its prepared BSDF's, which it does not copy. */
+#define LOBES(d) ((d)->lobes_shared ? (d)->lobes_shared : (d)->lobes)
 
 static bsdf_impl *impl(mtl_bsdf *b) { return (bsdf_impl *)(void *)b->opaque.bytes; }
 static const bsdf_impl *impl_const(const mtl_bsdf *b)
@@ -515,14 +529,15 @@ static float lobe_albedo(const bsdf_lobe *l)
 static void select_among_several(const bsdf_impl *d, const dir_terms *t,
                                  float P[MTL_LOBE_REAL_COUNT])
 {
+    const bsdf_lobe *L = LOBES(d);
     float sum = 0.0f, below[MAX_LAYERS];
     int fresnel = d->opt.selection == MTL_SELECT_FRESNEL;
     for (int j = 0; fresnel && j < d->layer_count; j++) /* 1 - c lum(E(w)) */
-        below[j] = clampf(1 - d->lobes[d->layer[j]].state.specular.atten *
+        below[j] = clampf(1 - L[d->layer[j]].state.specular.atten *
                                   (1 - rgb_luminance(t->layer_out[j])),
                           0, 1);
     for (int k = 0; k < d->count; k++) {
-        const bsdf_lobe *l = &d->lobes[k];
+        const bsdf_lobe *l = &L[k];
         float wk;
         if (!fresnel)
             wk = l->fixed_weight;
@@ -572,16 +587,17 @@ static inline int needs_deficit(const bsdf_impl *d, int need_eval)
 static inline rgb layer_out_at(const bsdf_impl *d, int j, float mu)
 {
     if (d->layer_rowed[j]) return energy_row_at(d->layer_row[j], mu);
-    rgb e = specular_energy(&d->lobes[d->layer[j]].state.specular, mu);
+    rgb e = specular_energy(&LOBES(d)[d->layer[j]].state.specular, mu);
     return rgb_make(1 - e.r, 1 - e.g, 1 - e.b);
 }
 
 /* The layer halves of w (above the surface) for every layered lobe. */
 static void halves_of(const bsdf_impl *d, dir_terms *t)
 {
+    const bsdf_lobe *L = LOBES(d);
     float mu = t->w.z;
     for (int k = 0; k < d->count; k++) {
-        const bsdf_lobe *l = &d->lobes[k];
+        const bsdf_lobe *l = &L[k];
         if (!l->layered) continue;
         for (int j = 0; j < d->layer_count; j++) {
             if (!l->under[j]) continue;
@@ -590,9 +606,15 @@ static void halves_of(const bsdf_impl *d, dir_terms *t)
             float K = -1;
             if (l->g_slot[j] >= 0 && d->trapped[l->g_slot[j]])
                 K = energy_trap_at(d->trap[l->g_slot[j]], mu);
-            layer_half_at(&d->lobes[d->layer[j]].state.specular, t->layer_out[j], mu, l->beta,
+            layer_half_at(&L[d->layer[j]].state.specular, t->layer_out[j], mu, l->beta,
                           l->g_slot[j] >= 0 ? &G : NULL, l->has_albedo, K, &t->half[k][j]);
         }
+        if (!l->joined) continue;
+        layer_half *h = &t->half[k][JOINED];
+        h->h = rgb_gray(1);
+        for (int j = 0; j < d->layer_count; j++)
+            if (l->under[j]) h->h = rgb_mul(h->h, t->half[k][j].h);
+        h->k = l->dark_layer >= 0 ? t->half[k][l->dark_layer].k : 0;
     }
 }
 
@@ -608,7 +630,7 @@ static inline void terms_exact(const bsdf_impl *d, vec3 w, float known, int need
     if (known >= 0.0f)
         t->deficit = known;
     else if (needs_deficit(d, need_eval))
-        t->deficit = diffuse_deficit(&d->lobes[d->eon].state.diffuse, w.z);
+        t->deficit = diffuse_deficit(&LOBES(d)[d->eon].state.diffuse, w.z);
     for (int j = 0; j < d->layer_count; j++)
         t->layer_out[j] = w.z > 0 ? layer_out_at(d, j, w.z) : rgb_gray(1);
     t->halves = need_eval && w.z > 0 && d->layer_count > 0;
@@ -661,18 +683,19 @@ static int table_layout(bsdf_impl *d)
     r += d->count;
     r = (r + 3) & ~3;
     d->tab_pairs = 0;
-    for (int k = 0; k < d->count; k++)
-        for (int j = 0; j < MAX_LAYERS; j++) {
-            d->tab_half[k][j] = -1;
-            if (d->lobes[k].layered && j < d->layer_count && d->lobes[k].under[j]) {
-                d->tab_half[k][j] = (short)r;
-                if (r <= DIR_TABLE_REC_MAX) { /* (else refused below) */
-                    d->tab_pair_dst[d->tab_pairs] = (unsigned char)(k * MAX_LAYERS + j);
-                    d->tab_pair_src[d->tab_pairs++] = (unsigned char)r;
-                }
-                r += 4;
+    for (int k = 0; k < d->count; k++) {
+        const bsdf_lobe *l = &d->lobes[k];
+        for (int j = 0; j <= MAX_LAYERS; j++) {
+            int used = l->joined ? j == JOINED
+                                 : l->layered && j < d->layer_count && l->under[j];
+            if (!used) continue;
+            if (r + 4 <= DIR_TABLE_REC_MAX) { /* (else refused below) */
+                d->tab_pair_dst[d->tab_pairs] = (unsigned char)(k * (MAX_LAYERS + 1) + j);
+                d->tab_pair_src[d->tab_pairs++] = (unsigned char)r;
             }
+            r += 4;
         }
+    }
     d->tab_rec = r;
     /* terms_from_table copies P[0 .. MTL_LOBE_REAL_COUNT) and the 3 layers'
      * 1 - E whatever the counts: they must lie within the record's room */
@@ -686,7 +709,7 @@ static void build_table(bsdf_impl *d)
     d->tab_shared = NULL;
     if (d->count < 2) return; /* a lone lobe has no mixture terms */
     for (int k = 0; k < d->count; k++)
-        if (d->lobes[k].bumped) return; /* its weight depends on the whole direction */
+        if (LOBES(d)[k].bumped) return; /* its weight depends on the whole direction */
     if (!table_layout(d)) return;
     memset(d->tab_own, 0, sizeof d->tab_own); /* the room past each record too */
     for (int n = 0; n < MTL_BSDF_TABLE_NODES; n++) {
@@ -701,15 +724,9 @@ static void build_table(bsdf_impl *d)
             rec[3 + 3 * j] = t.layer_out[j].b;
         }
         for (int k = 0; k < d->count; k++) rec[d->tab_p + k] = t.P[k];
-        for (int k = 0; k < d->count; k++)
-            for (int j = 0; j < d->layer_count; j++) {
-                int o = d->tab_half[k][j];
-                if (o < 0) continue;
-                rec[o] = t.half[k][j].h.r;
-                rec[o + 1] = t.half[k][j].h.g;
-                rec[o + 2] = t.half[k][j].h.b;
-                rec[o + 3] = t.half[k][j].k;
-            }
+        const layer_half *half = &t.half[0][0];
+        for (int p = 0; p < d->tab_pairs; p++)
+            memcpy(rec + d->tab_pair_src[p], half + d->tab_pair_dst[p], sizeof *half);
     }
     d->tabulated = 1;
 }
@@ -905,10 +922,14 @@ static void find_layers(bsdf_impl *d)
 {
     static const int order[MAX_LAYERS] = {MTL_LOBE_CLEARCOAT, MTL_LOBE_SPECULAR,
                                           MTL_LOBE_ROUGH_SPECULAR};
-    for (int k = 0; k < d->count; k++) d->lobes[k].layered = 0, d->lobes[k].layer_index = -1;
+    for (int k = 0; k < d->count; k++) {
+        bsdf_lobe *l = &d->lobes[k];
+        l->layered = l->joined = 0;
+        l->layer_index = l->dark_layer = -1;
+    }
     for (int r = 0; r < MAX_LAYERS; r++)
         for (int k = 0; k < d->count; k++)
-            if (d->lobes[k].kind == order[r] && d->lobes[k].state.specular.atten > 0)
+            if (LOBES(d)[k].kind == order[r] && LOBES(d)[k].state.specular.atten > 0)
                 d->layer[d->layer_count++] = k;
     if (d->layer_count == 0) return; /* compensation off: nothing below costs anything */
     int needs_nodes[MAX_LAYERS] = {0, 0, 0};
@@ -920,10 +941,10 @@ static void find_layers(bsdf_impl *d)
         int darkened = 0;
         for (int j = 0; j < MAX_LAYERS; j++) {
             l->under[j] = j < d->layer_count &&
-                          layer_covers(d->lobes[d->layer[j]].kind, l->kind);
+                          layer_covers(LOBES(d)[d->layer[j]].kind, l->kind);
             if (!l->under[j]) continue;
             l->layered = 1;
-            darkened |= d->lobes[d->layer[j]].state.specular.k_rough > 0;
+            darkened |= LOBES(d)[d->layer[j]].state.specular.k_rough > 0;
         }
         if (!l->layered) continue;
         l->beta = lobe_beta(l);
@@ -932,15 +953,26 @@ static void find_layers(bsdf_impl *d)
          * conductor's average Fresnel is a 16-point quadrature */
         l->has_albedo = darkened && lobe_albedo_rgb(l, &l->albedo);
         for (int j = 0; l->has_albedo && lobe_is_specular(l->kind) && j < d->layer_count; j++)
-            if (l->under[j] && d->lobes[d->layer[j]].state.specular.k_rough > 0)
-                layer_under_coat(&d->lobes[d->layer[j]].state.specular, &l->state.specular);
+            if (l->under[j] && LOBES(d)[d->layer[j]].state.specular.k_rough > 0)
+                layer_under_coat(&LOBES(d)[d->layer[j]].state.specular, &l->state.specular);
         for (int j = 0; j < d->layer_count; j++)
             needs_nodes[j] |= l->has_transfer && l->under[j];
+        /* joined: every layer above at full strength, at most one darkening */
+        l->joined = 1;
+        for (int j = 0; j < d->layer_count; j++) {
+            const specular_state *c = &d->lobes[d->layer[j]].state.specular;
+            if (!l->under[j]) continue;
+            if (c->atten != 1) l->joined = 0;
+            if (l->has_albedo && c->k_rough > 0) {
+                if (l->dark_layer >= 0) l->joined = 0;
+                l->dark_layer = j;
+            }
+        }
     }
     for (int j = 0; j < d->layer_count; j++) {
         d->lobes[d->layer[j]].layer_index = j;
         rgb *row = d->layer_row[j];
-        d->layer_rowed[j] = specular_energy_row(&d->lobes[d->layer[j]].state.specular, row);
+        d->layer_rowed[j] = specular_energy_row(&LOBES(d)[d->layer[j]].state.specular, row);
         for (int i = 0; d->layer_rowed[j] && i < ENERGY_N_MU; i++)
             row[i] = rgb_make(1 - row[i].r, 1 - row[i].g, 1 - row[i].b);
         for (int n = 0; needs_nodes[j] && n < ENERGY_N_TRANSFER_NODES; n++)
@@ -957,7 +989,7 @@ static void find_layers(bsdf_impl *d)
             int slot = d->scaling_count++;
             l->g_slot[j] = (signed char)slot;
             layer_solve_scaling(&l->transfer, layer_nodes[j], d->scaling[slot]);
-            const specular_state *coat = &d->lobes[d->layer[j]].state.specular;
+            const specular_state *coat = &LOBES(d)[d->layer[j]].state.specular;
             const microfacet *m = lobe_microfacet(l);
             d->trapped[slot] = l->has_albedo && coat->k_rough > 0 && m;
             if (d->trapped[slot]) layer_trap_row(coat, m, d->trap[slot]);
@@ -982,6 +1014,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->scaling_count = 0;
     d->tabulated = 0;
     d->tab_shared = NULL;
+    d->lobes_shared = NULL;
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
@@ -994,11 +1027,11 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     }
     for (int kind = 0; kind < MTL_LOBE_REAL_COUNT && (active >> kind) != 0; kind++)
         if (active & (1u << kind)) add_lobe(d, kind, params);
-    if (d->diffuse >= 0 && d->lobes[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
+    if (d->diffuse >= 0 && LOBES(d)[d->diffuse].state.diffuse.sigma > 0) d->eon = d->diffuse;
     find_layers(d);
     if (d->count == 1 && d->diffuse == 0 && d->eon < 0) {
         d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
-        d->lambert_value = sanitize_rgb(rgb_scale(d->lobes[0].state.diffuse.albedo, MTL_INV_PI));
+        d->lambert_value = sanitize_rgb(rgb_scale(LOBES(d)[0].state.diffuse.albedo, MTL_INV_PI));
     }
     if (opt && opt->tabulate) build_table(d);
     return d->count;
@@ -1017,12 +1050,14 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     }
     const bsdf_impl *p = impl_const(prepared);
     if (d != p) {
-        memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
         if (p->tabulated) {
-            /* the rows serve only terms_exact above the surface, which the
-             * table replaces there */
+            /* the lobes and the table are read where they are; the rows serve
+             * only terms_exact above the surface, which the table replaces */
+            memcpy(d, p, offsetof(bsdf_impl, lobes));
             d->tab_shared = dir_table(p);
+            d->lobes_shared = LOBES(p);
         } else {
+            memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
             memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
             memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
             memcpy(d->trap, p->trap, (size_t)p->scaling_count * sizeof d->trap[0]);
@@ -1062,7 +1097,7 @@ void mtl_bsdf_set_wo(mtl_bsdf *b, mtl_vec3 wo)
 static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
 {
     if (d->coat < 0 || k == d->coat) return 0;
-    *t = specular_coat_transmittance(&d->lobes[d->coat].state.specular, wo, wi);
+    *t = specular_coat_transmittance(&LOBES(d)[d->coat].state.specular, wo, wi);
     return 1;
 }
 
@@ -1073,10 +1108,17 @@ static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms
 {
     rgb a = rgb_gray(1);
     int both_top = o->halves && i->halves;
-    size_t k = (size_t)(l - d->lobes);
+    const bsdf_lobe *L = LOBES(d);
+    size_t k = (size_t)(l - L);
+    if (both_top && l->joined) { /* the layers' factors h_o h_i d with strength 1, at once */
+        const layer_half *ho = &o->half[k][JOINED], *hi = &i->half[k][JOINED];
+        a = rgb_mul(ho->h, hi->h);
+        if (l->dark_layer >= 0) a = rgb_mul(a, layer_darkening_rgb(ho->k * hi->k, &l->albedo));
+        return rgb_make(sanitize_nonneg(a.r), sanitize_nonneg(a.g), sanitize_nonneg(a.b));
+    }
     for (int j = 0; j < d->layer_count; j++) {
         if (!l->under[j]) continue;
-        a = rgb_mul(a, layer_join(&d->lobes[d->layer[j]].state.specular, o->layer_out[j],
+        a = rgb_mul(a, layer_join(&L[d->layer[j]].state.specular, o->layer_out[j],
                                   i->layer_out[j], both_top, &o->half[k][j], &i->half[k][j],
                                   l->has_albedo ? &l->albedo : NULL));
     }
@@ -1105,8 +1147,9 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
     float pdf = 0.0f, pdf_rev = 0.0f;
     rgb coat_t = rgb_gray(1);
     int coated = coat_factor(d, -1, wo, wi, &coat_t);
+    const bsdf_lobe *L = LOBES(d);
     for (int k = 0; k < d->count; k++) {
-        const bsdf_lobe *l = &d->lobes[k];
+        const bsdf_lobe *l = &L[k];
         if (!l->has_density) continue;
         lobe_eval e;
         if (k == skip)
@@ -1161,6 +1204,7 @@ static inline void lambert_eval(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi,
 static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out,
                         rgb *lobe_value)
 {
+    const bsdf_lobe *L = LOBES(d);
     vec3 lo, li;
     if (d->density_count == 0 || !to_local(d, wo, &lo) || !to_local(d, wi, &li)) {
         zero_eval_result(out);
@@ -1168,13 +1212,13 @@ static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
     }
     float d_o = 0.0f, d_i = 0.0f;
     if (d->eon >= 0) {
-        d_o = diffuse_deficit(&d->lobes[0].state.diffuse, lo.z);
-        d_i = diffuse_deficit(&d->lobes[0].state.diffuse, li.z);
+        d_o = diffuse_deficit(&L[0].state.diffuse, lo.z);
+        d_i = diffuse_deficit(&L[0].state.diffuse, li.z);
     }
     lobe_eval e;
-    lobe_eval_call(&d->lobes[0], lo, li, d_o, d_i, d->opt.mode, &e);
+    lobe_eval_call(&L[0], lo, li, d_o, d_i, d->opt.mode, &e);
     out->value = sanitize_rgb(e.f);
-    if (lobe_value) lobe_value[d->lobes[0].kind] = out->value;
+    if (lobe_value) lobe_value[L[0].kind] = out->value;
     out->pdf = sanitize_nonneg(e.pdf);
     out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
 }
@@ -1227,6 +1271,7 @@ void mtl_bsdf_eval_lobes(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
 float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
 {
     const bsdf_impl *d = impl_const(b);
+    const bsdf_lobe *L = LOBES(d);
     vec3 lo, li;
     if (d->count == 1) { /* P = 1; 0 + x as the sum below gives it (-0 becomes +0) */
         if (d->density_count == 0) return 0;
@@ -1235,7 +1280,7 @@ float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
             return sanitize_nonneg(0.0f + ((co > 0 && ci > 0) ? ci * MTL_INV_PI : 0));
         }
         if (!to_local(d, wo, &lo) || !to_local(d, wi, &li)) return 0;
-        return sanitize_nonneg(0.0f + lobe_pdf_call(&d->lobes[0], lo, li, d->opt.mode));
+        return sanitize_nonneg(0.0f + lobe_pdf_call(&L[0], lo, li, d->opt.mode));
     }
     dir_terms own;
     const dir_terms *o;
@@ -1243,7 +1288,7 @@ float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
         return 0;
     float pdf = 0.0f;
     for (int k = 0; k < d->count; k++) {
-        const bsdf_lobe *l = &d->lobes[k];
+        const bsdf_lobe *l = &L[k];
         if (l->has_density) pdf += o->P[k] * lobe_pdf_call(l, o->w, li, d->opt.mode);
     }
     return sanitize_nonneg(pdf);
@@ -1258,7 +1303,7 @@ void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
     dir_terms own;
     const dir_terms *o;
     if (d->count == 0 || !(o = wo_terms(d, wo, 0, &own))) return;
-    for (int k = 0; k < d->count; k++) prob[d->lobes[k].kind] = o->P[k];
+    for (int k = 0; k < d->count; k++) prob[LOBES(d)[k].kind] = o->P[k];
 }
 
 /* ----------------------------------------------------------- sample -- */
@@ -1271,6 +1316,7 @@ void mtl_bsdf_lobe_probabilities(const mtl_bsdf *b, mtl_vec3 wo,
 static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const lobe_sample *s,
                           float d_i, mtl_bsdf_sample_result *out)
 {
+    const bsdf_lobe *L = LOBES(d);
     /* A lone lobe is its own mixture: the sums would give back s itself. */
     int alone = (s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1;
     dir_terms ti;
@@ -1278,12 +1324,12 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     if (alone && d->count == 1)
         ti.P[0] = 1.0f; /* select_probabilities of a lone lobe, without its terms */
     else
-        terms_of(d, s->wi, d_i, !alone || d->lobes[k].layered, &ti);
+        terms_of(d, s->wi, d_i, !alone || L[k].layered, &ti);
     if (d->tabulated && k == d->eon && s->wi.z > 0) {
         /* the lobe's value used the exact EON term of wi; eval will see the
          * table's, so the sample takes that one too */
         lobe_eval e;
-        lobe_eval_call(&d->lobes[k], o->w, s->wi, o->deficit, ti.deficit, d->opt.mode, &e);
+        lobe_eval_call(&L[k], o->w, s->wi, o->deficit, ti.deficit, d->opt.mode, &e);
         own = *s;
         own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
         s = &own;
@@ -1291,7 +1337,7 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     if (alone) {
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
-        if (d->lobes[k].layered) f = rgb_mul(f, layer_product(d, &d->lobes[k], o, &ti));
+        if (L[k].layered) f = rgb_mul(f, layer_product(d, &L[k], o, &ti));
         out->value = sanitize_rgb(f);
         out->pdf = sanitize_nonneg(o->P[k] * s->pdf);
         out->pdf_reverse = sanitize_nonneg(ti.P[k] * s->pdf_rev);
@@ -1308,6 +1354,7 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
 {
     memset(out, 0, sizeof *out);
     const bsdf_impl *d = impl_const(b);
+    const bsdf_lobe *L = LOBES(d);
     dir_terms own;
     const dir_terms *o;
     if (d->count == 0 || !u || !(o = wo_terms(d, wo, 1, &own))) return 0;
@@ -1317,7 +1364,7 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     int k = d->count == 1 ? 0 : pick_lobe(o->P, d->count, &uu[0]);
     lobe_sample s;
     float d_i = -1.0f;
-    if (!lobe_sample_call(&d->lobes[k], o, uu, d->opt.mode, &s, &d_i) || !(s.pdf > 0.0f))
+    if (!lobe_sample_call(&L[k], o, uu, d->opt.mode, &s, &d_i) || !(s.pdf > 0.0f))
         return 0;
     if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
         vec3 wi = v3_normalize(s.wi);
@@ -1334,6 +1381,6 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     out->wi = to_world(d, wi);
     out->flags = s.flags;
     out->eta = s.eta > 0.0f && s.eta <= 3.0e38f ? s.eta : 1.0f;
-    out->lobe = d->lobes[k].kind;
+    out->lobe = L[k].kind;
     return 1;
 }

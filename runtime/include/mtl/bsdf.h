@@ -99,7 +99,7 @@ typedef struct mtl_shading_point {
 
 /* Bytes of storage of a set-up BSDF (sizeof of the runtime's state, checked
  * when the runtime is built). */
-#define MTL_BSDF_STORAGE 14592
+#define MTL_BSDF_STORAGE 14848
 
 /* A BSDF set up at one shading point. Plain storage: put it on the stack. */
 typedef struct mtl_bsdf {
@@ -158,8 +158,9 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
 
 /* Non-zero when b interpolates its direction table (mtl_bsdf_options.tabulate
  * was set and the mixture qualifies). A BSDF set up from a tabulated
- * `prepared` refers to prepared's table instead of copying it: keep
- * `prepared` alive and unchanged while such copies are in use. */
+ * `prepared` refers to prepared's lobes and table instead of copying them
+ * (the copy is then the frame and a few counts): keep `prepared` alive and
+ * unchanged while such copies are in use. */
 int mtl_bsdf_is_tabulated(const mtl_bsdf *b);
 
 /* Optional: compute, once, what depends on wo alone (the frame change of wo,

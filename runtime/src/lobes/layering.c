@@ -51,21 +51,6 @@ static float spread_half(float out, float eavg, float beta)
 
 static int is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 
-/* (1 - K) / (1 - rho K), in (0, 1] for rho in [0, 1). */
-static float darkening(float k, float rho)
-{
-    float d = 1 - clampf(rho, 0, 1) * k;
-    return d > 0 ? (1 - k) / d : 1;
-}
-
-/* The coat darkening per channel for K = k (layer_join). */
-static rgb darkening_rgb(float k, const rgb *albedo)
-{
-    if (is_gray(*albedo)) /* a grey lobe (a grey specular): one division */
-        return rgb_gray(darkening(k, albedo->g));
-    return rgb_make(darkening(k, albedo->r), darkening(k, albedo->g), darkening(k, albedo->b));
-}
-
 void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const rgb *G,
                    int darken, float trap, layer_half *h)
 {
@@ -107,21 +92,6 @@ void layer_trap_row(const specular_state *coat, const microfacet *m, float *row)
     }
 }
 
-rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,
-               const layer_half *i, const rgb *albedo)
-{
-    rgb a;
-    if (both_top) {
-        a = rgb_mul(o->h, i->h);
-        if (albedo && s->k_rough > 0)
-            a = rgb_mul(a, darkening_rgb(o->k * i->k, albedo));
-    } else {
-        a = rgb_mul(out_o, out_i); /* the one above; 1 for the other */
-    }
-    float c = s->atten;
-    return rgb_make(sanitize_nonneg(1 - c + c * a.r), sanitize_nonneg(1 - c + c * a.g),
-                    sanitize_nonneg(1 - c + c * a.b));
-}
 
 float layer_beta(float alpha)
 {

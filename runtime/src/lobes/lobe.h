@@ -473,6 +473,22 @@ void layer_trap_row(const specular_state *coat, const microfacet *m, float *row)
  * coat's strength (as layer_trap_row) times clearcoatEnergyCompensation. */
 void layer_under_coat(const specular_state *coat, specular_state *lobe);
 
+/* (1 - K) / (1 - rho K), in (0, 1] for rho in [0, 1). */
+static inline float layer_darkening(float k, float rho)
+{
+    float d = 1 - clampf(rho, 0, 1) * k;
+    return d > 0 ? (1 - k) / d : 1;
+}
+
+/* The coat darkening per channel for K = k (layer_join). */
+static inline rgb layer_darkening_rgb(float k, const rgb *albedo)
+{
+    if (albedo->r == albedo->g && albedo->g == albedo->b) /* a grey lobe: one division */
+        return rgb_gray(layer_darkening(k, albedo->g));
+    return rgb_make(layer_darkening(k, albedo->r), layer_darkening(k, albedo->g),
+                    layer_darkening(k, albedo->b));
+}
+
 /* The factor 1 - c + c a of a lobe beneath s per channel, finite and >= 0,
  * from the halves of wo and wi (used only when both_top: both directions
  * above the surface; otherwise a = out_o out_i, the layer's 1 - E of each
@@ -481,8 +497,22 @@ void layer_under_coat(const specular_state *coat, specular_state *lobe);
  * the coat darkening (1 - K) / (1 - albedo K): the light the coat's
  * underside reflects back to the lobe, which a coloured lobe partly absorbs
  * (OpenPBR's "darkening"), K = k_o k_i. A white lobe is not darkened. */
-rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,
-               const layer_half *i, const rgb *albedo);
+static inline rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top,
+                             const layer_half *o, const layer_half *i, const rgb *albedo)
+{
+    rgb a;
+    if (both_top) {
+        a = rgb_mul(o->h, i->h);
+        if (albedo && s->k_rough > 0)
+            a = rgb_mul(a, layer_darkening_rgb(o->k * i->k, albedo));
+    } else {
+        a = rgb_mul(out_o, out_i); /* the one above; 1 for the other */
+    }
+    float c = s->atten;
+    return rgb_make(sanitize_nonneg(1 - c + c * a.r), sanitize_nonneg(1 - c + c * a.g),
+                    sanitize_nonneg(1 - c + c * a.b));
+}
+
 /* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
  * lobes use 1). */
 float layer_beta(float alpha);
