@@ -26,7 +26,10 @@
  *     taken off the mean squared error (E[(x - r)^2] = (x - f)^2 + Var r);
  *   - cost per sample, CPU ns on one thread: one eval plus one sample (what
  *     a path vertex with light sampling and BSDF sampling costs). Fast:
- *     mtl_bsdf_eval + mtl_bsdf_sample. Stack: one ref_stack_eval (a
+ *     mtl_bsdf_eval + mtl_bsdf_sample on the BSDF prepared as a renderer
+ *     prepares a constant block's, with its direction table
+ *     (mtl_bsdf_options.tabulate; the albedo and slice are measured on that
+ *     BSDF too). Stack: one ref_stack_eval (a
  *     one-sample estimate of f) + one ref_stack_albedo_sample (one sampling
  *     walk). Both over the same table of direction pairs.
  */
@@ -245,8 +248,11 @@ static void measure_fast(const mtl_block *blk, const counts *n, const pair_table
 {
     mtl_bsdf b;
     mtl_shading_point sp = ref_shading_point();
+    mtl_bsdf_options opt;
+    memset(&opt, 0, sizeof opt);
+    opt.tabulate = 1;
     memset(r, 0, sizeof *r);
-    mtl_bsdf_setup(&b, blk, &sp, NULL);
+    mtl_bsdf_setup(&b, blk, &sp, &opt);
     for (int i = 0; i < MU_COUNT; i++) {
         ref_estimate e = ref_bsdf_albedo(&b, ref_dir(MUS[i], REF_PI), n->fast_albedo, 2000 + i);
         store_albedo(r, i, &e);

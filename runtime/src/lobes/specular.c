@@ -395,10 +395,14 @@ static rgb specular_fresnel(const specular_state *s, float c)
     }
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
         return specular_artistic(s, c);
-    rgb F = s->is_conductor ? fresnel_conductor_prepared(c, &s->ior)
-                            : rgb_make(fresnel_dielectric(c, s->eta.r),
-                                       fresnel_dielectric(c, s->eta.g),
-                                       fresnel_dielectric(c, s->eta.b));
+    rgb F;
+    if (s->is_conductor)
+        F = fresnel_conductor_prepared(c, &s->ior);
+    else if (s->eta.r == s->eta.g && s->eta.g == s->eta.b) /* one IOR (a coat): once */
+        F = rgb_gray(fresnel_dielectric(c, s->eta.r));
+    else
+        F = rgb_make(fresnel_dielectric(c, s->eta.r), fresnel_dielectric(c, s->eta.g),
+                     fresnel_dielectric(c, s->eta.b));
     return rgb_mul(F, s->face);
 }
 
