@@ -71,12 +71,13 @@ typedef enum measure {
     MEASURE_EVAL_TABLE,
     MEASURE_SAMPLE_TABLE,
     MEASURE_VERTEX_TABLE,
+    MEASURE_FROM_EVAL_TABLE,
     MEASURE_COUNT
 } measure;
 
 static const char *const measure_names[MEASURE_COUNT] = {
     "setup", "eval", "sample", "pdf", "vertex", "vertex+wo", "vertex+from", "pattern",
-    "eval+tab", "sample+tab", "vertex+tab"};
+    "eval+tab", "sample+tab", "vertex+tab", "from+eval"};
 
 /* The inputs every case is timed with. eval, sample and pdf use the frame
  * normal +z, tangent +x with wo and wi; setup and the vertex use the random
@@ -358,6 +359,27 @@ static double run_vertex(const mtl_block *blk, const mtl_bsdf_options *opt,
     return (t1 - t0) / calls;
 }
 
+/* mtl_bsdf_setup_from `prepared` at each input point, then one eval: the
+ * set-up and eval of a constant block's hit in a renderer. */
+static double run_from_eval(const mtl_bsdf *prepared, const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf b;
+    mtl_bsdf_eval_result r;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        mtl_bsdf_setup_from(&b, prepared, &in->sp[j]);
+        mtl_bsdf_eval(&b, in->vwo[j], in->vwi[j], &r);
+        acc += r.value.g + r.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
 /* The block's pattern program at each input point (mtl_pattern_run). */
 static double run_pattern(const mtl_block *blk, const mtl_bsdf_options *opt,
                           const bench_inputs *in, uint32_t calls)
@@ -393,6 +415,7 @@ static double run_once(measure m, const bench_case *c, const mtl_bsdf *b,
     case MEASURE_EVAL_TABLE: return run_eval(tab, in, calls);
     case MEASURE_SAMPLE_TABLE: return run_sample(tab, in, calls);
     case MEASURE_VERTEX_TABLE: return run_vertex(blk, opt, tab, VERTEX_FROM, in, calls);
+    case MEASURE_FROM_EVAL_TABLE: return run_from_eval(tab, in, calls);
     default: return 0;
     }
 }
@@ -643,7 +666,8 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
            "(- for a block with a pattern program); ops = pattern program instructions,\n"
            "pattern = mtl_pattern_run per shading point, uv uniform in [0, 1)^2;\n"
            "+tab = the same calls on a BSDF prepared with mtl_bsdf_options.tabulate\n"
-           "(vertex+tab: vertex+from it; - where the BSDF has no direction table)\n\n",
+           "(vertex+tab: vertex+from it; from+eval: mtl_bsdf_setup_from it, then one eval;\n"
+           "- where the BSDF has no direction table)\n\n",
            repeat, BENCH_CALLS);
     printf("%-9s %-34s %5s %4s", "kind", "case", "lobes", "ops");
     for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);
