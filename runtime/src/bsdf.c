@@ -731,44 +731,51 @@ static void build_table(bsdf_impl *d)
     d->tabulated = 1;
 }
 
-/* r = a + f (b - a) over DIR_TABLE_REC_MAX floats: a whole record's room,
- * whatever its length (the table is zeroed past its records, and the room of
- * the last one is inside tab_own since records are at most that long). */
-static inline void lerp_record(const float *a, const float *b, float f, float *r)
+/* dst[0 .. n) = a + f (b - a) for n = 4 (one SSE vector) or fewer, straight
+ * from the table into the terms, so that no store is read back narrower or
+ * misaligned (a store-forwarding stall, which an intermediate record had). */
+static inline void lerp4(float *dst, const float *a, const float *b, float f)
 {
 #if defined(__SSE2__)
-    __m128 vf = _mm_set1_ps(f);
-    for (int o = 0; o < DIR_TABLE_REC_MAX; o += 4) {
-        __m128 va = _mm_loadu_ps(a + o), vb = _mm_loadu_ps(b + o);
-        _mm_storeu_ps(r + o, _mm_add_ps(va, _mm_mul_ps(vf, _mm_sub_ps(vb, va))));
-    }
+    __m128 va = _mm_loadu_ps(a), vb = _mm_loadu_ps(b);
+    _mm_storeu_ps(dst, _mm_add_ps(va, _mm_mul_ps(_mm_set1_ps(f), _mm_sub_ps(vb, va))));
 #else
-    for (int o = 0; o < DIR_TABLE_REC_MAX; o++) r[o] = a[o] + f * (b[o] - a[o]);
+    for (int o = 0; o < 4; o++) dst[o] = a[o] + f * (b[o] - a[o]);
 #endif
 }
+
+static inline float lerp1(const float *a, const float *b, float f) { return *a + f * (*b - *a); }
 
 _Static_assert(DIR_TABLE_REC_MAX % 4 == 0, "records are whole SSE vectors");
 _Static_assert(sizeof(layer_half) == 4 * sizeof(float), "a half is 4 floats of a record");
 _Static_assert(sizeof(rgb) == 3 * sizeof(float), "rgb is 3 floats");
+_Static_assert(MTL_LOBE_REAL_COUNT == 10, "P is copied as 4 + 4 + 2 floats");
 
-/* The terms of w (above the surface) interpolated from the table: the record
- * lerped, then copied into *t by fixed-size copies (the P and layer parts
- * whole, unused entries included) and one copy per half. */
+/* The terms of w (above the surface) interpolated from the table: the P and
+ * layer parts whole (unused entries included: the table is zeroed past its
+ * records, and a record's room lies inside tab_own), one vector per half. */
 static void terms_from_table(const bsdf_impl *d, vec3 w, dir_terms *t)
 {
     int i;
     float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
-    const float *a = dir_table(d) + i * d->tab_rec;
-    float v[DIR_TABLE_REC_MAX];
-    lerp_record(a, a + d->tab_rec, f, v);
+    const float *a = dir_table(d) + i * d->tab_rec, *b = a + d->tab_rec;
     t->w = w;
-    t->deficit = v[0];
-    memcpy(t->layer_out, v + 1, sizeof t->layer_out);
-    memcpy(t->P, v + d->tab_p, sizeof t->P);
+    t->deficit = lerp1(a, b, f);
+    float *lo = &t->layer_out[0].r; /* 9 floats: 1 - E of the 3 layers */
+    lerp4(lo, a + 1, b + 1, f);
+    lerp4(lo + 4, a + 5, b + 5, f);
+    lo[8] = lerp1(a + 9, b + 9, f);
+    int p = d->tab_p;
+    lerp4(t->P, a + p, b + p, f);
+    lerp4(t->P + 4, a + p + 4, b + p + 4, f);
+    t->P[8] = lerp1(a + p + 8, b + p + 8, f);
+    t->P[9] = lerp1(a + p + 9, b + p + 9, f);
     t->halves = d->layer_count > 0;
-    layer_half *half = &t->half[0][0];
-    for (int p = 0; p < d->tab_pairs; p++)
-        memcpy(half + d->tab_pair_dst[p], v + d->tab_pair_src[p], sizeof *half);
+    float *half = &t->half[0][0].h.r;
+    for (int q = 0; q < d->tab_pairs; q++) {
+        int src = d->tab_pair_src[q];
+        lerp4(half + 4 * d->tab_pair_dst[q], a + src, b + src, f);
+    }
 }
 
 /* The terms of the local unit direction w into *t: from the table when d
