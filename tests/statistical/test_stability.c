@@ -14,7 +14,9 @@
  *       1e30), denormal components;
  *   frames: the canonical one, random rotations, and degenerate normals and
  *       tangents (zero, NaN, parallel, unnormalised);
- *   uniform numbers: random and 0, 0.5, the largest float below 1.
+ *   uniform numbers: random and 0, 0.5, the largest float below 1;
+ *   options: every fourth set-up prepares the direction table
+ *       (mtl_bsdf_options.tabulate).
  *
  * Checked: setup's lobe count; eval's value, per-lobe values, pdf and reverse
  * pdf; mtl_bsdf_pdf; sample's record (unit finite wi, finite values, pdf > 0
@@ -225,10 +227,11 @@ static void report_failure(stats *st, const scenario *sc, const char *what, mtl_
     printf("FAIL stability part %d iteration %ld: %s\n     wo=(%g,%g,%g) wi=(%g,%g,%g)", STAB_PART,
            sc->iteration, what, wo.x, wo.y, wo.z, wi.x, wi.y, wi.z);
     if (u) printf(" u=(%a,%a,%a)", u[0], u[1], u[2]);
-    printf("\n     normal=(%g,%g,%g) tangent=(%g,%g,%g) selection=%d no_mis=%d mode=%d\n"
-           "     injected: %s\n", sc->sp.normal.x, sc->sp.normal.y, sc->sp.normal.z,
-           sc->sp.tangent.x, sc->sp.tangent.y, sc->sp.tangent.z, (int)sc->opt.selection,
-           sc->opt.no_mis, (int)sc->opt.mode, sc->injected[0] ? sc->injected : "(none)");
+    printf("\n     normal=(%g,%g,%g) tangent=(%g,%g,%g) selection=%d no_mis=%d mode=%d "
+           "tabulate=%d\n     injected: %s\n", sc->sp.normal.x, sc->sp.normal.y,
+           sc->sp.normal.z, sc->sp.tangent.x, sc->sp.tangent.y, sc->sp.tangent.z,
+           (int)sc->opt.selection, sc->opt.no_mis, (int)sc->opt.mode, sc->opt.tabulate,
+           sc->injected[0] ? sc->injected : "(none)");
     if (st->examples == 1) {
         char *json = mtl_block_to_json(&sc->block);
         printf("     block: %s\n", json ? json : "(out of memory)");
@@ -344,6 +347,7 @@ static void one_setup(stats *st, stat_rng *r, scenario *sc, const stat_case *cas
     sc->opt.selection = (mtl_lobe_selection)below(r, 3);
     sc->opt.no_mis = (int)below(r, 2);
     sc->opt.mode = (mtl_transport)below(r, 2);
+    sc->opt.tabulate = sc->iteration % 4 == 3; /* every fourth: the direction table */
     mtl_bsdf b;
     int n = mtl_bsdf_setup(&b, &sc->block, &sc->sp, &sc->opt);
     st->calls++;
