@@ -115,15 +115,17 @@ static int finite_rgb(mtl_rgb c)
     return isfinite(c.r) && isfinite(c.g) && isfinite(c.b) && c.r >= 0 && c.g >= 0 && c.b >= 0;
 }
 
-/* The BSDF at sp: finite, non-negative values and pdfs in a few directions. */
+/* The BSDF at sp (with its direction table when `tabulate`): finite,
+ * non-negative values and pdfs in a few directions. */
 static void check_bsdf(const mtl_block *b, const mtl_shading_point *sp,
-                       const mtl_texture_sampler *ts)
+                       const mtl_texture_sampler *ts, int tabulate)
 {
     static const mtl_vec3 dirs[4] = {{0, 0, 1}, {0.6f, 0, 0.8f}, {-0.8f, 0.1f, 0.59f},
                                      {0.3f, 0.4f, -0.866f}};
     mtl_bsdf_options opt;
     memset(&opt, 0, sizeof opt);
     opt.textures = ts;
+    opt.tabulate = tabulate;
     mtl_bsdf bsdf;
     if (mtl_bsdf_setup(&bsdf, b, sp, &opt) == 0) return;
     for (int i = 0; i < 4; i++)
@@ -158,7 +160,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         mtl_params out;
         mtl_pattern_run(&block, &sp, i & 1 ? &ts : NULL, &out);
         check_params(&block, &out);
-        if (i < 4) check_bsdf(&block, &sp, i & 1 ? &ts : NULL);
+        if (i < 4) check_bsdf(&block, &sp, i & 1 ? &ts : NULL, i == 2);
     }
     return 0;
 }
