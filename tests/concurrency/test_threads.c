@@ -5,7 +5,8 @@
  * shading points and directions, and every result must equal, bit for bit,
  * what one thread computes alone. The blocks are the McQueen car paint
  * (examples/mcqueen_constant.mtl, clearcoat compensation on; also set up
- * from one shared BSDF prepared once, mtl_bsdf_setup_from) and the
+ * from one shared BSDF prepared once, mtl_bsdf_setup_from, with and without
+ * its direction table, whose copies read the prepared lobes in place) and the
  * patterned paint (a pattern program run at every set-up). Built with -Db_sanitize=thread (tests/run.sh
  * does, for this test), ThreadSanitizer also reports any data race.
  */
@@ -157,6 +158,15 @@ int main(void)
         mtl_shading_point sp = {{0, 0, 1}, {1, 0, 0}, 0, 0, 0, 0, 0, 0, 0};
         CHECK(mtl_bsdf_setup(&prepared, &mcqueen, &sp, NULL) > 0);
         check_block("McQueen, mtl_bsdf_setup_from one shared BSDF", &mcqueen, &prepared, cases);
+        /* a tabulated prepared BSDF: its copies read its lobes and table in place */
+        mtl_bsdf tabulated;
+        mtl_bsdf_options opt;
+        memset(&opt, 0, sizeof opt);
+        opt.tabulate = 1;
+        CHECK(mtl_bsdf_setup(&tabulated, &mcqueen, &sp, &opt) > 0);
+        CHECK(mtl_bsdf_is_tabulated(&tabulated));
+        check_block("McQueen, mtl_bsdf_setup_from one shared tabulated BSDF", &mcqueen,
+                    &tabulated, cases);
     }
     if (ok_p) {
         CHECK(patterned.program.op_count > 0);
