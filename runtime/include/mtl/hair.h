@@ -171,6 +171,13 @@ mtl_rgb mtl_hair_sigma_a_from_fibre_color(mtl_rgb color, float eta);
  * in [0.1, 1] (docs/hair.md; tests/hair/test_hair_volume re-simulates it). */
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n);
 
+/* The same inversion fitted to a semi-infinite slab of randomly oriented
+ * fibres under a white sky (tools/hair/mtl_hair_fit --volume slab): for a
+ * groom thick and dense enough that no light crosses it. Its colour error on
+ * the slab is at most 0.0085 over c in [0.05, 0.91] and beta_n in [0.1, 1]
+ * (tests/hair/test_hair_volume re-simulates it). */
+mtl_rgb mtl_hair_sigma_a_from_slab_color(mtl_rgb color, float beta_n);
+
 #ifdef __cplusplus
 }
 #endif

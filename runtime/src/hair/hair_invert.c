@@ -176,31 +176,43 @@ mtl_rgb mtl_hair_sigma_a_from_melanin(float eumelanin, float pheomelanin)
                      (float)(ce * 1.37 + cp * 1.05)};
 }
 
-/* The project's volume-colour fit (tools/hair/mtl_hair_fit --paths 20000
+/* The project's slab fit (tools/hair/mtl_hair_fit --volume slab --paths 20000
  * --seed 1, docs/hair.md): Chiang 2016's form sigma_a = (ln c / d)^2 with
  *   d(b, c) = 6.56321 + 1.01124 b - 3.89001 b^2 + 3.14015 c - 1.90068 c^2 - 0.55437 b c,
  * fitted to a semi-infinite slab of random fibres over b in [0.1, 1] and c in
  * [0.05, 0.91]; outside that colour range d is held at its edge value. Its
  * colour error over the fitted points is at most 0.0085 (mean 0.0031). */
-#define VOLUME_FIT_C_MIN 0.05
-#define VOLUME_FIT_C_MAX 0.91
+static const double SLAB_FIT[6] = {6.56321, 1.01124, -3.89001, 3.14015, -1.90068, -0.55437};
+#define SLAB_FIT_C_MIN 0.05
+#define SLAB_FIT_C_MAX 0.91
 
-static double volume_fit_channel(double c, double b)
+/* sigma_a = (ln c / d(b, c))^2, d = k0 + k1 b + k2 b^2 + k3 c + k4 c^2 + k5 b c
+ * with c held in [c_min, c_max] inside d. */
+static double chiang_form(const double k[6], double c_min, double c_max, double c, double b)
 {
     if (c >= 1)
         return 0;
-    double cc = fmin(VOLUME_FIT_C_MAX, fmax(VOLUME_FIT_C_MIN, c));
-    double d = 6.56321 + 1.01124 * b - 3.89001 * b * b + 3.14015 * cc - 1.90068 * cc * cc -
-               0.55437 * b * cc;
+    double cc = fmin(c_max, fmax(c_min, c));
+    double d = k[0] + k[1] * b + k[2] * b * b + k[3] * cc + k[4] * cc * cc + k[5] * b * cc;
     double x = log(c) / d;
     return x * x;
+}
+
+/* mtl_hair_sigma_a_from_slab_color (mtl/hair.h). */
+mtl_rgb mtl_hair_sigma_a_from_slab_color(mtl_rgb color, float beta_n)
+{
+    double b = clamp_nan(beta_n, 0.01, 1, 0.3);
+    return (mtl_rgb){
+        (float)chiang_form(SLAB_FIT, SLAB_FIT_C_MIN, SLAB_FIT_C_MAX,
+                           clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), b),
+        (float)chiang_form(SLAB_FIT, SLAB_FIT_C_MIN, SLAB_FIT_C_MAX,
+                           clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), b),
+        (float)chiang_form(SLAB_FIT, SLAB_FIT_C_MIN, SLAB_FIT_C_MAX,
+                           clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
 }
 
 /* mtl_hair_sigma_a_from_color (mtl/hair.h). */
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n)
 {
-    double b = clamp_nan(beta_n, 0.01, 1, 0.3);
-    return (mtl_rgb){(float)volume_fit_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), b),
-                     (float)volume_fit_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), b),
-                     (float)volume_fit_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
+    return mtl_hair_sigma_a_from_slab_color(color, beta_n);
 }

@@ -702,6 +702,7 @@ static void hair_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_resul
     pcg32_seed_pixel(&rng, it->seed, (uint64_t)y * it->world->grid.width + x);
     pixel_sums ps;
     memset(&ps, 0, sizeof ps);
+    double fibre[3] = {0, 0, 0};
     for (uint32_t s = 0; s < it->spp; s++) {
         if (s % CANCEL_CHECK_SAMPLES == CANCEL_CHECK_SAMPLES - 1 && it->cancel && *it->cancel)
             break;
@@ -710,8 +711,11 @@ static void hair_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_resul
         rgb l = hair_radiance(it, scene_camera_ray(it->world, cx, cy, jx, jy), &rng,
                               &aov.on_ball);
         add_sample(&ps, &aov, l);
+        if (aov.on_ball && rgb_valid(l)) fibre[0] += l.r, fibre[1] += l.g, fibre[2] += l.b;
     }
     finish_pixel(&ps, it->spp, 0, out);
+    out->fibre = rgb_make((float)(fibre[0] / it->spp), (float)(fibre[1] / it->spp),
+                          (float)(fibre[2] / it->spp));
 }
 
 void integrator_pixel(const integrator *it, uint32_t x, uint32_t y, pixel_result *out)

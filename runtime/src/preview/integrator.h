@@ -75,6 +75,10 @@ typedef struct pixel_result {
     float coverage;   /* fraction of the spp camera paths whose first scattering event is on
                          a ball, [0, 1] (the mask AOVs, mtl/preview.h) */
     uint32_t invalid; /* paths whose radiance was not finite and >= 0 (counted as 0) */
+    mtl_rgb fibre;    /* hair scene only: the sum of the radiance of the valid paths whose
+                         first scattering event is on a fibre, over spp (0 elsewhere): with
+                         coverage, the mean radiance of the fibres the pixel sees is
+                         fibre / coverage (tools/hair/groom.c, docs/hair.md) */
 } pixel_result;
 
 /* Trace every sample of pixel (x, y) of the image. Pixels in no cell of the
