@@ -36,3 +36,11 @@ test('test_hair_volume',
     c_args : common_defines,
     dependencies : hair_test_deps),
   suite : 'hair', timeout : 300)
+# The volume-colour inversion of hairColorSource volume against a fresh render
+# of the preview's groom it was fitted to (tools/hair/groom.c).
+test('test_hair_groom',
+  executable('test_hair_groom', 'test_hair_groom.c', hair_groom_src,
+    include_directories : [inc_tests, inc_runtime, inc_hair_tool],
+    c_args : common_defines,
+    dependencies : hair_test_deps + [thread_dep]),
+  suite : 'hair', timeout : 300)

@@ -85,18 +85,28 @@ static void check_maps(stat_tally *t)
              nan.g == 0 && nan.b == 0;
     stat_report(t, ok, "melanin: (1, 0) -> %.3f %.3f %.3f, (0, 2) -> %.3f .., (1, 2) linear, "
                 "NaN/negative -> 0", a.r, a.g, a.b, b.r);
-    double prev = 1e30;
-    int mono = 1;
-    for (int k = 0; k <= 100; k++) {
-        float c = k / 100.0f;
-        mtl_rgb s = mtl_hair_sigma_a_from_color((mtl_rgb){c, c, c}, 0.3f);
-        if (!(isfinite(s.r) && s.r >= 0 && s.r <= prev))
-            mono = 0;
-        prev = s.r;
-    }
-    mtl_rgb one = mtl_hair_sigma_a_from_color((mtl_rgb){1, 1, 1}, 0.3f);
-    stat_report(t, mono && one.r == 0, "volume colour (project fit): finite, non-increasing in c "
-                "over [0, 1], 0 at c = 1");
+    /* Both volume-colour fits: finite, non-increasing in c, 0 at c = 1, for
+     * roughnesses inside and at the ends of (and beyond) the fitted range. */
+    const float betas[] = {0.01f, 0.1f, 0.3f, 0.55f, 0.8f, 1.0f};
+    int mono = 1, zero = 1;
+    for (int which = 0; which < 2; which++)
+        for (int bi = 0; bi < 6; bi++) {
+            double prev = 1e30;
+            for (int k = 0; k <= 1000; k++) {
+                float c = k / 1000.0f;
+                mtl_rgb in = {c, c, c};
+                mtl_rgb s = which ? mtl_hair_sigma_a_from_slab_color(in, betas[bi])
+                                  : mtl_hair_sigma_a_from_color(in, betas[bi]);
+                if (!(isfinite(s.r) && s.r >= 0 && s.r <= prev && s.r <= 1e4f))
+                    mono = 0;
+                prev = s.r;
+            }
+            mtl_rgb one = which ? mtl_hair_sigma_a_from_slab_color((mtl_rgb){1, 1, 1}, betas[bi])
+                                : mtl_hair_sigma_a_from_color((mtl_rgb){1, 1, 1}, betas[bi]);
+            zero = zero && one.r == 0;
+        }
+    stat_report(t, mono && zero, "volume colour (groom and slab fits): finite, non-increasing "
+                "in c over [0, 1] (1001 steps, 6 roughnesses), 0 at c = 1");
 }
 
 int main(void)

@@ -1,6 +1,7 @@
 /*
- * tests/hair/test_hair_volume.c - the multiple-scattering colour inversion
- * (mtl_hair_sigma_a_from_color, fitted by tools/hair/mtl_hair_fit) checked
+ * tests/hair/test_hair_volume.c - the slab's multiple-scattering colour
+ * inversion (mtl_hair_sigma_a_from_slab_color, fitted by
+ * tools/hair/mtl_hair_fit --volume slab) checked
  * against a fresh simulation of the volume it was fitted to
  * (tools/hair/hair_volume.c: a semi-infinite slab of random fibres under a
  * white sky, seen along its normal): for requested groom colours at two
@@ -27,9 +28,9 @@ int main(void)
     for (int b = 0; b < 2; b++) {
         mtl_hair_params p;
         mtl_hair_params_default(&p);
-        p.color_source = MTL_HAIR_COLOR_VOLUME;
+        p.color_source = MTL_HAIR_COLOR_ABSORPTION;
         p.roughness_azimuthal = betas[b];
-        p.color = asks[b];
+        p.sigma_a = mtl_hair_sigma_a_from_slab_color(asks[b], betas[b]);
         double c[3], e[3], ev;
         hair_volume_reflectance(&p, paths, 4242 + (uint64_t)b, c, e, &ev);
         const double want[3] = {asks[b].r, asks[b].g, asks[b].b};
@@ -41,7 +42,7 @@ int main(void)
             if (!(d <= VOLUME_FIT_TOL + 4 * e[k]))
                 pass = 0;
         }
-        stat_report(&t, pass, "volume colour beta_n=%.1f: asked %.3f %.3f %.3f, simulated %.4f "
+        stat_report(&t, pass, "slab colour beta_n=%.1f: asked %.3f %.3f %.3f, simulated %.4f "
                     "%.4f %.4f (+- %.4f %.4f %.4f, %ld paths, %.0f collisions a path); max "
                     "|diff| %.4f, tol %.3f + 4 sigma", betas[b], want[0], want[1], want[2],
                     c[0], c[1], c[2], e[0], e[1], e[2], paths, ev, worst, VOLUME_FIT_TOL);

@@ -211,8 +211,82 @@ mtl_rgb mtl_hair_sigma_a_from_slab_color(mtl_rgb color, float beta_n)
                            clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
 }
 
+/* The project's groom fit (tools/hair/mtl_hair_groom fit, docs/hair.md
+ * "Volume colour"): the perceived colour C of the preview's ball of fibres in
+ * the white furnace as a function of the absorption, per azimuthal roughness
+ * of GROOM_BETAS a cubic
+ *   x = ln(-ln C) = k0 + k1 u + k2 u^2 + k3 u^3,  u = ln sigma_a,
+ * fitted over sigma_a in [GROOM_SIGMA_MIN, GROOM_SIGMA_MAX]; x is interpolated
+ * linearly in beta_n between the curves (held at the ends outside
+ * [0.1, 1]) and goes on along its tangent outside the absorption range, so
+ * that it is monotone and every colour in (0, 1) has one absorption. The
+ * inversion solves x(u) = ln(-ln c) by Newton's method kept in a bracket.
+ * `mtl_hair_groom fit --spp 512 --batches 8 --seed 1`: colour error over the
+ * 108 fitted points at most 0.0042 (RMS 0.0015); smallest slope dx/du 0.131. */
+#define GROOM_NB 9
+static const double GROOM_BETAS[GROOM_NB] = {0.1, 0.2, 0.3, 0.45, 0.6, 0.7, 0.8, 0.9, 1.0};
+static const double GROOM_FIT[GROOM_NB][4] = {
+    {1.17849, 0.29681, -0.11460, -0.006157}, /* beta_n 0.10 */
+    {1.17734, 0.29923, -0.11360, -0.006126}, /* beta_n 0.20 */
+    {1.17566, 0.30138, -0.11264, -0.006073}, /* beta_n 0.30 */
+    {1.17102, 0.30742, -0.11204, -0.006257}, /* beta_n 0.45 */
+    {1.15651, 0.31717, -0.10719, -0.005590}, /* beta_n 0.60 */
+    {1.14294, 0.32973, -0.10113, -0.004987}, /* beta_n 0.70 */
+    {1.12803, 0.34352, -0.09750, -0.004879}, /* beta_n 0.80 */
+    {1.09922, 0.36802, -0.08643, -0.003663}, /* beta_n 0.90 */
+    {1.07202, 0.39108, -0.07718, -0.002785}, /* beta_n 1.00 */
+};
+#define GROOM_SIGMA_MIN 0.0007
+#define GROOM_SIGMA_MAX 2.0
+
+/* x(u) of one curve, with its tangent outside the fitted range, and dx/du. */
+static double groom_curve(const double k[4], double u, double *dx)
+{
+    double lo = log(GROOM_SIGMA_MIN), hi = log(GROOM_SIGMA_MAX);
+    double v = u < lo ? lo : (u > hi ? hi : u);
+    double x = k[0] + v * (k[1] + v * (k[2] + v * k[3]));
+    *dx = k[1] + v * (2 * k[2] + 3 * k[3] * v);
+    return x + *dx * (u - v);
+}
+
+/* x(u) at roughness b: the two nearest curves interpolated linearly in b. */
+static double groom_x(double u, double b, double *dx)
+{
+    int i = 0;
+    while (i + 2 < GROOM_NB && b > GROOM_BETAS[i + 1])
+        i++;
+    double f = (b - GROOM_BETAS[i]) / (GROOM_BETAS[i + 1] - GROOM_BETAS[i]);
+    f = f < 0 ? 0 : (f > 1 ? 1 : f);
+    double d0, d1, x0 = groom_curve(GROOM_FIT[i], u, &d0), x1 = groom_curve(GROOM_FIT[i + 1], u, &d1);
+    *dx = (1 - f) * d0 + f * d1;
+    return (1 - f) * x0 + f * x1;
+}
+
+/* sigma_a whose fitted groom colour is c in [1e-4, 1]. */
+static double groom_fit_channel(double c, double b)
+{
+    if (c >= 1)
+        return 0;
+    double target = log(-log(c)), lo = log(1e-12), hi = log(INV_MAX_SIGMA), u = -3;
+    for (int it = 0; it < 60; it++) {
+        double dx, r = groom_x(u, b, &dx) - target;
+        if (fabs(r) < 1e-9)
+            break;
+        if (r > 0)
+            hi = u; /* too dark: less absorption */
+        else
+            lo = u;
+        double next = dx > 0 ? u - r / dx : 0.5 * (lo + hi);
+        u = (next > lo && next < hi) ? next : 0.5 * (lo + hi);
+    }
+    return exp(u);
+}
+
 /* mtl_hair_sigma_a_from_color (mtl/hair.h). */
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n)
 {
-    return mtl_hair_sigma_a_from_slab_color(color, beta_n);
+    double b = clamp_nan(beta_n, 0.01, 1, 0.3);
+    return (mtl_rgb){(float)groom_fit_channel(clamp_nan(color.r, INV_MIN_COLOR, 1, 0.5), b),
+                     (float)groom_fit_channel(clamp_nan(color.g, INV_MIN_COLOR, 1, 0.5), b),
+                     (float)groom_fit_channel(clamp_nan(color.b, INV_MIN_COLOR, 1, 0.5), b)};
 }
