@@ -13,7 +13,11 @@
  *   f  with inversion, exterior lighting (the built-in sky and sun).
  * Each cell is one `mtl preview` hair scene (a ball of fibres), rendered in
  * the same process and pasted into one image, labelled, and written through
- * the project's OCIO sRGB view.
+ * the project's OCIO sRGB view. It prints each cell's centre disc mean, and
+ * for rows d to f that mean over a white groom's (no absorption) under the
+ * same light: the centre's colour relative to white hair there (the
+ * perceived colour of docs/hair.md, taken over the centre disc instead of
+ * every fibre path, which the public API does not single out).
  *
  * Usage: hair_grid OUT.png [CELL_PIXELS [SPP [THREADS]]]   (defaults 128, 32, 0)
  */
@@ -47,13 +51,18 @@ static const char *const row_names[ROWS] = {
     "a input albedo", "b no inversion, direct, unshadowed", "c no inversion, GI + shadows",
     "d inversion, furnace", "e inversion, interior", "f inversion, exterior"};
 
-/* Compile the hair material of colour c with the colour source `source`. */
+/* Compile the hair material of colour c with the colour source `source`;
+ * c NULL: a white fibre (no absorption). */
 static int make_block(const fibre_colour *c, const char *source, mtl_block *out)
 {
     char text[512];
-    snprintf(text, sizeof text,
-             "material Hair { hair { hairColorSource = %s; hairColor = rgb(%g, %g, %g); } }",
-             source, c->rgb[0], c->rgb[1], c->rgb[2]);
+    if (c)
+        snprintf(text, sizeof text,
+                 "material Hair { hair { hairColorSource = %s; hairColor = rgb(%g, %g, %g); } }",
+                 source, c->rgb[0], c->rgb[1], c->rgb[2]);
+    else
+        snprintf(text, sizeof text,
+                 "material White { hair { hairColorSource = absorption; hairAbsorption = 0; } }");
     mtl_compiler *cc = mtl_compiler_create(NULL);
     int rc = cc ? mtl_compiler_compile_text(cc, "hair_grid.mtl", text, strlen(text), NULL, out) : -1;
     if (rc != 0 && cc) mtl_diags_print(mtl_compiler_diags(cc), mtl_compiler_sources(cc), stderr);
@@ -95,12 +104,13 @@ static void centre_mean(const float *pixels, uint32_t cell, double out[3])
     for (int k = 0; k < 3; k++) out[k] = n ? sum[k] / n : 0;
 }
 
-/* Render cell (col, row) of the grid (rows b to f) into the sheet. */
-static int render_cell(float *sheet, uint32_t sheet_w, uint32_t cell, uint32_t spp,
-                       uint32_t threads, uint32_t col, uint32_t row)
+/* Render one hair scene of row `row`'s light and depth: colour c (NULL: the
+ * white groom) with colour source `source`. *img is the caller's to free. */
+static int render_one(const fibre_colour *c, const char *source, uint32_t cell, uint32_t spp,
+                      uint32_t threads, uint32_t row, mtl_preview_image *img)
 {
     mtl_block b;
-    if (make_block(&colours[col], row <= 2 ? "fibre" : "volume", &b) != 0) return -1;
+    if (make_block(c, source, &b) != 0) return -1;
     mtl_preview_options o;
     memset(&o, 0, sizeof o);
     o.width = o.height = cell;
@@ -113,19 +123,44 @@ static int render_cell(float *sheet, uint32_t sheet_w, uint32_t cell, uint32_t s
     o.hair_unshadowed = row == 1;
     o.max_depth = row == 1 ? 1 : GI_DEPTH;
     const mtl_block *blocks[1] = {&b};
-    mtl_preview_image img;
     mtl_error err = {{0}};
-    if (mtl_preview_render(blocks, 1, &o, &img, &err) != 0) {
+    if (mtl_preview_render(blocks, 1, &o, img, &err) != 0) {
         fprintf(stderr, "hair_grid: %s\n", err.message);
         return -1;
     }
+    return 0;
+}
+
+/* Centre disc means of a white groom (no absorption) under the light of rows
+ * d, e and f: what a perceived colour of 1 looks like there. */
+static int white_centres(uint32_t cell, uint32_t spp, uint32_t threads, double white[ROWS][3])
+{
+    for (uint32_t row = 3; row < ROWS; row++) {
+        mtl_preview_image img;
+        if (render_one(NULL, "absorption", cell, spp, threads, row, &img) != 0) return -1;
+        centre_mean(img.beauty, cell, white[row]);
+        mtl_preview_image_free(&img);
+    }
+    return 0;
+}
+
+/* Render cell (col, row) of the grid (rows b to f) into the sheet. */
+static int render_cell(float *sheet, uint32_t sheet_w, uint32_t cell, uint32_t spp,
+                       uint32_t threads, uint32_t col, uint32_t row, double white[ROWS][3])
+{
+    mtl_preview_image img;
+    if (render_one(&colours[col], row <= 2 ? "fibre" : "volume", cell, spp, threads, row,
+                   &img) != 0)
+        return -1;
     paste(sheet, sheet_w, cell, col, row, img.beauty);
-    double m[3];
+    double m[3], w[3] = {1, 1, 1};
     centre_mean(img.beauty, cell, m);
+    if (row >= 3) memcpy(w, white[row], sizeof w);
     const float *in = colours[col].rgb;
-    printf("| %s | %c | %.3f %.3f %.3f | %.3f %.3f %.3f | %.2f %.2f %.2f | %.1f |\n",
-           colours[col].name, 'a' + (int)row, in[0], in[1], in[2], m[0], m[1], m[2],
-           m[0] / in[0], m[1] / in[1], m[2] / in[2], img.seconds);
+    printf("| %s | %c | %.3f %.3f %.3f | %.3f %.3f %.3f | %.3f %.3f %.3f | %.2f %.2f %.2f | "
+           "%.1f |\n", colours[col].name, 'a' + (int)row, in[0], in[1], in[2], m[0], m[1], m[2],
+           m[0] / w[0], m[1] / w[1], m[2] / w[2], m[0] / w[0] / in[0], m[1] / w[1] / in[1],
+           m[2] / w[2] / in[2], img.seconds);
     fflush(stdout);
     mtl_preview_image_free(&img);
     return 0;
@@ -191,13 +226,19 @@ int main(int argc, char **argv)
     float *sheet = calloc((size_t)COLOURS * cell * ROWS * cell * 3, sizeof(float));
     if (!sheet) return 1;
     int rc = 0;
-    printf("%ux%u cells, %u spp; centre disc mean (scene-linear) against the input colour\n",
-           cell, cell, spp);
-    printf("| colour | row | input | centre mean | ratio | seconds |\n|---|---|---|---|---|---|\n");
+    double white[ROWS][3];
+    rc = white_centres(cell, spp, threads, white);
+    printf("%ux%u cells, %u spp; centre disc mean (scene-linear) against the input colour; rows "
+           "d-f also relative to a white groom's centre under the same light\n", cell, cell, spp);
+    for (uint32_t row = 3; rc == 0 && row < ROWS; row++)
+        printf("white groom, row %c: %.3f %.3f %.3f\n", 'a' + (int)row, white[row][0],
+               white[row][1], white[row][2]);
+    printf("| colour | row | input | centre mean | relative to white | ratio to input | seconds "
+           "|\n|---|---|---|---|---|---|---|\n");
     for (uint32_t c = 0; c < COLOURS; c++) {
         swatch(sheet, COLOURS * cell, cell, c, colours[c].rgb);
         for (uint32_t r = 1; r < ROWS && rc == 0; r++)
-            rc = render_cell(sheet, COLOURS * cell, cell, spp, threads, c, r);
+            rc = render_cell(sheet, COLOURS * cell, cell, spp, threads, c, r, white);
     }
     if (rc == 0) rc = write_sheet(argv[1], sheet, cell, spp);
     if (rc == 0) fprintf(stderr, "hair_grid: wrote %s\n", argv[1]);

@@ -1,7 +1,7 @@
 /*
  * tests/hair/test_hair_groom.c - the multiple-scattering colour inversion of
  * hairColorSource volume (mtl_hair_sigma_a_from_color, fitted by
- * tools/hair/mtl_hair_fit --volume ball) checked against a fresh render of
+ * tools/hair/mtl_hair_groom fit) checked against a fresh render of
  * the groom it was fitted to: the preview's ball of fibres in the white
  * furnace, through the preview's own integrator (tools/hair/groom.c). For
  * requested colours at two azimuthal roughnesses, the perceived colour
@@ -29,7 +29,7 @@ int main(void)
     /* a roughness of the fit's grid and two between its curves */
     const float betas[] = {0.3f, 0.85f, 0.55f};
     const mtl_rgb asks[] = {{0.8f, 0.6f, 0.34f}, {0.3f, 0.17f, 0.09f}, {0.55f, 0.17f, 0.07f}};
-    groom_setup g = {GROOM_FURNACE, 40, (uint32_t)stat_count(128, 8), 8, 64, 9001, 2};
+    groom_setup g = {GROOM_FURNACE, 40, (uint32_t)stat_count(128, 8), 8, 64, 9001, 2, 0};
     for (int b = 0; b < 3; b++) {
         mtl_hair_params p;
         mtl_hair_params_default(&p);

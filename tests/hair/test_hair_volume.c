@@ -1,7 +1,7 @@
 /*
  * tests/hair/test_hair_volume.c - the slab's multiple-scattering colour
  * inversion (mtl_hair_sigma_a_from_slab_color, fitted by
- * tools/hair/mtl_hair_fit --volume slab) checked
+ * tools/hair/mtl_hair_fit) checked
  * against a fresh simulation of the volume it was fitted to
  * (tools/hair/hair_volume.c: a semi-infinite slab of random fibres under a
  * white sky, seen along its normal): for requested groom colours at two

@@ -38,6 +38,7 @@ static void resolve_absorption(mtl_hair_params *p)
 typedef struct groom_job {
     const integrator *it;
     uint32_t size;
+    double disc;
     atomic_uint next_row;
     double fibre[3], coverage; /* guarded by lock */
     pthread_mutex_t lock;
@@ -51,6 +52,9 @@ static void *worker(void *arg)
         if (y >= j->size) return NULL;
         double f[3] = {0, 0, 0}, cov = 0;
         for (uint32_t x = 0; x < j->size; x++) {
+            double dx = x + 0.5 - 0.5 * j->size, dy = y + 0.5 - 0.5 * j->size;
+            double r_disc = 0.5 * j->disc * j->size;
+            if (j->disc > 0 && dx * dx + dy * dy > r_disc * r_disc) continue;
             pixel_result r;
             integrator_pixel(j->it, x, y, &r);
             f[0] += r.fibre.r, f[1] += r.fibre.g, f[2] += r.fibre.b, cov += r.coverage;
@@ -63,12 +67,12 @@ static void *worker(void *arg)
 }
 
 /* One image: the sums of fibre radiance and of coverage over its pixels. */
-static int render_batch(const integrator *it, uint32_t size, uint32_t threads, double fibre[3],
-                        double *coverage, mtl_error *e)
+static int render_batch(const integrator *it, uint32_t size, double disc, uint32_t threads,
+                        double fibre[3], double *coverage, mtl_error *e)
 {
     groom_job j;
     memset(&j, 0, sizeof j);
-    j.it = it, j.size = size;
+    j.it = it, j.size = size, j.disc = disc;
     atomic_init(&j.next_row, 0u);
     pthread_mutex_init(&j.lock, NULL);
     pthread_t tid[GROOM_MAX_THREADS];
@@ -112,7 +116,7 @@ int groom_fibre_radiance(const mtl_hair_params *params, const groom_setup *g, do
         it.world = &world, it.env = env, it.spp = spp, it.max_depth = g->max_depth;
         it.seed = g->seed + b, it.hair = hair, it.hair_params = &p, it.hair_presence = 1.0f;
         double f[3], cov;
-        rc = render_batch(&it, g->size, g->threads, f, &cov, e);
+        rc = render_batch(&it, g->size, g->disc, g->threads, f, &cov, e);
         if (rc != 0) break;
         for (int c = 0; c < 3; c++) {
             double r = f[c] / cov;
@@ -127,7 +131,7 @@ int groom_fibre_radiance(const mtl_hair_params *params, const groom_setup *g, do
             double m = r_sum[c] / k, var = (r_sq[c] - k * m * m) / (k - 1);
             err[c] = sqrt(fmax(0.0, var) / k);
         }
-        if (coverage) *coverage = cov_sum / (k * (double)g->size * g->size);
+        if (coverage) *coverage = cov_sum / (k * (double)g->size * g->size); /* of all pixels */
     }
     envmap_destroy(&env);
     hair_world_destroy(&hair);

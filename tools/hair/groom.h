@@ -42,6 +42,9 @@ typedef struct groom_setup {
     uint32_t max_depth; /* path depth (the grid uses 64) */
     uint64_t seed;     /* seed of the first batch */
     uint32_t threads;  /* worker threads (1 or more) */
+    double disc;       /* 0: every pixel; else only the pixels within a centred disc of
+                          this diameter as a fraction of the image (the grid's centre
+                          disc is 0.2) */
 } groom_setup;
 
 /* The mean fibre radiance (not divided by a white groom's) of fibres `p`,

@@ -26,8 +26,11 @@
  * interpolation between curves).
  *
  * Options: [--light furnace|studio|sky] [--size N] [--spp N] [--batches K]
- *          [--seed S] [--beta-n B] [--threads T] [--source volume|slab]
- * (defaults furnace, 48, 64, 8, 1, 0.3, 2, volume; fit: --spp 512 advised).
+ *          [--seed S] [--beta-n B] [--threads T] [--source volume|slab] [--disc D]
+ * (defaults furnace, 48, 64, 8, 1, 0.3, 2, volume, every pixel; fit: --spp 512
+ * advised). --disc D measures over the pixels of a centred disc D of the
+ * image across only (the Figure 14 grid prints D = 0.2): not the definition,
+ * a look at how the colour varies over the ball.
  */
 #include <math.h>
 #include <stdio.h>
@@ -194,13 +197,14 @@ static int parse_u32(const char *s, uint32_t lo, uint32_t hi, uint32_t *out)
 static int usage(void)
 {
     fprintf(stderr, "usage: mtl_hair_groom [measure|fit] [--light furnace|studio|sky] [--size N] [--spp N] "
-                    "[--batches K] [--seed S] [--beta-n B] [--threads T] [--source volume|slab]\n");
+                    "[--batches K] [--seed S] [--beta-n B] [--threads T] [--source volume|slab] "
+                    "[--disc D]\n");
     return 2;
 }
 
 int main(int argc, char **argv)
 {
-    groom_setup g = {GROOM_FURNACE, 48, 64, 8, 64, 1, 2};
+    groom_setup g = {GROOM_FURNACE, 48, 64, 8, 64, 1, 2, 0};
     float beta_n = 0.3f;
     int slab = 0, fit = 0, first = 1;
     if (argc > 1 && !strcmp(argv[1], "fit")) fit = 1, first = 2;
@@ -230,6 +234,10 @@ int main(int argc, char **argv)
             char *end = NULL;
             beta_n = strtof(v, &end);
             if (!end || *end || !(beta_n >= 0.01f && beta_n <= 1)) return usage();
+        } else if (!strcmp(a, "--disc")) {
+            char *end = NULL;
+            g.disc = strtod(v, &end);
+            if (!end || *end || !(g.disc > 0 && g.disc <= 1.5)) return usage();
         } else if (!strcmp(a, "--source")) {
             if (!strcmp(v, "volume")) slab = 0;
             else if (!strcmp(v, "slab")) slab = 1;
@@ -242,8 +250,8 @@ int main(int argc, char **argv)
     if (fit) return run_fit(&g);
     static const char *const lights[] = {"furnace", "studio", "sky"};
     printf("mtl_hair_groom --light %s --size %u --spp %u --batches %u --seed %llu --beta-n %.2f "
-           "--source %s\n", lights[g.light], g.size, g.spp, g.batches,
-           (unsigned long long)g.seed, beta_n, slab ? "slab" : "volume");
+           "--source %s --disc %.2f (0: every pixel)\n", lights[g.light], g.size, g.spp,
+           g.batches, (unsigned long long)g.seed, beta_n, slab ? "slab" : "volume", g.disc);
     printf("| request | asked | obtained (+- 1 s.e.) | obtained / asked |\n|---|---|---|---|\n");
     clock_t t0 = clock();
     double worst = 0, sq = 0, white[3] = {1, 1, 1}, white_e[3] = {0, 0, 0};

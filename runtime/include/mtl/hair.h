@@ -164,15 +164,19 @@ mtl_rgb mtl_hair_sigma_a_from_fibre_color(mtl_rgb color, float eta);
 /* Absorption for a perceived groom colour `color` (each channel clamped to
  * [1e-4, 1]) at azimuthal roughness beta_n (clamped to [0.01, 1]): the
  * multiple-scattering inversion of the course notes, fitted by the project
- * (tools/hair/mtl_hair_fit) to a semi-infinite slab of randomly oriented
- * fibres (the other parameters at their defaults) under a white sky, in
- * Chiang et al. 2016's form sigma_a = (ln c / d(beta_n, c))^2. The slab's
- * colour matches the request within 0.0085 over c in [0.05, 0.91] and beta_n
- * in [0.1, 1] (docs/hair.md; tests/hair/test_hair_volume re-simulates it). */
+ * (tools/hair/mtl_hair_groom fit) to the groom the preview renders (its ball
+ * of fibres, the other parameters at their defaults) in the white furnace:
+ * per beta_n of its grid a cubic ln(-ln c) in ln sigma_a, interpolated in
+ * beta_n and inverted by Newton's method. The groom's perceived colour
+ * (docs/hair.md) matches the request within 0.0042 at the fitted points
+ * (sigma_a in [0.0007, 2], c from 0.99 down to 0.024; beta_n in [0.1, 1]);
+ * tests/hair/test_hair_groom re-renders it. Darker than about 0.024 is near
+ * the groom's floor (the white R lobe) and only extrapolated. */
 mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n);
 
 /* The same inversion fitted to a semi-infinite slab of randomly oriented
- * fibres under a white sky (tools/hair/mtl_hair_fit --volume slab): for a
+ * fibres under a white sky (tools/hair/mtl_hair_fit), in Chiang et al.
+ * 2016's form sigma_a = (ln c / d(beta_n, c))^2: for a
  * groom thick and dense enough that no light crosses it. Its colour error on
  * the slab is at most 0.0085 over c in [0.05, 0.91] and beta_n in [0.1, 1]
  * (tests/hair/test_hair_volume re-simulates it). */

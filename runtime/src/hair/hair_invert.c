@@ -1,8 +1,9 @@
 /*
  * runtime/src/hair/hair_invert.c - absorption from artist inputs (mtl/hair.h):
  * the exact single-fibre colour and its inverse, melanin concentrations
- * (d'Eon et al. 2011), and the project's volume-colour fit in the form of
- * Chiang et al. 2016.
+ * (d'Eon et al. 2011), and the project's two volume-colour fits: to the
+ * preview's groom (hairColorSource volume) and to a semi-infinite slab (in
+ * the form of Chiang et al. 2016).
  *
  * Single-fibre colour (docs/hair.md). At normal incidence (theta_o = 0:
  * theta_t = 0, eta' = eta) the attenuations of TT, TRT, glints and the full
@@ -176,7 +177,7 @@ mtl_rgb mtl_hair_sigma_a_from_melanin(float eumelanin, float pheomelanin)
                      (float)(ce * 1.37 + cp * 1.05)};
 }
 
-/* The project's slab fit (tools/hair/mtl_hair_fit --volume slab --paths 20000
+/* The project's slab fit (tools/hair/mtl_hair_fit --paths 20000
  * --seed 1, docs/hair.md): Chiang 2016's form sigma_a = (ln c / d)^2 with
  *   d(b, c) = 6.56321 + 1.01124 b - 3.89001 b^2 + 3.14015 c - 1.90068 c^2 - 0.55437 b c,
  * fitted to a semi-infinite slab of random fibres over b in [0.1, 1] and c in
