@@ -23,7 +23,9 @@
 static void resolve_absorption(mtl_hair_params *p)
 {
     switch (p->color_source) {
-    case MTL_HAIR_COLOR_FIBRE: p->sigma_a = mtl_hair_sigma_a_from_fibre_color(p->color, p->eta); break;
+    case MTL_HAIR_COLOR_FIBRE:
+        p->sigma_a = mtl_hair_sigma_a_from_fibre_color(p->color, p->eta);
+        break;
     case MTL_HAIR_COLOR_MELANIN:
         p->sigma_a = mtl_hair_sigma_a_from_melanin(p->eumelanin, p->pheomelanin);
         break;
@@ -76,7 +78,8 @@ static int render_batch(const integrator *it, uint32_t size, double disc, uint32
     atomic_init(&j.next_row, 0u);
     pthread_mutex_init(&j.lock, NULL);
     pthread_t tid[GROOM_MAX_THREADS];
-    uint32_t started = 0, n = threads < 1 ? 1 : (threads > GROOM_MAX_THREADS ? GROOM_MAX_THREADS : threads);
+    uint32_t started = 0, n = threads < 1 ? 1 : threads;
+    if (n > GROOM_MAX_THREADS) n = GROOM_MAX_THREADS;
     for (; started + 1 < n; started++)
         if (pthread_create(&tid[started], NULL, worker, &j) != 0) break;
     (void)worker(&j);

@@ -258,7 +258,8 @@ static double groom_x(double u, double b, double *dx)
         i++;
     double f = (b - GROOM_BETAS[i]) / (GROOM_BETAS[i + 1] - GROOM_BETAS[i]);
     f = f < 0 ? 0 : (f > 1 ? 1 : f);
-    double d0, d1, x0 = groom_curve(GROOM_FIT[i], u, &d0), x1 = groom_curve(GROOM_FIT[i + 1], u, &d1);
+    double d0, d1, x0 = groom_curve(GROOM_FIT[i], u, &d0);
+    double x1 = groom_curve(GROOM_FIT[i + 1], u, &d1);
     *dx = (1 - f) * d0 + f * d1;
     return (1 - f) * x0 + f * x1;
 }
