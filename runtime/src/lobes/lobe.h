@@ -36,6 +36,9 @@
 
 #include <math.h>
 #include <stdint.h>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 
 #include "mtl/bsdf.h"
 #include "mtl/schema.h"
@@ -75,6 +78,20 @@ static inline float safe_sqrtf(float x) { return x > 0 ? sqrtf(x) : 0; }
 static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 /* x if finite and >= 0, else 0. */
 static inline float sanitize_nonneg(float x) { return (x >= 0 && x <= 3.0e38f) ? x : 0; }
+/* x clamped to [0, 1], NaN to 0: clampf_nan(x, 0, 1, 0) in the two
+ * comparisons that compile to maxss and minss (no branch: the Fresnel and
+ * layer paths call it per channel on data-dependent values). */
+static inline float clamp01_nan0(float x)
+{
+#if defined(__SSE2__)
+    /* maxss returns its second operand when either is NaN */
+    __m128 v = _mm_max_ss(_mm_set_ss(x), _mm_setzero_ps());
+    return _mm_cvtss_f32(_mm_min_ss(v, _mm_set_ss(1.0f)));
+#else
+    float y = x > 0 ? x : 0; /* NaN > 0 is false: 0 */
+    return y < 1 ? y : 1;
+#endif
+}
 /* clampf for possibly-NaN input: NaN maps to `fallback`. */
 static inline float clampf_nan(float x, float lo, float hi, float fallback)
 {

@@ -377,12 +377,11 @@ int specular_bump_moments(const mtl_params *p, specular_family family, float m[5
  * them are then the identity): the same arithmetic, so the same bits. */
 static inline rgb specular_artistic(const specular_state *s, float c)
 {
-    float x = 1 - clampf_nan(c, 0, 1, 0), x2 = x * x, p = s->shape;
+    float x = 1 - clamp01_nan0(c), x2 = x * x, p = s->shape;
     float w = p == 5.0f ? x2 * x2 * x : powf(x, p);
     rgb f = s->face, e = s->edge;
-    return rgb_make(clampf_nan(f.r + (e.r - f.r) * w, 0, 1, 0),
-                    clampf_nan(f.g + (e.g - f.g) * w, 0, 1, 0),
-                    clampf_nan(f.b + (e.b - f.b) * w, 0, 1, 0));
+    return rgb_make(clamp01_nan0(f.r + (e.r - f.r) * w), clamp01_nan0(f.g + (e.g - f.g) * w),
+                    clamp01_nan0(f.b + (e.b - f.b) * w));
 }
 
 /* The lobe's Fresnel at the cosine c between wo and the facet normal
