@@ -22,6 +22,7 @@ mtl_runtime_sources = files(
   'src/lobes/subsurface.c',
   'src/lobes/single_scatter.c',
   'src/lobes/energy.c', 'src/lobes/energy_tables.c', 'src/lobes/energy_trap_table.c',
+  'src/lobes/energy_trap_ms_table.c',
   'src/lobes/layering.c',
   'src/lobes/b2r.c',
   'src/hair/hair.c',

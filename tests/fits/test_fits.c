@@ -584,7 +584,7 @@ static void test_trap_table(void)
     long walks = 1L << (sim_log2n() + 2);
     for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
         const point *p = &pts[i];
-        trap_case c = {p->ndf, p->mu, p->alpha, p->eta, ENERGY_TRAP_RHO};
+        trap_case c = {p->ndf, p->mu, p->alpha, p->eta, ENERGY_TRAP_RHO, 0, 0};
         trap_result r;
         trap_simulate(&c, walks, 0x7a9 + i, &r);
         float row[ENERGY_N_MU];
@@ -617,6 +617,74 @@ static void test_trap_table(void)
     }
 }
 
+/* The compensated base beneath a rough coat (energy_trap_ms_D and
+ * energy_trap_ms_K1, mtl_fit_trap --table ms) against fresh walks with
+ * other seeds at points between the nodes in every axis (coat roughness 0.05
+ * to 0.5, glossy and rough bases, normal to grazing, IORs 1.1 to 2.8), by the
+ * rule of test_trap_table; plus its limits: eta 1 traps nothing, the mirror
+ * under the smooth coat is exact, coats rougher than the table's range take
+ * its last node. */
+typedef struct trap_ms_point { int ndf; float mu, alpha, eta, coat_r; } trap_ms_point;
+
+static void test_trap_ms_table(void)
+{
+    static const trap_ms_point pts[] = {
+        {FIT_GGX, 0.95f, 0.16f, 1.8f, 0.4f},  {FIT_GGX, 0.4f, 0.09f, 1.5f, 0.25f},
+        {FIT_GGX, 0.15f, 0.3f, 1.5f, 0.1f},   {FIT_GGX, 0.6f, 0.02f, 2.2f, 0.3f},
+        {FIT_BECKMANN, 0.4f, 0.12f, 1.5f, 0.25f}, {FIT_BECKMANN, 0.05f, 0.6f, 1.33f, 0.5f},
+        {FIT_BECKMANN, 0.8f, 0.04f, 2.8f, 0.05f}, {FIT_GGX, 0.3f, 1, 1.1f, 0.45f},
+    };
+    long walks = 1L << (sim_log2n() + 2);
+    double worst[2] = {0, 0};
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        const trap_ms_point *p = &pts[i];
+        trap_case c = {p->ndf, p->mu, p->alpha, p->eta, ENERGY_TRAP_RHO,
+                       (double)p->coat_r * p->coat_r, 1};
+        trap_result r;
+        trap_simulate(&c, walks, 0x3c1 + 7 * i, &r);
+        float D[ENERGY_N_MU], K1[ENERGY_N_MU];
+        energy_trap_ms_rows(p->ndf, p->alpha, p->eta, p->coat_r * p->coat_r, D, K1);
+        int n = p->ndf == FIT_GGX ? 1 : 0;
+        for (int q = 0; q < 2; q++) {
+            const energy_fit_stat *st = &energy_trap_ms_stats[2 * q + n];
+            double fit = p->mu >= 0.1f ? (p->eta >= ENERGY_TYPICAL_ETA ? st->worst_typical
+                                                                       : st->worst_mu01)
+                                       : st->worst;
+            double sim = q ? r.K1 : r.D, se = q ? r.K1_se : r.D_se;
+            double v = energy_trap_at(q ? K1 : D, p->mu), tol = fit + Z_LIMIT * se;
+            worst[q] = fmax(worst[q], fabs(v - sim));
+            CHECK_MSG(fabs(v - sim) <= tol, "%s mu %g alpha %g eta %g coat r %g: table %.5f, "
+                      "walk %.5f +- %.1e (tol %.2e)", st->name, p->mu, p->alpha, p->eta,
+                      p->coat_r, v, sim, se, tol);
+            printf("trap %s mu %.2f alpha %.2f eta %.2f coat r %.2f: table %.4f walk %.4f "
+                   "+- %.4f (tol %.4f)\n", st->name, p->mu, p->alpha, p->eta, p->coat_r, v, sim,
+                   se, tol);
+        }
+    }
+    printf("INFO trap ms: largest |table - walk| D %.4f, K1 %.4f\n", worst[0], worst[1]);
+    float D[ENERGY_N_MU], K1[ENERGY_N_MU], D2[ENERGY_N_MU], K2[ENERGY_N_MU];
+    energy_trap_ms_rows(FIT_GGX, 0.3f, 1.0f, 0.1f, D, K1);
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        CHECK_NEAR(D[i], 1, 1e-6);
+        CHECK_NEAR(K1[i], 0, 1e-6);
+    }
+    double eta = energy_eta_node(6);
+    energy_trap_ms_rows(FIT_BECKMANN, 0, (float)eta, 0, D, K1);
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        double mu = energy_mu_node(i), s = sqrt(1 - mu * mu) / eta;
+        double f = fit_fresnel(sqrt(1 - s * s), 1 / eta);
+        CHECK_NEAR(D[i], (1 - f) / (1 - ENERGY_TRAP_RHO * f), 2e-5);
+        CHECK_NEAR(K1[i], f, 2e-5);
+    }
+    float top = ENERGY_TRAP_COAT_R_MAX * ENERGY_TRAP_COAT_R_MAX;
+    energy_trap_ms_rows(FIT_GGX, 0.2f, 1.6f, top, D, K1);
+    energy_trap_ms_rows(FIT_GGX, 0.2f, 1.6f, 0.9f, D2, K2);
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        CHECK_NEAR(D2[i], D[i], 1e-6);
+        CHECK_NEAR(K2[i], K1[i], 1e-6);
+    }
+}
+
 int main(void)
 {
     report_speed();
@@ -630,5 +698,6 @@ int main(void)
     test_slices();
     test_energy_average();
     test_trap_table();
+    test_trap_ms_table();
     return test_summary("test_fits");
 }

@@ -12,7 +12,10 @@ mtl_fit = executable('mtl_fit',
   dependencies : [m_dep, thread_dep])
 # mtl_fit_trap: the trapped-light table energy_trap_table.c (trap.h).
 trap_src = files('trap.c')
+# Its compensated base reads the committed ms tables (energy_tables.c), the
+# runtime's own model of specularEnergyCompensation.
 mtl_fit_trap = executable('mtl_fit_trap', files('trap_main.c', 'fit_pool.c'), trap_src, fit_sim_src,
+  files('../../runtime/src/lobes/energy_tables.c'),
   include_directories : [inc_fit, inc_runtime],
   c_args : common_defines,
   dependencies : [m_dep, thread_dep])

@@ -244,3 +244,32 @@ void energy_trap_row(int ndf, float alpha, float eta, float row[ENERGY_N_MU])
         row[i] = unit_clamp(a + te * (b - a));
     }
 }
+
+/* Bilinear in (eta, alpha) at every mu node of one [eta][alpha][mu] slice,
+ * weighted by w and added to row. */
+static void add_slice_rows(const float (*t)[ENERGY_N_ALPHA][ENERGY_N_MU], int k, float te, int j,
+                           float ta, float w, float row[ENERGY_N_MU])
+{
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        float a = t[k][j][i] + ta * (t[k][j + 1][i] - t[k][j][i]);
+        float b = t[k + 1][j][i] + ta * (t[k + 1][j + 1][i] - t[k + 1][j][i]);
+        row[i] += w * (a + te * (b - a));
+    }
+}
+
+void energy_trap_ms_rows(int ndf, float alpha, float eta, float coat_alpha, float D[ENERGY_N_MU],
+                         float K1[ENERGY_N_MU])
+{
+    int j, k, c;
+    float ta = energy_cell(energy_alpha_coord(alpha), ENERGY_N_ALPHA, &j);
+    float te = energy_cell(energy_eta_coord(eta), ENERGY_N_ETA, &k);
+    float tc = energy_cell(energy_trap_coat_coord(coat_alpha), ENERGY_N_TRAP_COAT, &c);
+    int n = ndf_index(ndf);
+    for (int i = 0; i < ENERGY_N_MU; i++) D[i] = K1[i] = 0;
+    for (int q = 0; q < 2; q++) {
+        float w = q ? tc : 1 - tc;
+        add_slice_rows(energy_trap_ms_D[n][c + q], k, te, j, ta, w, D);
+        add_slice_rows(energy_trap_ms_K1[n][c + q], k, te, j, ta, w, K1);
+    }
+    for (int i = 0; i < ENERGY_N_MU; i++) D[i] = unit_clamp(D[i]), K1[i] = unit_clamp(K1[i]);
+}

@@ -122,6 +122,28 @@ extern const int energy_fit_stat_count;
 extern const float energy_trap_table[2][ENERGY_N_ETA][ENERGY_N_ALPHA][ENERGY_N_MU];
 extern const energy_fit_stat energy_trap_stats[2];
 
+/* The same light over the base the runtime has with specularEnergyCompensation
+ * 1 (single scattering plus its Kulla-Conty lobe, whose colour for a Fresnel
+ * rho is rho^2 Eavg / (1 - rho (1 - Eavg))) beneath a ROUGH coat
+ * (energy_trap_ms_table.c, mtl_fit_trap --table ms; tools/fit/trap.h):
+ * [ndf][coat][eta][alpha][mu], coat the GGX width of the coat on
+ * ENERGY_N_TRAP_COAT nodes uniform in its roughness r = sqrt(coat alpha) from
+ * 0 to ENERGY_TRAP_COAT_R_MAX (rougher coats clamp to the last node).
+ *   energy_trap_ms_D:  D at rho = ENERGY_TRAP_RHO, as energy_trap_table;
+ *   energy_trap_ms_K1: K1, the share of the light that the first bounce
+ *     sends back down (1 - what escapes after it / what escapes in all, with
+ *     albedo 1). The darkening 1 - K1 + K1 rho (1 - K2) / (1 - rho K2)
+ *     takes K1 from here and K2 from D (layer_trap_row): it is exact at rho
+ *     = 0 (only the first bounce escapes), at ENERGY_TRAP_RHO and at 1.
+ * Stats: D beckmann, D ggx, K1 beckmann, K1 ggx (table order, MTL_NDF_*). */
+#define ENERGY_N_TRAP_COAT 4
+#define ENERGY_TRAP_COAT_R_MAX 0.6f
+extern const float energy_trap_ms_D[2][ENERGY_N_TRAP_COAT][ENERGY_N_ETA][ENERGY_N_ALPHA]
+                                   [ENERGY_N_MU];
+extern const float energy_trap_ms_K1[2][ENERGY_N_TRAP_COAT][ENERGY_N_ETA][ENERGY_N_ALPHA]
+                                    [ENERGY_N_MU];
+extern const energy_fit_stat energy_trap_ms_stats[4];
+
 
 /* -------------------------------------------------- grid coordinates -- */
 /* Shared by the lookups and tools/fit (which simulates at the nodes). Each
@@ -140,6 +162,18 @@ static inline float energy_eta_coord(float eta)
 {
     float e = clampf_nan(eta, ENERGY_ETA_MIN, ENERGY_ETA_MAX, ENERGY_ETA_MIN);
     return sqrtf((e - ENERGY_ETA_MIN) / (ENERGY_ETA_MAX - ENERGY_ETA_MIN)) * (ENERGY_N_ETA - 1);
+}
+/* The coat axis of energy_trap_ms_*: r = sqrt(coat alpha) over [0,
+ * ENERGY_TRAP_COAT_R_MAX], clamped. */
+static inline float energy_trap_coat_coord(float coat_alpha)
+{
+    float r = sqrtf(clampf_nan(coat_alpha, 0, 1, 0)) * (1 / ENERGY_TRAP_COAT_R_MAX);
+    return (r < 1 ? r : 1) * (ENERGY_N_TRAP_COAT - 1);
+}
+static inline double energy_trap_coat_node(int j)
+{
+    double r = (double)ENERGY_TRAP_COAT_R_MAX * j / (ENERGY_N_TRAP_COAT - 1);
+    return r * r;
 }
 /* The values at node j (the inverses of the maps above). */
 static inline double energy_mu_node(int j)
@@ -316,6 +350,13 @@ static inline rgb energy_row_at(const rgb row[ENERGY_N_MU], float mu)
  * of IOR eta, at the ENERGY_N_MU nodes of mu (bilinear in eta and alpha),
  * for energy_trap_at; in [0, 1]. */
 void energy_trap_row(int ndf, float alpha, float eta, float row[ENERGY_N_MU]);
+
+/* D and K1 of energy_trap_ms_D and energy_trap_ms_K1 for a compensated base
+ * of ndf and width alpha beneath a coat of IOR eta and GGX width coat_alpha
+ * (clamped to the table's roughness range), at the ENERGY_N_MU nodes of mu
+ * (linear in the coat's roughness, bilinear in eta and alpha); in [0, 1]. */
+void energy_trap_ms_rows(int ndf, float alpha, float eta, float coat_alpha, float D[ENERGY_N_MU],
+                         float K1[ENERGY_N_MU]);
 
 /* The row of energy_trap_row at mu. */
 static inline float energy_trap_at(const float row[ENERGY_N_MU], float mu)
