@@ -100,7 +100,8 @@ typedef struct bsdf_lobe {
     transfer_slice transfer;
     signed char g_slot[MAX_LAYERS]; /* its row of bsdf_impl.scaling beneath layer j, or -1 */
     int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
-    rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb) */
+    rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb); a lobe
+                             with a trap row: layer_trap_row's b */
     unsigned char under[MAX_LAYERS]; /* beneath bsdf_impl.layer[j] (layer_covers) */
     int bumped;           /* a specular lobe with Bump-To-Roughness moments: it works in
                              its own frame (bump_t, bump_b, bump_n), given in the
@@ -783,7 +784,9 @@ static void find_layers(bsdf_impl *d)
             const specular_state *coat = &d->lobes[d->layer[j]].state.specular;
             const microfacet *m = lobe_microfacet(l);
             d->trapped[slot] = l->has_albedo && coat->k_rough > 0 && m;
-            if (d->trapped[slot]) layer_trap_row(coat, m, d->trap[slot]);
+            if (d->trapped[slot])
+                layer_trap_row(coat, &l->state.specular, m, &l->transfer, layer_nodes[j],
+                               d->scaling[slot], d->trap[slot], &l->albedo);
 
         }
     }

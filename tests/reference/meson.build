@@ -28,8 +28,9 @@ test('ref-mix',
     include_directories : inc_tests, dependencies : [mtl_reference_dep]),
   suite : 'statistical', timeout : 300)
 
-layering_exe = executable('test_layering', 'test_layering.c',
-  include_directories : inc_tests, dependencies : [mtl_reference_dep])
-foreach part : ['white', 'recip', 'stack']
+layering_exe = executable('test_layering', 'test_layering.c', trap_src, fit_sim_src,
+  include_directories : [inc_tests, inc_fit], c_args : common_defines,
+  dependencies : [mtl_reference_dep])
+foreach part : ['white', 'recip', 'stack', 'trap']
   test('layering-' + part, layering_exe, args : [part], suite : 'statistical', timeout : 300)
 endforeach

@@ -20,26 +20,36 @@
  *            near-white rough conductor) against the physical stack of
  *            ref_stack.c: the mean absolute directional-albedo error over
  *            mu_o with compensation on is below the error with it off and
- *            below STACK_BOUND. Measured 0.0165 (red) and 0.0280 (near
- *            white): the coat darkening now takes the light trapped by total
- *            internal reflection from energy_trap_table and the base's
- *            Fresnel is taken at the refracted cosine; what remains is the
- *            near-white base at mu 0.2-0.4, where the reciprocal form
- *            sqrt(K(mu_o) K(mu_i)) darkens less than the walk (README).
+ *            below STACK_BOUND. Measured 0.0025 (red) and 0.0053 (near
+ *            white; 0.0165 and 0.028 before the coat darkening took the
+ *            light trapped under the coat from the compensated base's walk
+ *            beneath a rough coat, energy_trap_ms_D/K1, with the first and
+ *            the later returns apart and the first solved per direction,
+ *            layer_trap_row; the base's Fresnel is taken at the refracted
+ *            cosine).
  *            MTL_LAYERING_VERBOSE=1 prints every mu.
+ *   trap     the trapped-light walk of tools/fit/trap.c against the stack
+ *            (test_trap).
  * Every case prints one PASS/FAIL line with its figures.
  */
 #include <string.h>
 
+#include "energy.h"
 #include "ref_test.h"
+#include "trap.h"
 
 #define SIGMAS 3.0
 /* The target for white stacks. */
 #define WHITE_TOL 0.005
 #define RECIP_TOL 1e-4
-/* The present model's bound (measured 0.0165 and 0.0280; the issue's
- * target is 0.02): it keeps the model from getting worse unnoticed. */
-#define STACK_BOUND 0.033
+/* The present model's bound (the issue's target is 0.02): measured 0.0025
+ * and 0.0053, and 0.0025-0.0028 and 0.0048-0.0055 over MTL_STAT_SCALE 0.5 to
+ * 2 (standard errors 0.0007-0.0015; 0.0027 and 0.0063 with se 0.003 at the
+ * sanitizer build's 0.05). 0.008 is the largest at scale 1 plus 0.0025,
+ * about twice the largest se at scale 0.5 and three times the spread over the
+ * scales; the test adds SIGMAS standard errors on top. It keeps the model from
+ * getting worse unnoticed. */
+#define STACK_BOUND 0.008
 
 static const double mus[] = {1.0, 0.7, 0.4, 0.2, 0.1};
 #define N_MU (sizeof mus / sizeof mus[0])
@@ -207,14 +217,90 @@ static void test_stack(void)
     }
 }
 
+/* The stack's albedo at mu of a coat (GGX alpha r^2, IOR eta) over a grey
+ * conductor of Fresnel f (face = edge = f, GGX roughness br, compensation on
+ * as the runtime's base: the model of mtl_fit_trap --table ms), and over
+ * nothing (f = 0: the coat's own reflection). */
+static ref_estimate stack_grey(double f, double br, double r, double eta, int ms, double mu,
+                               long n)
+{
+    char s[512];
+    snprintf(s, sizeof s, "diffuseGain=0;specularFresnelMode=artistic;specularFaceColor=%g;"
+             "specularEdgeColor=%g;specularRoughness=%g;specularModelType=ggx;"
+             "specularEnergyCompensation=%d", f, f, br, ms);
+    mtl_block b = ref_test_block(s);
+    static ref_stack st; /* large: not on the stack */
+    ref_stack_params p = {0};
+    p.coat_alpha = r * r;
+    p.coat_eta = eta;
+    if (ref_stack_init(&st, &p, &b)) {
+        fprintf(stderr, "ref_stack_init failed\n");
+        exit(1);
+    }
+    return ref_stack_albedo(&st, ref_dir(mu, 0), n, 41);
+}
+
+/* The walk of tools/fit/trap.c (energy_trap_table, energy_trap_ms_*) against
+ * the physical stack: D = W(rho) / (rho W(1)), the darkening of the bounces
+ * after the first, is what the stack's grey base of Fresnel rho loses beyond
+ * rho, (A(rho) - R) / (rho (A(1) - R)) with R the coat's own reflection.
+ * Smooth and rough coats, IOR 1.5 and 1.8, the compensated base (the ms
+ * table's model) and, as a control, the single-scattering one (the first
+ * table's). Before the walk had the compensated base and the coat's
+ * roughness, the first table's walk was 0.06-0.12 above the stack's D for
+ * chart 2's base (README). */
+#define TRAP_TOL 0.012
+static void test_trap(void)
+{
+    typedef struct trap_config { double r, eta, br; int ms; } trap_config;
+    static const trap_config cfg[] = {
+        {0, 1.8, 0.4, 1}, {0.4, 1.8, 0.4, 1}, {0.2, 1.5, 0.3, 1}, {0.4, 1.8, 0.4, 0},
+    };
+    static const double tmus[] = {0.95, 0.7, 0.4, 0.15};
+    const double rho = ENERGY_TRAP_RHO;
+    long n = ref_test_count(4e5, 40000), walks = ref_test_count(1 << 17, 8192);
+    for (size_t k = 0; k < sizeof cfg / sizeof cfg[0]; k++) {
+        const trap_config *c = &cfg[k];
+        double worst = 0, worst_mu = 0;
+        int ok = 1;
+        for (size_t m = 0; m < sizeof tmus / sizeof tmus[0]; m++) {
+            ref_estimate r0 = stack_grey(0, c->br, c->r, c->eta, c->ms, tmus[m], n);
+            ref_estimate r1 = stack_grey(1, c->br, c->r, c->eta, c->ms, tmus[m], n);
+            ref_estimate rr = stack_grey(rho, c->br, c->r, c->eta, c->ms, tmus[m], n);
+            double a1 = r1.mean[1] - r0.mean[1], ar = rr.mean[1] - r0.mean[1];
+            double d = ar / (rho * a1);
+            /* the three share their seed; this ignores the correlation (larger) */
+            double se = d * sqrt(pow((rr.se[1] + r0.se[1]) / ar, 2) +
+                                 pow((r1.se[1] + r0.se[1]) / a1, 2));
+            trap_case tc = {FIT_GGX, tmus[m], c->br * c->br, c->eta, rho, c->r * c->r, c->ms};
+            trap_result w;
+            trap_simulate(&tc, walks, 0x51a + m, &w);
+            double diff = w.D - d, tol = TRAP_TOL + SIGMAS * sqrt(se * se + w.D_se * w.D_se);
+            if (fabs(diff) > fabs(worst)) worst = diff, worst_mu = tmus[m];
+            if (fabs(diff) > tol) ok = 0;
+            if (getenv("MTL_LAYERING_VERBOSE"))
+                printf("  coat r %g eta %g base r %g %s mu %.2f: D stack %.4f +- %.4f walk %.4f "
+                       "+- %.4f\n", c->r, c->eta, c->br, c->ms ? "comp" : "ss", tmus[m], d, se,
+                       w.D, w.D_se);
+        }
+        CHECK_MSG(ok, "trap coat r %g eta %g base r %g %s: worst D_walk - D_stack %+.4f at mu %.2f",
+                  c->r, c->eta, c->br, c->ms ? "compensated" : "single-scattering", worst,
+                  worst_mu);
+        printf("%s trap coat r %-3g IOR %g over grey metal r %g (%s base): worst D_walk - D_stack "
+               "%+.4f (mu %.2f, bound %.3f)\n", ok ? "PASS" : "FAIL", c->r, c->eta, c->br,
+               c->ms ? "compensated" : "single-scattering", worst, worst_mu, TRAP_TOL);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *part = argc > 1 ? argv[1] : "";
     if (!strcmp(part, "white")) test_white();
     else if (!strcmp(part, "recip")) test_recip();
     else if (!strcmp(part, "stack")) test_stack();
+    else if (!strcmp(part, "trap")) test_trap();
     else {
-        fprintf(stderr, "usage: test_layering white|recip|stack\n");
+        fprintf(stderr, "usage: test_layering white|recip|stack|trap\n");
         return 2;
     }
     return test_summary("test_layering");

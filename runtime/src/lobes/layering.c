@@ -83,10 +83,12 @@ void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const
         h->h = rgb_make(spread_half(out.r, s->energy_avg.r, b),
                         spread_half(out.g, s->energy_avg.g, b),
                         spread_half(out.b, s->energy_avg.b, b));
-    if (darken && s->k_rough > 0)
-        h->k = sqrtf(clampf(trap >= 0 ? trap
-                                      : (1 - b) * (1 - rgb_luminance(out)) + b * s->k_rough,
-                            0, 1));
+    if (darken && s->k_rough > 0) {
+        if (trap >= 0) /* the trapped light's form (layer_trap_row): negative */
+            h->k = -sqrtf(clampf(trap, 0, 1));
+        else
+            h->k = sqrtf(clampf((1 - b) * (1 - rgb_luminance(out)) + b * s->k_rough, 0, 1));
+    }
 }
 
 void layer_under_coat(const specular_state *coat, specular_state *lobe)
@@ -96,15 +98,103 @@ void layer_under_coat(const specular_state *coat, specular_state *lobe)
     lobe->under_coat_inv_eta2 = 1 / (coat->coat_eta * coat->coat_eta);
 }
 
-void layer_trap_row(const specular_state *coat, const microfacet *m, float *row)
+/* How much of the Kulla-Conty lobe the specular-family `lobe` of ndf and
+ * width alpha carries (specularEnergyCompensation, in [0, 1]): its ms colour
+ * over Favg^2 Eavg / (1 - Favg (1 - Eavg)) of its average Fresnel favg. A
+ * lobe too glossy to have one (1 - Eavg below ENERGY_MIN_ONE_MINUS_EAVG) is
+ * the same with and without: 1, the table with the coat's roughness. */
+static float base_ms_strength(const specular_state *lobe, int ndf, float alpha, rgb favg)
 {
-    float eta = coat->coat_eta, w = coat->coat_strength;
-    energy_trap_row(m->ndf, sqrtf(m->alpha_x * m->alpha_y), eta, row);
-    const double rho = ENERGY_TRAP_RHO;
-    for (int i = 0; i < ENERGY_N_MU; i++) {
-        double D = row[i], K = (1 - D) / (1 - rho * D); /* the table keeps D (energy.h) */
-        row[i] = w * clampf((float)K, 0, 1);
+    float eavg = energy_ms_Eavg(ndf, alpha);
+    if (!(1 - eavg >= ENERGY_MIN_ONE_MINUS_EAVG)) return 1;
+    if (!(lobe->ms_norm > 0)) return 0;
+    float full = rgb_luminance(rgb_make(energy_kc_fresnel_factor(favg.r, eavg),
+                                        energy_kc_fresnel_factor(favg.g, eavg),
+                                        energy_kc_fresnel_factor(favg.b, eavg)));
+    return full > 0 ? clampf(lobe->ms_lum / full, 0, 1) : 0;
+}
+
+/* Cosine-weighted mean 2 int f mu dmu of a row at the ENERGY_N_MU nodes
+ * (mu = t^2: 4 int f t^3 dt, trapezoidal in t). */
+static double row_mean(const double *f)
+{
+    double s = 0, w = 0;
+    for (int i = 1; i < ENERGY_N_MU; i++) { /* node 0 has weight 0 */
+        double c = (double)i * i * i * (i == ENERGY_N_MU - 1 ? 0.5 : 1);
+        s += c * f[i], w += c;
     }
+    return s / w;
+}
+
+void layer_trap_row(const specular_state *coat, const specular_state *lobe, const microfacet *m,
+                    const transfer_slice *ts, const rgb *c, const rgb *g, float *row, rgb *albedo)
+{
+    const float eta = coat->coat_eta, w = coat->coat_strength;
+    const float alpha = sqrtf(m->alpha_x * m->alpha_y);
+    const float coat_alpha = coat->is_delta ? 0 : sqrtf(coat->mf.alpha_x * coat->mf.alpha_y);
+    const float ms = base_ms_strength(lobe, m->ndf, alpha, *albedo);
+    const double rho = ENERGY_TRAP_RHO;
+    float d_ss[ENERGY_N_MU], d_ms[ENERGY_N_MU], k_ms[ENERGY_N_MU], k_row[ENERGY_N_MU];
+    double D[ENERGY_N_MU], K1[ENERGY_N_MU];
+    energy_trap_ms_rows(m->ndf, alpha, eta, coat_alpha, d_ms, k_ms);
+    if (ms < 1) energy_trap_row(m->ndf, alpha, eta, d_ss);
+    for (int i = 0; i < ENERGY_N_MU; i++) {
+        D[i] = d_ms[i], K1[i] = k_ms[i];
+        if (ms < 1) { /* the single-scattering table (smooth coat) has one return
+                         probability, K1 = K2 = K */
+            double k_ss = (1 - d_ss[i]) / (1 - rho * d_ss[i]);
+            D[i] = ms * d_ms[i] + (1 - ms) * d_ss[i];
+            K1[i] = ms * k_ms[i] + (1 - ms) * k_ss;
+        }
+        k_row[i] = w * clampf((float)K1[i], 0, 1);
+    }
+    /* The first return, reciprocal and exact at the transfer nodes: the
+     * darkening 1 - u(mu_o) u(mu_i) b takes from the lobe (scaled by g, g_n
+     * (P g)_n = c_n) at node n the energy b c_n K1(mu_n) when u_n g_n (P (g
+     * u))_n = c_n K1(mu_n): the scaling solve for v = g u with c K1. Grey:
+     * K1 is, and a coloured coat's c and g are taken by their luminance. */
+    rgb ck[ENERGY_N_TRANSFER], v[ENERGY_N_TRANSFER];
+    float kn[ENERGY_N_TRANSFER];
+    for (int n = 0; n < ENERGY_N_TRANSFER; n++) {
+        kn[n] = energy_trap_at(k_row, layer_transfer_node_mu(n));
+        ck[n] = rgb_gray(rgb_luminance(c[n]) * kn[n]);
+    }
+    layer_solve_scaling(ts, ck, v);
+    float u[ENERGY_N_TRANSFER];
+    for (int n = 0; n < ENERGY_N_TRANSFER; n++) {
+        float gn = rgb_luminance(g[n]);
+        u[n] = gn > 1e-6f ? v[n].g / gn : sqrtf(clampf(kn[n], 0, 1));
+    }
+    for (int i = 0; i < ENERGY_N_MU; i++) { /* node i is at sqrt(mu) = i / (ENERGY_N_MU - 1) */
+        float x = (float)i * (ENERGY_N_TRANSFER - 1) / (ENERGY_N_MU - 1);
+        int j = (int)x;
+        j = j > ENERGY_N_TRANSFER - 2 ? ENERGY_N_TRANSFER - 2 : j;
+        float t = x - (float)j, un = u[j] + t * (u[j + 1] - u[j]);
+        row[i] = clampf(un * un, 0, 1); /* layer_half_at takes its square root */
+    }
+    /* K2 of the later bounces, one value for the lobe: from the means,
+     * D = 1 - K1 + K1 rho x with x = (1 - K2) / (1 - rho K2) */
+    double d = row_mean(D), k1 = row_mean(K1), k2 = 0;
+    if (k1 > 1e-4) {
+        double x = (d - 1 + k1) / (k1 * rho);
+        x = x < 0 ? 0 : (x > 1 ? 1 : x);
+        k2 = (1 - x) / (1 - rho * x);
+    }
+    k2 = w * (k2 < 0 ? 0 : (k2 > 1 ? 1 : k2));
+    /* b = (1 - rho) / (1 - rho K2) per channel: the darkening is 1 - k b */
+    const float *in = &albedo->r;
+    float b[3];
+    for (int ch = 0; ch < 3; ch++) {
+        double r = clampf(in[ch], 0, 1), den = 1 - r * k2;
+        b[ch] = den > 0 ? (float)((1 - r) / den) : 0;
+    }
+    *albedo = rgb_make(b[0], b[1], b[2]);
+}
+
+/* The trapped light's darkening 1 - k b per channel (b from layer_trap_row). */
+static rgb trapped_darkening(float k, const rgb *b)
+{
+    return rgb_make(1 - k * b->r, 1 - k * b->g, 1 - k * b->b);
 }
 
 rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,
@@ -113,8 +203,9 @@ rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, cons
     rgb a;
     if (both_top) {
         a = rgb_mul(o->h, i->h);
-        if (albedo && s->k_rough > 0)
-            a = rgb_mul(a, darkening_rgb(o->k * i->k, albedo));
+        if (albedo && s->k_rough > 0) /* a negative half: the trapped light's form */
+            a = rgb_mul(a, o->k < 0 || i->k < 0 ? trapped_darkening(o->k * i->k, albedo)
+                                                : darkening_rgb(o->k * i->k, albedo));
     } else {
         a = rgb_mul(out_o, out_i); /* the one above; 1 for the other */
     }

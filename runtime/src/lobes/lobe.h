@@ -449,25 +449,41 @@ rgb layer_scaling_at(const rgb *g, float mu);
 typedef struct layer_half {
     rgb h;   /* g(mu) (the solved scaling) or (1 - E)/sqrt(T) (the beta law) */
     float k; /* sqrt(K(mu)) of the coat darkening, K(mu) = (1 - beta) E(mu) + beta
-                k_rough clamped to [0, 1]; 0 when the lobe is not darkened */
+                k_rough clamped to [0, 1]; 0 when the lobe is not darkened. For a
+                lobe with a trap row (layer_half_at's trap >= 0): -sqrt(K1(mu)),
+                negative to select layer_join's two-return form */
 } layer_half;
 
 /* The half of a lobe of spread beta in [0, 1] beneath s at a direction above
  * the surface of cosine mu, where the layer's 1 - E is `out`. G (NULL: the
  * form with T from the beta law) is the lobe's solved scaling at mu
  * (layer_scaling_at). darken: the lobe has an average albedo that the coat
- * darkens (with k_rough > 0); trap: its K(mu) from layer_trap_row, or
+ * darkens (with k_rough > 0); trap: its row value from layer_trap_row, or
  * negative for the beta-law K. A negative beta (not beneath) gives h = 1. */
 void layer_half_at(const specular_state *s, rgb out, float mu, float beta, const rgb *G,
                    int darken, float trap, layer_half *h);
 
-/* K(mu) of a glossy lobe of microfacet m beneath the clearcoat `coat` at the
- * table nodes of mu (energy.h energy_trap_table: the light the coat's
- * underside turns back to the lobe, most of it beyond the critical angle),
- * times how strongly the coat reflects against the dielectric of its IOR.
- * layer_half_at takes K(mu) as `trap` (negative: none) in place of the
- * beta-law K. */
-void layer_trap_row(const specular_state *coat, const microfacet *m, float *row);
+/* The light the clearcoat `coat` traps over the glossy specular-family
+ * `lobe` of microfacet m (energy.h energy_trap_ms_D/K1 for a compensated
+ * base beneath a coat of the coat's roughness, energy_trap_table for a
+ * single-scattering one beneath a smooth coat, blended by the lobe's
+ * specularEnergyCompensation): K1(mu), the share of the light that the
+ * coat's underside turns back after the lobe's first bounce (most of it
+ * beyond the critical angle), times how strongly the coat reflects against
+ * the dielectric of its IOR (w = coat_strength). *albedo, the lobe's average albedo rho per channel on
+ * entry, becomes b = (1 - rho) / (1 - rho K2), K2 the return of the later
+ * bounces (one value per lobe, from the row means of D and K1, times w), so
+ * that layer_join's darkening is 1 - u(mu_o) u(mu_i) b. row gets u(mu)^2
+ * (layer_half_at takes its square root as `trap`; negative: none), u solved
+ * on the transfer nodes (ts: the lobe's transfer slice; c: the coat's 1 - E
+ * at the transfer nodes; g: the lobe's scaling solved from them,
+ * layer_solve_scaling) so that the
+ * darkened lobe keeps c_n (1 - K1(mu_n) b) at node n: the walk's D at rho 0
+ * and 1, and at ENERGY_TRAP_RHO for the mean over mu, where sqrt(K1(mu_o)
+ * K1(mu_i)) darkens a lobe seen at grazing too little (it reflects towards
+ * the normal, where K1 is smaller). */
+void layer_trap_row(const specular_state *coat, const specular_state *lobe, const microfacet *m,
+                    const transfer_slice *ts, const rgb *c, const rgb *g, float *row, rgb *albedo);
 /* Put the specular-family `lobe` beneath `coat` (lobe.h under_coat): its
  * Fresnel is taken at the cosine refracted into the coat, blended in by the
  * coat's strength (as layer_trap_row) times clearcoatEnergyCompensation. */
@@ -480,7 +496,9 @@ void layer_under_coat(const specular_state *coat, specular_state *lobe);
  * NULL: none) and a layer with k_rough > 0 (the clearcoat), a also carries
  * the coat darkening (1 - K) / (1 - albedo K): the light the coat's
  * underside reflects back to the lobe, which a coloured lobe partly absorbs
- * (OpenPBR's "darkening"), K = k_o k_i. A white lobe is not darkened. */
+ * (OpenPBR's "darkening"), K = k_o k_i. A white lobe is not darkened. With
+ * halves of a trap row (k < 0), albedo is layer_trap_row's b and the
+ * darkening 1 - k_o k_i b. */
 rgb layer_join(const specular_state *s, rgb out_o, rgb out_i, int both_top, const layer_half *o,
                const layer_half *i, const rgb *albedo);
 /* The spread beta of a glossy lobe of microfacet width alpha (the diffuse
