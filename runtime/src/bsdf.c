@@ -660,7 +660,8 @@ static const float *dir_table(const bsdf_impl *d)
  * tables' coordinate, and like (2 h / mu^(1/4))^2 in this one. Measured
  * (test_bsdf_table, the worst over the library): with 32 nodes in sqrt(mu)
  * 2.5 % (CarPaint at mu_o < 0.01), with 64 nodes 1.1 %, with 64 nodes in
- * mu^(1/4) 0.62 % (CarPaint; RMS 5.4e-4, albedo 4e-7); a grid geometric in
+ * mu^(1/4) 0.62 % (CarPaint; RMS 5.4e-4, albedo 4e-7; 0.55 % with the later
+ * trapped-light darkening); a grid geometric in
  * mu was worse near the normal (8 % with 32 nodes). */
 static inline float table_coord(float mu)
 {
