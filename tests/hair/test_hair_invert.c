@@ -13,8 +13,12 @@
  *      (absolute; the measured error is printed).
  *   3. Melanin: the tabulated coefficients, linearity; volume colour (the
  *      project fit): sigma_a = 0 at c = 1, non-increasing in c, finite at c = 0.
+ *   4. mtl_hair_resolve_absorption: a fibre set up from the resolved
+ *      parameters evaluates to the same bits as one set up from the colour
+ *      source, for every source, with an IOR and a roughness out of range.
  */
 #include <stdio.h>
+#include <string.h>
 
 #include "hair_test.h"
 
@@ -109,6 +113,40 @@ static void check_maps(stat_tally *t)
                 "in c over [0, 1] (1001 steps, 6 roughnesses), 0 at c = 1");
 }
 
+/* Item 4: resolved once, or at every set-up: the same fibre. */
+static void check_resolve(stat_tally *t)
+{
+    static const mtl_hair_color_source sources[4] = {MTL_HAIR_COLOR_FIBRE, MTL_HAIR_COLOR_MELANIN,
+                                                     MTL_HAIR_COLOR_VOLUME,
+                                                     MTL_HAIR_COLOR_ABSORPTION};
+    const mtl_vec3 wo = {0.3f, 0.5f, 0.81f}, wi = {-0.2f, -0.6f, 0.77f};
+    int differ = 0, resolved = 1;
+    for (int k = 0; k < 4; k++)
+        for (int v = 0; v < 2; v++) {
+            mtl_hair_params p;
+            mtl_hair_params_default(&p);
+            p.color_source = sources[k];
+            p.color = (mtl_rgb){0.7f, 0.4f, 0.2f};
+            p.eumelanin = 0.8f, p.pheomelanin = 0.3f;
+            p.sigma_a = (mtl_rgb){0.5f, 1.0f, 2.0f};
+            if (v) p.eta = 7.0f, p.roughness_azimuthal = 3.0f; /* clamped by the set-up */
+            mtl_hair_params q = p;
+            mtl_hair_resolve_absorption(&q);
+            resolved &= q.color_source == MTL_HAIR_COLOR_ABSORPTION;
+            mtl_hair_state a, b;
+            mtl_hair_setup(&a, &p, 0.3f);
+            mtl_hair_setup(&b, &q, 0.3f);
+            mtl_rgb fa, fb;
+            float pa, pb;
+            mtl_hair_eval(&a, wo, wi, &fa, &pa);
+            mtl_hair_eval(&b, wo, wi, &fb, &pb);
+            differ += memcmp(&fa, &fb, sizeof fa) != 0 || memcmp(&pa, &pb, sizeof pa) != 0;
+        }
+    stat_report(t, differ == 0 && resolved, "mtl_hair_resolve_absorption: 4 sources x 2 "
+                "(in and out of range), %d evaluations differ from the unresolved set-up",
+                differ);
+}
+
 int main(void)
 {
     stat_tally t = {0, 0, 0};
@@ -116,5 +154,6 @@ int main(void)
     check_round_trip(&t);
     check_target(&t);
     check_maps(&t);
+    check_resolve(&t);
     return stat_finish(&t, "test_hair_invert", t0);
 }

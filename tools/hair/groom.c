@@ -19,24 +19,6 @@
 
 #define GROOM_MAX_THREADS 64
 
-/* The absorption of p as the preview works it out once per render. */
-static void resolve_absorption(mtl_hair_params *p)
-{
-    switch (p->color_source) {
-    case MTL_HAIR_COLOR_FIBRE:
-        p->sigma_a = mtl_hair_sigma_a_from_fibre_color(p->color, p->eta);
-        break;
-    case MTL_HAIR_COLOR_MELANIN:
-        p->sigma_a = mtl_hair_sigma_a_from_melanin(p->eumelanin, p->pheomelanin);
-        break;
-    case MTL_HAIR_COLOR_VOLUME:
-        p->sigma_a = mtl_hair_sigma_a_from_color(p->color, p->roughness_azimuthal);
-        break;
-    case MTL_HAIR_COLOR_ABSORPTION: break;
-    }
-    p->color_source = MTL_HAIR_COLOR_ABSORPTION;
-}
-
 typedef struct groom_job {
     const integrator *it;
     uint32_t size;
@@ -98,7 +80,7 @@ int groom_fibre_radiance(const mtl_hair_params *params, const groom_setup *g, do
         return mtl_error_set(e, "groom: need an image of 8 pixels or more, 2 batches or more "
                                 "and at least one sample per batch");
     mtl_hair_params p = *params;
-    resolve_absorption(&p);
+    mtl_hair_resolve_absorption(&p); /* as the preview does, once per render */
     scene world;
     memset(&world, 0, sizeof world);
     scene_layout(&world.grid, g->size, g->size, 1);

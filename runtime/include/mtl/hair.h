@@ -182,6 +182,14 @@ mtl_rgb mtl_hair_sigma_a_from_color(mtl_rgb color, float beta_n);
  * (tests/hair/test_hair_volume re-simulates it). */
 mtl_rgb mtl_hair_sigma_a_from_slab_color(mtl_rgb color, float beta_n);
 
+/* Work p's absorption out once: p->sigma_a becomes the absorption
+ * mtl_hair_setup would derive from p's colour source (with the IOR and
+ * azimuthal roughness clamped as it clamps them), and p->color_source
+ * MTL_HAIR_COLOR_ABSORPTION. The inversions cost microseconds, so a renderer
+ * calls this once per material rather than letting every hit's set-up
+ * repeat them. */
+void mtl_hair_resolve_absorption(mtl_hair_params *p);
+
 #ifdef __cplusplus
 }
 #endif

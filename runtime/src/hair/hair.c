@@ -136,17 +136,41 @@ void mtl_hair_params_default(mtl_hair_params *p)
     p->gain_r = p->gain_tt = p->gain_trt = 1;
 }
 
+/* The IOR and azimuthal roughness mtl_hair_setup takes from p. */
+static double setup_eta(const mtl_hair_params *p)
+{
+    return p->eta > 0 ? clampd(p->eta, 1, 3, 1.55) : 1.55;
+}
+
+static double setup_beta_n(const mtl_hair_params *p)
+{
+    return clampd(p->roughness_azimuthal, HAIR_MIN_BETA, 1, 0.3);
+}
+
+/* The absorption p's colour source asks for, at the IOR eta and azimuthal
+ * roughness beta_n (as mtl_hair_setup clamps them). */
+static mtl_rgb source_sigma_a(const mtl_hair_params *p, double eta, double beta_n)
+{
+    switch (p->color_source) {
+    case MTL_HAIR_COLOR_ABSORPTION: return p->sigma_a;
+    case MTL_HAIR_COLOR_MELANIN: return mtl_hair_sigma_a_from_melanin(p->eumelanin, p->pheomelanin);
+    case MTL_HAIR_COLOR_VOLUME: return mtl_hair_sigma_a_from_color(p->color, (float)beta_n);
+    default: return mtl_hair_sigma_a_from_fibre_color(p->color, (float)eta);
+    }
+}
+
+/* See mtl/hair.h. */
+void mtl_hair_resolve_absorption(mtl_hair_params *p)
+{
+    p->sigma_a = source_sigma_a(p, setup_eta(p), setup_beta_n(p));
+    p->color_source = MTL_HAIR_COLOR_ABSORPTION;
+}
+
 /* The absorption p asks for, clamped to [0, 1e4] per channel. */
 static void resolve_sigma_a(const mtl_hair_params *p, double eta, double beta_n,
                             double out[3])
 {
-    mtl_rgb sa;
-    switch (p->color_source) {
-    case MTL_HAIR_COLOR_ABSORPTION: sa = p->sigma_a; break;
-    case MTL_HAIR_COLOR_MELANIN: sa = mtl_hair_sigma_a_from_melanin(p->eumelanin, p->pheomelanin); break;
-    case MTL_HAIR_COLOR_VOLUME: sa = mtl_hair_sigma_a_from_color(p->color, (float)beta_n); break;
-    default: sa = mtl_hair_sigma_a_from_fibre_color(p->color, (float)eta); break;
-    }
+    mtl_rgb sa = source_sigma_a(p, eta, beta_n);
     out[0] = clampd(sa.r, 0, 1e4, 0);
     out[1] = clampd(sa.g, 0, 1e4, 0);
     out[2] = clampd(sa.b, 0, 1e4, 0);
@@ -182,12 +206,12 @@ int mtl_hair_setup(mtl_hair_state *s, const mtl_hair_params *p, float h)
     }
     memset(s, 0, sizeof *s);
     hair_model *m = (hair_model *)(void *)s->opaque.bytes;
-    m->eta = p->eta > 0 ? clampd(p->eta, 1, 3, 1.55) : 1.55;
+    m->eta = setup_eta(p);
     m->h = clampd(h, -1, 1, 0);
     m->gamma_o = asin(m->h);
     m->cos_gamma_o = sqrt(fmax(0.0, (1 - m->h) * (1 + m->h)));
     double beta_m = clampd(p->roughness_longitudinal, HAIR_MIN_BETA, 1, 0.3);
-    double beta_n = clampd(p->roughness_azimuthal, HAIR_MIN_BETA, 1, 0.3);
+    double beta_n = setup_beta_n(p);
     setup_shape(m, p, beta_m, beta_n);
     resolve_sigma_a(p, m->eta, beta_n, m->sigma_a);
     m->gain[HAIR_R] = clampd(p->gain_r, 0, 1, 1);

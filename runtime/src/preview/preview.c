@@ -160,17 +160,7 @@ static int check_blocks(const mtl_block *const *blocks, uint32_t count, const re
 static void hair_fibre(const mtl_block *b, mtl_hair_params *p)
 {
     (void)mtl_hair_params_from_block(b, p, NULL);
-    switch (p->color_source) {
-    case MTL_HAIR_COLOR_FIBRE: p->sigma_a = mtl_hair_sigma_a_from_fibre_color(p->color, p->eta); break;
-    case MTL_HAIR_COLOR_MELANIN:
-        p->sigma_a = mtl_hair_sigma_a_from_melanin(p->eumelanin, p->pheomelanin);
-        break;
-    case MTL_HAIR_COLOR_VOLUME:
-        p->sigma_a = mtl_hair_sigma_a_from_color(p->color, p->roughness_azimuthal);
-        break;
-    case MTL_HAIR_COLOR_ABSORPTION: break;
-    }
-    p->color_source = MTL_HAIR_COLOR_ABSORPTION;
+    mtl_hair_resolve_absorption(p);
 }
 
 static int create_env(const resolved *r, envmap **env, mtl_error *err)
