@@ -22,6 +22,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "solve.h"
 #include "hair_volume.h"
 
 #define NB 7
@@ -40,38 +41,6 @@ static void features(double b, double c, double f[NK])
     f[0] = 1, f[1] = b, f[2] = b * b, f[3] = c, f[4] = c * c, f[5] = b * c;
 }
 
-/* Solve the NK x NK system a x = y by Gaussian elimination with pivoting. */
-static int solve(double a[NK][NK], double y[NK], double x[NK])
-{
-    for (int i = 0; i < NK; i++) {
-        int piv = i;
-        for (int r = i + 1; r < NK; r++)
-            if (fabs(a[r][i]) > fabs(a[piv][i]))
-                piv = r;
-        if (fabs(a[piv][i]) < 1e-300)
-            return 0;
-        for (int c = 0; c < NK; c++) {
-            double t = a[i][c];
-            a[i][c] = a[piv][c], a[piv][c] = t;
-        }
-        double t = y[i];
-        y[i] = y[piv], y[piv] = t;
-        for (int r = i + 1; r < NK; r++) {
-            double m = a[r][i] / a[i][i];
-            for (int c = i; c < NK; c++)
-                a[r][c] -= m * a[i][c];
-            y[r] -= m * y[i];
-        }
-    }
-    for (int i = NK - 1; i >= 0; i--) {
-        double s = y[i];
-        for (int c = i + 1; c < NK; c++)
-            s -= a[i][c] * x[c];
-        x[i] = s / a[i][i];
-    }
-    return 1;
-}
-
 /* Least squares of d = |ln C| / sqrt(sigma) on the features, each point
  * weighted by 1 / (its standard error of d)^2. */
 static int fit(const point *pts, int n, double k[NK])
@@ -87,7 +56,7 @@ static int fit(const point *pts, int n, double k[NK])
                 a[r][c] += w * f[r] * f[c];
         }
     }
-    return solve(a, y, k);
+    return hair_fit_solve(NK, &a[0][0], y, k);
 }
 
 static double chiang_d(double b)

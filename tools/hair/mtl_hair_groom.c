@@ -38,6 +38,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "solve.h"
 #include "groom.h"
 
 typedef struct request {
@@ -69,35 +70,6 @@ static double curve(const double k[FIT_NK], double u, double *slope)
     return k[0] + u * (k[1] + u * (k[2] + u * k[3]));
 }
 
-/* Solve the FIT_NK x FIT_NK system a k = y by Gaussian elimination with
- * pivoting; 0 when singular. */
-static int solve(double a[FIT_NK][FIT_NK], double y[FIT_NK], double k[FIT_NK])
-{
-    for (int i = 0; i < FIT_NK; i++) {
-        int piv = i;
-        for (int r = i + 1; r < FIT_NK; r++)
-            if (fabs(a[r][i]) > fabs(a[piv][i])) piv = r;
-        if (fabs(a[piv][i]) < 1e-300) return 0;
-        for (int c = 0; c < FIT_NK; c++) {
-            double t = a[i][c];
-            a[i][c] = a[piv][c], a[piv][c] = t;
-        }
-        double t = y[i];
-        y[i] = y[piv], y[piv] = t;
-        for (int r = i + 1; r < FIT_NK; r++) {
-            double m = a[r][i] / a[i][i];
-            for (int c = i; c < FIT_NK; c++) a[r][c] -= m * a[i][c];
-            y[r] -= m * y[i];
-        }
-    }
-    for (int i = FIT_NK - 1; i >= 0; i--) {
-        double s = y[i];
-        for (int c = i + 1; c < FIT_NK; c++) s -= a[i][c] * k[c];
-        k[i] = s / a[i][i];
-    }
-    return 1;
-}
-
 /* The weighted least-squares cubic through the points (u, C, sd C) of one b. */
 static int fit_curve(const double *sigma, const double *c, const double *e, int n,
                      double k[FIT_NK])
@@ -111,7 +83,7 @@ static int fit_curve(const double *sigma, const double *c, const double *e, int 
             for (int q = 0; q < FIT_NK; q++) a[r][q] += w * f[r] * f[q];
         }
     }
-    return solve(a, y, k);
+    return hair_fit_solve(FIT_NK, &a[0][0], y, k);
 }
 
 /* The fit's measurements and coefficients. */
