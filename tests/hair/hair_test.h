@@ -23,6 +23,22 @@ static inline mtl_vec3 ht_dir(double theta, double phi)
     return w;
 }
 
+/* Colour c (standard errors e) against the request want: 1 when every
+ * channel is within tol + 4 e of it; *worst gets the largest |c - want|. */
+static inline int ht_colour_within(const double c[3], const double e[3], mtl_rgb want,
+                                   double tol, double *worst)
+{
+    const double w[3] = {want.r, want.g, want.b};
+    int pass = 1;
+    *worst = 0;
+    for (int k = 0; k < 3; k++) {
+        double d = fabs(c[k] - w[k]);
+        *worst = fmax(*worst, d);
+        if (!(d <= tol + 4 * e[k])) pass = 0;
+    }
+    return pass;
+}
+
 /* A white, non-absorbing fibre with roughness r (both), tilt in degrees and
  * every gain and the compensation at 1. */
 static inline mtl_hair_params ht_white(double r, double tilt_deg, int residual_model)

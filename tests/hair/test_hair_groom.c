@@ -44,14 +44,8 @@ int main(void)
             continue;
         }
         const double want[3] = {asks[b].r, asks[b].g, asks[b].b};
-        int pass = 1;
-        double worst = 0;
-        for (int k = 0; k < 3; k++) {
-            double d = fabs(c[k] - want[k]);
-            worst = fmax(worst, d);
-            if (!(d <= GROOM_FIT_TOL + 4 * e[k]))
-                pass = 0;
-        }
+        double worst;
+        int pass = ht_colour_within(c, e, asks[b], GROOM_FIT_TOL, &worst);
         stat_report(&t, pass, "groom colour beta_n=%.2f (furnace, %ux%u, %u spp in %u batches): "
                     "asked %.3f %.3f %.3f, obtained %.4f %.4f %.4f (+- %.4f %.4f %.4f); max "
                     "|diff| %.4f, tol %.3f + 4 sigma", betas[b], g.size, g.size, g.spp,

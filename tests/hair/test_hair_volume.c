@@ -34,14 +34,8 @@ int main(void)
         double c[3], e[3], ev;
         hair_volume_reflectance(&p, paths, 4242 + (uint64_t)b, c, e, &ev);
         const double want[3] = {asks[b].r, asks[b].g, asks[b].b};
-        int pass = 1;
-        double worst = 0;
-        for (int k = 0; k < 3; k++) {
-            double d = fabs(c[k] - want[k]);
-            worst = fmax(worst, d);
-            if (!(d <= VOLUME_FIT_TOL + 4 * e[k]))
-                pass = 0;
-        }
+        double worst;
+        int pass = ht_colour_within(c, e, asks[b], VOLUME_FIT_TOL, &worst);
         stat_report(&t, pass, "slab colour beta_n=%.1f: asked %.3f %.3f %.3f, simulated %.4f "
                     "%.4f %.4f (+- %.4f %.4f %.4f, %ld paths, %.0f collisions a path); max "
                     "|diff| %.4f, tol %.3f + 4 sigma", betas[b], want[0], want[1], want[2],
