@@ -105,6 +105,7 @@ typedef struct bench_set {
     mtl_texture_binding binding;   /* of the textured case (here, not in the case: cases are
                                       copied by filter_cases, the sampler points at it) */
     char note[512];                /* a case left out, and why; "" when none */
+    double floor_ns;               /* the call floor (run_empty_eval), median of the repeats */
 } bench_set;
 
 /* A lobe alone (or, last, all ten at once): its name and the --set
@@ -359,6 +360,40 @@ static double run_vertex(const mtl_block *blk, const mtl_bsdf_options *opt,
     return (t1 - t0) / calls;
 }
 
+/* An empty function of mtl_bsdf_eval's signature (it writes its result
+ * from its inputs and does nothing else), kept out of line and out of
+ * interprocedural analysis so that it is called as a library function is. */
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((noipa))
+#else
+__attribute__((noinline))
+#endif
+static void empty_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eval_result *out)
+{
+    (void)b;
+    out->value.r = wo.x, out->value.g = wo.z, out->value.b = wi.x;
+    out->pdf = wi.z, out->pdf_reverse = wo.y;
+}
+
+/* run_eval's loop around empty_eval: the floor every eval figure includes
+ * (the call, the argument passing, the loads of the inputs, the sink). */
+static double run_empty_eval(const bench_inputs *in, uint32_t calls)
+{
+    volatile float sink = 0;
+    mtl_bsdf_eval_result r;
+    float acc = 0;
+    double t0 = now_ns();
+    for (uint32_t i = 0; i < calls; i++) {
+        uint32_t j = i & BENCH_INPUT_MASK;
+        empty_eval(NULL, in->wo[j], in->wi[j], &r);
+        acc += r.value.g + r.pdf;
+    }
+    double t1 = now_ns();
+    sink = acc;
+    (void)sink;
+    return (t1 - t0) / calls;
+}
+
 /* mtl_bsdf_setup_from `prepared` at each input point, then one eval: the
  * set-up and eval of a constant block's hit in a renderer. */
 static double run_from_eval(const mtl_bsdf *prepared, const bench_inputs *in, uint32_t calls)
@@ -433,6 +468,15 @@ static double time_measure(measure m, const bench_case *c, const mtl_bsdf *b,
 {
     run_once(m, c, b, tab, in, BENCH_INPUTS);
     for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, c, b, tab, in, BENCH_CALLS);
+    qsort(runs, repeat, sizeof *runs, compare_doubles);
+    return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
+}
+
+/* The call floor: median of `repeat` runs of run_empty_eval after a warm-up. */
+static double time_floor(const bench_inputs *in, uint32_t repeat, double *runs)
+{
+    run_empty_eval(in, BENCH_INPUTS);
+    for (uint32_t r = 0; r < repeat; r++) runs[r] = run_empty_eval(in, BENCH_CALLS);
     qsort(runs, repeat, sizeof *runs, compare_doubles);
     return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
 }
@@ -667,8 +711,11 @@ static void print_table(const bench_set *set, const cli_args *args, const char *
            "pattern = mtl_pattern_run per shading point, uv uniform in [0, 1)^2;\n"
            "+tab = the same calls on a BSDF prepared with mtl_bsdf_options.tabulate\n"
            "(vertex+tab: vertex+from it; from+eval: mtl_bsdf_setup_from it, then one eval;\n"
-           "- where the BSDF has no direction table)\n\n",
-           repeat, BENCH_CALLS);
+           "- where the BSDF has no table)\n"
+           "call floor: %.1f ns per call (an empty function of mtl_bsdf_eval's signature in\n"
+           "eval's loop: the call, its arguments, the inputs' loads and the sink, which\n"
+           "every eval figure includes)\n\n",
+           repeat, BENCH_CALLS, set->floor_ns);
     printf("%-9s %-34s %5s %4s", "kind", "case", "lobes", "ops");
     for (int m = 0; m < MEASURE_COUNT; m++) printf(" %8s", measure_names[m]);
     putchar('\n');
@@ -706,8 +753,9 @@ static void print_json(const bench_set *set, const cli_args *args, const char *c
     print_json_text(cpu);
     printf("}, \"command\": ");
     print_command_line(args, 1);
-    printf(", \"repeat\": %u, \"calls\": %u, \"unit\": \"ns per call\", \"cases\": [", repeat,
-           BENCH_CALLS);
+    printf(", \"repeat\": %u, \"calls\": %u, \"unit\": \"ns per call\", \"call_floor\": %.3f, "
+           "\"cases\": [",
+           repeat, BENCH_CALLS, set->floor_ns);
     for (int i = 0; i < set->count; i++) {
         const bench_case *c = &set->cases[i];
         printf("%s\n  {\"kind\": \"%s\", \"name\": ", i ? "," : "", c->kind);
@@ -761,6 +809,7 @@ static void time_and_print(bench_set *set, bench_inputs *in, const cli_args *arg
     filter_cases(set, args->value[CLI_OPT_FILTER]);
     make_inputs(in);
     drop_failing_lookups(set, in);
+    set->floor_ns = time_floor(in, repeat, runs);
     for (int i = 0; i < set->count; i++) time_case(&set->cases[i], in, repeat, runs);
     struct utsname u;
     char cpu[256];

@@ -89,6 +89,8 @@ typedef union lobe_state_any {
 /* Glossy lobes beneath a layer: the clearcoat over specular, rough specular
  * and iridescence (the speculars cover no glossy lobe with a transfer). */
 #define MAX_SCALINGS 3
+/* Fresnel tables: one per lobe of the specular family. */
+#define MAX_FRESNEL_TABLES 3
 
 /* One set-up lobe of the compact list. */
 typedef struct bsdf_lobe {
@@ -114,6 +116,7 @@ typedef struct bsdf_lobe {
                              its own frame (bump_t, bump_b, bump_n), given in the
                              shading frame; a flat lobe (0) in the shading frame */
     vec3 bump_t, bump_b, bump_n;
+    int ftab;             /* its Fresnel table in FTABS (specular family, tabulated), or -1 */
     lobe_state_any state;
 } bsdf_lobe;
 
@@ -180,6 +183,9 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
                                         (mtl_bsdf_setup_from), or NULL: tab_own */
     const struct bsdf_lobe *lobes_shared; /* the lobes of the tabulated BSDF this one was
                                         set up from, or NULL: lobes (LOBES) */
+    int ftab_count;                  /* Fresnel tables made (bsdf_lobe.ftab) */
+    const fresnel_table *ftab_shared; /* the Fresnel tables of the BSDF this one was set
+                                        up from, or NULL: ftab_own (FTABS) */
     /* From here on, mtl_bsdf_setup_from copies only the rows in use. */
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
     rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
@@ -193,6 +199,10 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
      * MTL_BSDF_TABLE_NODES records of tab_rec floats. Not copied by
      * mtl_bsdf_setup_from, whose copies point at it (tab_shared). */
     float tab_own[MTL_BSDF_TABLE_NODES * DIR_TABLE_REC_MAX];
+    /* The Fresnel tables when this BSDF made them (ftab_shared NULL): one per
+     * lobe of the specular family with a physical Fresnel. Not copied by
+     * mtl_bsdf_setup_from, whose copies point at them (ftab_shared). */
+    fresnel_table ftab_own[MAX_FRESNEL_TABLES];
 } bsdf_impl;
 
 _Static_assert(ENERGY_N_TRANSFER_NODES == ENERGY_N_TRANSFER, "transfer nodes");
@@ -202,6 +212,14 @@ _Static_assert(_Alignof(bsdf_impl) <= _Alignof(mtl_bsdf), "mtl_bsdf is under-ali
 /* The lobe list in use: a copy of a tabulated BSDF (mtl_bsdf_setup_from)
  * reads its prepared BSDF's, which it does not copy. */
 #define LOBES(d) ((d)->lobes_shared ? (d)->lobes_shared : (d)->lobes)
+/* The Fresnel tables in use: a copy reads its prepared BSDF's. */
+#define FTABS(d) ((d)->ftab_shared ? (d)->ftab_shared : (d)->ftab_own)
+
+/* Lobe l's Fresnel table, or NULL: its exact Fresnel. */
+static inline const fresnel_table *lobe_ftab(const bsdf_impl *d, const bsdf_lobe *l)
+{
+    return l->ftab >= 0 ? FTABS(d) + l->ftab : NULL;
+}
 
 static bsdf_impl *impl(mtl_bsdf *b) { return (bsdf_impl *)(void *)b->opaque.bytes; }
 static const bsdf_impl *impl_const(const mtl_bsdf *b)
@@ -380,8 +398,8 @@ static float bumped_weight(const bsdf_lobe *l, vec3 wo)
 }
 
 /* The diffuse lobe takes the EON terms d_o, d_i of wo and wi (dir_terms). */
-static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, float d_o, float d_i,
-                           mtl_transport mode, lobe_eval *out)
+static void lobe_eval_call(const bsdf_lobe *l, const fresnel_table *ft, vec3 wo, vec3 wi,
+                           float d_o, float d_i, mtl_transport mode, lobe_eval *out)
 {
     if (l->bumped) {
         bumped_eval(l, wo, wi, mode, out);
@@ -393,7 +411,7 @@ static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, float d_o, floa
     case MTL_LOBE_BACK_DIFFUSE: back_diffuse_eval(&s->back_diffuse, wo, wi, mode, out); return;
     case MTL_LOBE_SPECULAR:
     case MTL_LOBE_ROUGH_SPECULAR:
-    case MTL_LOBE_CLEARCOAT: specular_eval(&s->specular, wo, wi, mode, out); return;
+    case MTL_LOBE_CLEARCOAT: specular_eval_ft(&s->specular, ft, wo, wi, mode, out); return;
     case MTL_LOBE_IRIDESCENCE: iridescence_eval(&s->iridescence, wo, wi, mode, out); return;
     case MTL_LOBE_FUZZ: fuzz_eval(&s->fuzz, wo, wi, mode, out); return;
     case MTL_LOBE_SUBSURFACE: subsurface_eval(&s->subsurface, wo, wi, mode, out); return;
@@ -407,8 +425,8 @@ static void lobe_eval_call(const bsdf_lobe *l, vec3 wo, vec3 wi, float d_o, floa
 
 /* The diffuse lobe takes wo's EON term from o and writes the sampled
  * direction's to *d_i; the other lobes leave *d_i alone. */
-static int lobe_sample_call(const bsdf_lobe *l, const dir_terms *o, const float u[3],
-                            mtl_transport mode, lobe_sample *out, float *d_i)
+static int lobe_sample_call(const bsdf_lobe *l, const fresnel_table *ft, const dir_terms *o,
+                            const float u[3], mtl_transport mode, lobe_sample *out, float *d_i)
 {
     const lobe_state_any *s = &l->state;
     vec3 wo = o->w;
@@ -418,7 +436,7 @@ static int lobe_sample_call(const bsdf_lobe *l, const dir_terms *o, const float 
     case MTL_LOBE_BACK_DIFFUSE: return back_diffuse_sample(&s->back_diffuse, wo, u, mode, out);
     case MTL_LOBE_SPECULAR:
     case MTL_LOBE_ROUGH_SPECULAR:
-    case MTL_LOBE_CLEARCOAT: return specular_sample(&s->specular, wo, u, mode, out);
+    case MTL_LOBE_CLEARCOAT: return specular_sample_ft(&s->specular, ft, wo, u, mode, out);
     case MTL_LOBE_IRIDESCENCE: return iridescence_sample(&s->iridescence, wo, u, mode, out);
     case MTL_LOBE_FUZZ: return fuzz_sample(&s->fuzz, wo, u, mode, out);
     case MTL_LOBE_SUBSURFACE: return subsurface_sample(&s->subsurface, wo, u, mode, out);
@@ -704,6 +722,20 @@ static int table_layout(bsdf_impl *d)
     return r <= DIR_TABLE_REC_MAX && d->tab_p + MTL_LOBE_REAL_COUNT <= DIR_TABLE_REC_MAX;
 }
 
+/* A Fresnel table (specular_fresnel_table) for each flat lobe of the
+ * specular family whose table is within its tolerance. */
+static void build_fresnel_tables(bsdf_impl *d)
+{
+    for (int k = 0; k < d->count && d->ftab_count < MAX_FRESNEL_TABLES; k++) {
+        bsdf_lobe *l = &d->lobes[k];
+        int family = l->kind == MTL_LOBE_SPECULAR || l->kind == MTL_LOBE_ROUGH_SPECULAR ||
+                     l->kind == MTL_LOBE_CLEARCOAT;
+        if (!family || l->bumped) continue;
+        if (specular_fresnel_table(&l->state.specular, &d->ftab_own[d->ftab_count]))
+            l->ftab = d->ftab_count++;
+    }
+}
+
 /* Fill d->tab_own from terms_exact at the nodes; sets d->tabulated. */
 static void build_table(bsdf_impl *d)
 {
@@ -842,6 +874,7 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
 {
     bsdf_lobe *l = &d->lobes[d->count];
     l->kind = kind;
+    l->ftab = -1;
     l->flags = lobe_setup(l, p);
     if (l->flags == 0) return;
     l->has_density = (l->flags & (MTL_BSDF_DIFFUSE | MTL_BSDF_GLOSSY)) != 0;
@@ -1026,6 +1059,8 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->tabulated = 0;
     d->tab_shared = NULL;
     d->lobes_shared = NULL;
+    d->ftab_count = 0;
+    d->ftab_shared = NULL;
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
@@ -1044,7 +1079,10 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
         d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
         d->lambert_value = sanitize_rgb(rgb_scale(LOBES(d)[0].state.diffuse.albedo, MTL_INV_PI));
     }
-    if (opt && opt->tabulate) build_table(d);
+    if (opt && opt->tabulate) {
+        build_fresnel_tables(d);
+        build_table(d);
+    }
     return d->count;
 }
 
@@ -1073,6 +1111,7 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
             memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
             memcpy(d->trap, p->trap, (size_t)p->scaling_count * sizeof d->trap[0]);
         }
+        if (p->ftab_count > 0) d->ftab_shared = FTABS(p); /* read where they are */
     }
     d->cache.valid = 0;
     if (!build_frame(d, sp)) {
@@ -1083,7 +1122,10 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
 }
 
 /* See mtl/bsdf.h. */
-int mtl_bsdf_is_tabulated(const mtl_bsdf *b) { return b && impl_const(b)->tabulated; }
+int mtl_bsdf_is_tabulated(const mtl_bsdf *b)
+{
+    return b && (impl_const(b)->tabulated || impl_const(b)->ftab_count > 0);
+}
 
 /* Compute what depends on wo alone once; see mtl/bsdf.h. */
 void mtl_bsdf_set_wo(mtl_bsdf *b, mtl_vec3 wo)
@@ -1166,7 +1208,7 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
         if (k == skip)
             e = *known;
         else
-            lobe_eval_call(l, wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
+            lobe_eval_call(l, lobe_ftab(d, l), wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
         if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
         if (l->layered) e.f = rgb_mul(e.f, layer_product(d, l, o, i));
         if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
@@ -1227,7 +1269,7 @@ static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
         d_i = diffuse_deficit(&L[0].state.diffuse, li.z);
     }
     lobe_eval e;
-    lobe_eval_call(&L[0], lo, li, d_o, d_i, d->opt.mode, &e);
+    lobe_eval_call(&L[0], lobe_ftab(d, &L[0]), lo, li, d_o, d_i, d->opt.mode, &e);
     out->value = sanitize_rgb(e.f);
     if (lobe_value) lobe_value[L[0].kind] = out->value;
     out->pdf = sanitize_nonneg(e.pdf);
@@ -1340,7 +1382,8 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
         /* the lobe's value used the exact EON term of wi; eval will see the
          * table's, so the sample takes that one too */
         lobe_eval e;
-        lobe_eval_call(&L[k], o->w, s->wi, o->deficit, ti.deficit, d->opt.mode, &e);
+        lobe_eval_call(&L[k], lobe_ftab(d, &L[k]), o->w, s->wi, o->deficit, ti.deficit,
+                       d->opt.mode, &e);
         own = *s;
         own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
         s = &own;
@@ -1375,7 +1418,8 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     int k = d->count == 1 ? 0 : pick_lobe(o->P, d->count, &uu[0]);
     lobe_sample s;
     float d_i = -1.0f;
-    if (!lobe_sample_call(&L[k], o, uu, d->opt.mode, &s, &d_i) || !(s.pdf > 0.0f))
+    if (!lobe_sample_call(&L[k], lobe_ftab(d, &L[k]), o, uu, d->opt.mode, &s, &d_i) ||
+        !(s.pdf > 0.0f))
         return 0;
     if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
         vec3 wi = v3_normalize(s.wi);

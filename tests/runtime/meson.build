@@ -33,7 +33,7 @@ endif
 
 # Microfacet core, Fresnel, specular and glass lobes, through the internal
 # lobe contract (runtime/src/lobes/lobe.h).
-foreach t : ['test_microfacet', 'test_specular_glass']
+foreach t : ['test_microfacet', 'test_specular_glass', 'test_fresnel_table']
   exe = executable(t, t + '.c',
     include_directories : [inc_tests, include_directories('../../runtime/src/lobes')],
     c_args : common_defines,

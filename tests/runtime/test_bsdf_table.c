@@ -13,8 +13,11 @@
  *   - in energy: the mean of f cos / pdf_cosine (a directional-albedo
  *     estimate shared by both, the same pairs), relative difference within
  *     ALBEDO_REL.
- * Also: a mixture of two or more lobes is tabulated, a lone lobe is not (and
- * gives the same bits with the option); mtl_bsdf_setup_from a tabulated
+ * A lone lobe with a physical Fresnel (Metal) is tabulated too, for its
+ * Fresnel table (specular_fresnel_table), and measured the same way.
+ * Also: a mixture of two or more lobes is tabulated, a lone lobe without a
+ * Fresnel table is not (and gives the same bits with the option), Metal's
+ * is; mtl_bsdf_setup_from a tabulated
  * prepared BSDF is tabulated and gives the same bits as mtl_bsdf_setup with
  * the option at the same point; and every tabulated result is finite and
  * non-negative. The figures are printed (they are the table's measured
@@ -132,8 +135,7 @@ static int compare_block(const char *name, const mtl_block *blk, double *worst_a
     mtl_bsdf be, bt;
     int n = mtl_bsdf_setup(&be, blk, &pairs[0].sp, &plain);
     (void)mtl_bsdf_setup(&bt, blk, &pairs[0].sp, &tab);
-    if (n < 2) {
-        CHECK_MSG(!mtl_bsdf_is_tabulated(&bt), "%s: a lone lobe is not tabulated", name);
+    if (n < 2 && !mtl_bsdf_is_tabulated(&bt)) {
         mtl_bsdf_eval_result e0, e1;
         memset(&e0, 0, sizeof e0), memset(&e1, 0, sizeof e1);
         mtl_bsdf_eval(&be, pairs[0].wo, pairs[0].wi, &e0);
@@ -188,9 +190,9 @@ static int compare_block(const char *name, const mtl_block *blk, double *worst_a
     }
     double rv = sqrt(ev.sum2 / (double)ev.n), rp = sqrt(ep.sum2 / (double)ep.n);
     double da = alb_e > 0 ? fabs(alb_t - alb_e) / alb_e : 0;
-    printf("%-28s %d lobes: value worst %.2e rms %.2e | pdfs worst %.2e rms %.2e | "
+    printf("%-28s %d %s: value worst %.2e rms %.2e | pdfs worst %.2e rms %.2e | "
            "albedo %.4f vs %.4f (rel %.1e)\n",
-           name, n, ev.worst, rv, ep.worst, rp, alb_t, alb_e, da);
+           name, n, n == 1 ? "lobe" : "lobes", ev.worst, rv, ep.worst, rp, alb_t, alb_e, da);
     CHECK_MSG(bad == 0, "%s: %d non-finite or negative results", name, bad);
     CHECK_MSG(differ == 0, "%s: %d setup_from copies differ from a tabulated set-up", name,
               differ);
@@ -227,7 +229,7 @@ int main(void)
         if (is_mtl(e->d_name)) names[count++] = strdup(e->d_name);
     closedir(d);
     qsort(names, (size_t)count, sizeof *names, by_name);
-    int tabulated = 0, multi = 0;
+    int tabulated = 0, multi = 0, lone_tabulated = 0;
     double worst = 0;
     static mtl_block blk;
     for (int i = 0; i < count; i++) {
@@ -237,18 +239,27 @@ int main(void)
         free(names[i]);
         if (compile_surface_file(path, NULL, &blk) != 0) continue;
         if (blk.kind != MTL_BLOCK_SURFACE) continue; /* hair: tests/hair */
-        tabulated += compare_block(surface, &blk, &worst);
+        int tab = compare_block(surface, &blk, &worst);
         mtl_bsdf probe;
         mtl_shading_point sp = pairs[0].sp;
-        multi += mtl_bsdf_setup(&probe, &blk, &sp, NULL) >= 2;
+        int lone = mtl_bsdf_setup(&probe, &blk, &sp, NULL) < 2;
+        multi += !lone;
+        if (lone) {
+            lone_tabulated += tab;
+            if (strcmp(surface, "Metal") == 0)
+                CHECK_MSG(tab, "Metal (a lone conductor) has its Fresnel table");
+        } else {
+            tabulated += tab;
+        }
     }
     if (compile_surface_file(MTL_SOURCE_DIR "/examples/mcqueen_constant.mtl", NULL, &blk) ==
         0) {
         tabulated += compare_block("McQueen", &blk, &worst);
         multi++;
     }
-    printf("%d of %d mixtures tabulated; worst relative difference %.2e (bound %g)\n",
-           tabulated, multi, worst, MAX_REL);
+    printf("%d of %d mixtures tabulated, %d lone lobes; worst relative difference %.2e "
+           "(bound %g)\n",
+           tabulated, multi, lone_tabulated, worst, MAX_REL);
     CHECK_MSG(tabulated == multi, "every mixture of the library fits the table");
     return test_summary("test_bsdf_table");
 }

@@ -394,6 +394,81 @@ microfacet specular_own_microfacet(const mtl_params *p, specular_family family);
 int specular_setup_widths(specular_state *s, const mtl_params *p, specular_family family,
                           float roughness, float anisotropy);
 LOBE_FUNCTIONS(specular, specular_state)
+
+/* Cells of a Fresnel table: FRESNEL_TABLE_STEPS steps of the cosine, a
+ * cell about each node i / FRESNEL_TABLE_STEPS (half cells at 0 and 1). */
+#define FRESNEL_TABLE_STEPS 16
+#define FRESNEL_TABLE_CELLS (FRESNEL_TABLE_STEPS + 1)
+/* Largest difference, per channel, a Fresnel table may have from the exact
+ * Fresnel: a lobe keeps the exact Fresnel unless its table is within half of
+ * it at 16 check points per step (specular.c). */
+#define FRESNEL_TABLE_TOL 1e-3f
+
+/* A lobe's facet Fresnel as a function of the cosine c to the facet normal
+ * (what specular_fresnel gives: the tint, and the refraction into a coat
+ * above, included): in cell i, the nearest node to x = 16 c, one cubic in
+ * f = x - i (in [-1/2, 1/2]) through the exact values at four evenly spaced
+ * points of the cell's part of [0, 1], its ends included (so continuous
+ * across cells). coef[i][p][lane] multiplies f^p; lanes r, g, b and a padding
+ * lane. The direction-table option (mtl_bsdf_options.tabulate) makes one for
+ * a lobe with a physical Fresnel: the complex conductor or per-channel
+ * dielectric equations cost two square roots and two divisions in a row per
+ * call, the table a rounding, a load and a cubic. */
+typedef struct fresnel_table {
+    float coef[FRESNEL_TABLE_CELLS][4][4];
+} fresnel_table;
+
+/* Fill *t for the lobe s (after the dispatcher's layer_under_coat) and
+ * return 1 when s has a physical Fresnel (artistic colours cost no less than
+ * the table), none of its channels is a dielectric below IOR 1 (whose total
+ * internal reflection is a kink no cubic follows), and the table is within
+ * FRESNEL_TABLE_TOL of the exact Fresnel at all its check points; else 0. */
+int specular_fresnel_table(const specular_state *s, fresnel_table *t);
+
+/* The table's Fresnel at cosine c, each channel clamped to [0, 1]; c outside
+ * [0, 1] reads the end cells, NaN the first. The cell is found by
+ * rounding with the 1.5 * 2^23 trick (an add and a subtract give both the
+ * nearest integer and the offset; the integer is the float's low mantissa
+ * bits) instead of a float-integer conversion each way; the cubic is
+ * evaluated in Estrin's form (two independent halves). */
+static inline rgb fresnel_table_eval(const fresnel_table *t, float c)
+{
+    const float magic = 12582912.0f; /* 1.5 * 2^23: x + magic rounds x to an integer */
+#if defined(__SSE2__)
+    /* maxss gives its second operand, 0, for NaN c */
+    __m128 x = _mm_mul_ss(_mm_max_ss(_mm_set_ss(c), _mm_setzero_ps()),
+                          _mm_set_ss((float)FRESNEL_TABLE_STEPS));
+    __m128 y = _mm_add_ss(x, _mm_set_ss(magic));
+    uint32_t i = (uint32_t)_mm_cvtsi128_si32(_mm_castps_si128(y)) & 0x3fffffu;
+    i = i < FRESNEL_TABLE_CELLS - 1 ? i : FRESNEL_TABLE_CELLS - 1;
+    __m128 f = _mm_sub_ss(x, _mm_sub_ss(y, _mm_set_ss(magic)));
+    f = _mm_shuffle_ps(f, f, 0);
+    const float(*k)[4] = t->coef[i];
+    __m128 f2 = _mm_mul_ps(f, f);
+    __m128 lo = _mm_add_ps(_mm_loadu_ps(k[0]), _mm_mul_ps(_mm_loadu_ps(k[1]), f));
+    __m128 hi = _mm_add_ps(_mm_loadu_ps(k[2]), _mm_mul_ps(_mm_loadu_ps(k[3]), f));
+    __m128 v = _mm_add_ps(lo, _mm_mul_ps(f2, hi));
+    v = _mm_min_ps(_mm_max_ps(v, _mm_setzero_ps()), _mm_set1_ps(1));
+    return rgb_make(_mm_cvtss_f32(v), _mm_cvtss_f32(_mm_shuffle_ps(v, v, 1)),
+                    _mm_cvtss_f32(_mm_shuffle_ps(v, v, 2)));
+#else
+    float x = (c > 0 ? c : 0) * (float)FRESNEL_TABLE_STEPS;
+    float r = (x + magic) - magic;
+    uint32_t i = (uint32_t)r;
+    i = i < FRESNEL_TABLE_CELLS - 1 ? i : FRESNEL_TABLE_CELLS - 1;
+    float f = x - r, f2 = f * f, F[3];
+    const float(*k)[4] = t->coef[i];
+    for (int l = 0; l < 3; l++)
+        F[l] = clamp01_nan0((k[0][l] + k[1][l] * f) + f2 * (k[2][l] + k[3][l] * f));
+    return rgb_make(F[0], F[1], F[2]);
+#endif
+}
+/* specular_eval and specular_sample with the facet Fresnel read from ft
+ * (NULL: the exact one, as the plain functions; specular_pdf needs none). */
+void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
+                      mtl_transport mode, lobe_eval *out);
+int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                       const float u[3], mtl_transport mode, lobe_sample *out);
 /* Clearcoat Beer-Lambert transmittance for the lobes beneath the coat, for
  * light entering along wi and leaving along wo (1 without absorption). */
 rgb specular_coat_transmittance(const specular_state *s, vec3 wo, vec3 wi);

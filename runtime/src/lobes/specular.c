@@ -405,6 +405,81 @@ static rgb specular_fresnel(const specular_state *s, float c)
     return rgb_mul(F, s->face);
 }
 
+/* ---------------------------------------------------- Fresnel table -- */
+
+static inline rgb facet_fresnel(const specular_state *s, const fresnel_table *ft, float c)
+{
+    return ft ? fresnel_table_eval(ft, c) : specular_fresnel(s, c);
+}
+
+/* The cubic through (x[j], y[j]), j < 4, in powers of its variable: the
+ * Vandermonde system solved in double by Gaussian elimination (the x are
+ * distinct and within [-1/2, 1/2], so no pivoting is needed). */
+static void cubic_through(const double x[4], const double y[4], float a[4])
+{
+    double m[4][5];
+    for (int r = 0; r < 4; r++) {
+        for (int p = 0; p < 4; p++) m[r][p] = p == 0 ? 1.0 : m[r][p - 1] * x[r];
+        m[r][4] = y[r];
+    }
+    for (int p = 0; p < 4; p++)
+        for (int r = p + 1; r < 4; r++) {
+            double q = m[r][p] / m[p][p];
+            for (int c = p; c < 5; c++) m[r][c] -= q * m[p][c];
+        }
+    double sol[4];
+    for (int r = 3; r >= 0; r--) {
+        double v = m[r][4];
+        for (int c = r + 1; c < 4; c++) v -= m[r][c] * sol[c];
+        sol[r] = v / m[r][r];
+    }
+    for (int p = 0; p < 4; p++) a[p] = (float)sol[p];
+}
+
+/* Check points per step of specular_fresnel_table, and the difference they
+ * may show: half the tolerance, since between check points a sharp feature
+ * (a conductor of little absorption below IOR 1, near its quasi-critical
+ * angle) can peak higher (tests/runtime/test_fresnel_table.c measures the
+ * difference everywhere). */
+#define FRESNEL_TABLE_CHECKS 16
+#define FRESNEL_TABLE_CHECK_TOL (0.5f * FRESNEL_TABLE_TOL)
+
+int specular_fresnel_table(const specular_state *s, fresnel_table *t)
+{
+    if (s->fresnel_mode != MTL_FRESNEL_PHYSICAL)
+        return 0;
+    const float n[3] = {s->eta.r, s->eta.g, s->eta.b}, k[3] = {s->k.r, s->k.g, s->k.b};
+    for (int l = 0; l < 3; l++)
+        if (k[l] == 0 && n[l] < 1) return 0; /* the kink of total internal reflection */
+    const double steps = FRESNEL_TABLE_STEPS;
+    for (int i = 0; i < FRESNEL_TABLE_CELLS; i++) {
+        /* the cell's part of [0, 1] in f: [-1/2, 1/2], the end cells half of it */
+        double f0 = i == 0 ? 0.0 : -0.5, f1 = i == FRESNEL_TABLE_CELLS - 1 ? 0.0 : 0.5;
+        double x[4], y[3][4];
+        for (int j = 0; j < 4; j++) {
+            x[j] = f0 + (f1 - f0) * j / 3.0;
+            rgb e = specular_fresnel(s, (float)((i + x[j]) / steps));
+            y[0][j] = e.r, y[1][j] = e.g, y[2][j] = e.b;
+        }
+        for (int l = 0; l < 3; l++) {
+            float a[4];
+            cubic_through(x, y[l], a);
+            for (int p = 0; p < 4; p++) t->coef[i][p][l] = a[p];
+        }
+        for (int p = 0; p < 4; p++) t->coef[i][p][3] = 0;
+    }
+    for (int i = 0; i < FRESNEL_TABLE_STEPS; i++)
+        for (int j = 0; j < FRESNEL_TABLE_CHECKS; j++) {
+            float c = (float)((i + (j + 0.5) / FRESNEL_TABLE_CHECKS) / steps);
+            rgb e = specular_fresnel(s, c), a = fresnel_table_eval(t, c);
+            if (!(fabsf(a.r - e.r) <= FRESNEL_TABLE_CHECK_TOL &&
+                  fabsf(a.g - e.g) <= FRESNEL_TABLE_CHECK_TOL &&
+                  fabsf(a.b - e.b) <= FRESNEL_TABLE_CHECK_TOL))
+                return 0;
+        }
+    return 1;
+}
+
 static int eval_is_finite(const lobe_eval *e)
 {
     return isfinite(e->f.r) && isfinite(e->f.g) && isfinite(e->f.b) && isfinite(e->pdf) &&
@@ -419,7 +494,8 @@ static int eval_is_finite(const lobe_eval *e)
  * (the form of Filament's V_SmithGGXCorrelated, anisotropic). The cosine of wo
  * to the half vector is |h| / 2 for unit wo, wi. Three independent divisions
  * and three square roots in all. */
-static void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+static void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
+                              lobe_eval *out)
 {
     const microfacet *m = &s->mf;
     vec3 h = v3_add(wo, wi);
@@ -437,7 +513,7 @@ static void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_ev
     float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
     float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
     float dn = MTL_PI * m->alpha_x * m->alpha_y * su * su, num = l2 * l2;
-    rgb F = specular_fresnel(s, 0.5f * sqrtf(l2));
+    rgb F = facet_fresnel(s, ft, 0.5f * sqrtf(l2));
     out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
     out->pdf = num / (dn * 2 * (wo.z + so));
     out->pdf_rev = num / (dn * 2 * (wi.z + si));
@@ -449,7 +525,8 @@ static void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_ev
  * reflection Jacobian of Walter et al. 2007 eq. 14); the w.m factors cancel
  * analytically, and leaving them out keeps pdf(wo, wi) and pdf(wi, wo) one
  * expression, whatever the rounding of |wo| and |wi|. */
-static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+static void specular_eval_general(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                  vec3 wi, lobe_eval *out)
 {
     vec3 m = v3_normalize(v3_add(wo, wi));
     float cos_om = v3_dot(wo, m);
@@ -457,7 +534,7 @@ static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lob
         return;
     float d = microfacet_D(&s->mf, m);
     float lo = microfacet_lambda(&s->mf, wo), li = microfacet_lambda(&s->mf, wi);
-    out->f = rgb_scale(specular_fresnel(s, cos_om), d / ((1 + lo + li) * 4 * wo.z * wi.z));
+    out->f = rgb_scale(facet_fresnel(s, ft, cos_om), d / ((1 + lo + li) * 4 * wo.z * wi.z));
     out->pdf = d / ((1 + lo) * 4 * wo.z);
     out->pdf_rev = d / ((1 + li) * 4 * wi.z);
 }
@@ -545,27 +622,35 @@ static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, l
  * above the surface and the lobe is not a delta lobe. The mode is unused
  * (reflection is symmetric).
  */
-void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode,
-                   lobe_eval *out)
+void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
+                      mtl_transport mode, lobe_eval *out)
 {
+    (void)mode;
     lobe_eval zero = {{0, 0, 0}, 0, 0};
     *out = zero;
     if (s->is_delta || !(wo.z > 0) || !(wi.z > 0))
         return;
     if (s->mf.ndf == MTL_NDF_GGX)
-        specular_eval_ggx(s, wo, wi, out);
+        specular_eval_ggx(s, ft, wo, wi, out);
     else
-        specular_eval_general(s, wo, wi, out);
+        specular_eval_general(s, ft, wo, wi, out);
     if (s->ms_norm > 0)
         add_multiple_scattering(s, wo, wi, out);
     if (!eval_is_finite(out))
         *out = zero;
 }
 
-/* The mirror of a delta lobe: wi = reflect(wo, n), f = F(mu_o) / mu_i. */
-static int specular_sample_delta(const specular_state *s, vec3 wo, lobe_sample *out)
+void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode,
+                   lobe_eval *out)
 {
-    rgb F = specular_fresnel(s, wo.z);
+    specular_eval_ft(s, NULL, wo, wi, mode, out);
+}
+
+/* The mirror of a delta lobe: wi = reflect(wo, n), f = F(mu_o) / mu_i. */
+static int specular_sample_delta(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                 lobe_sample *out)
+{
+    rgb F = facet_fresnel(s, ft, wo.z);
     if (!rgb_any_positive(F))
         return 0;
     out->wi = v3(-wo.x, -wo.y, wo.z);
@@ -586,15 +671,15 @@ static int specular_sample_delta(const specular_state *s, vec3 wo, lobe_sample *
  * then the mirror direction; rejected (0) when it lands below the surface.
  * f, pdf and pdf_rev are specular_eval's for the returned wi.
  */
-int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_transport mode,
-                    lobe_sample *out)
+int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                       const float u[3], mtl_transport mode, lobe_sample *out)
 {
     lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
     *out = zero;
     if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z))
         return 0;
     if (s->is_delta)
-        return specular_sample_delta(s, wo, out);
+        return specular_sample_delta(s, ft, wo, out);
     vec3 wi;
     if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
         wi = sample_ms(s->E_row, u[0], u[1]);
@@ -603,7 +688,7 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
         wi = v3_normalize(reflect_dir(wo, m));
     }
     lobe_eval e;
-    specular_eval(s, wo, wi, mode, &e);
+    specular_eval_ft(s, ft, wo, wi, mode, &e);
     if (!(e.pdf > 0))
         return 0;
     out->wi = wi;
@@ -613,6 +698,12 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
     out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
     out->eta = 1;
     return 1;
+}
+
+int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_transport mode,
+                    lobe_sample *out)
+{
+    return specular_sample_ft(s, NULL, wo, u, mode, out);
 }
 
 /* The pdf specular_eval returns for (wo, wi). */
