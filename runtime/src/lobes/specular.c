@@ -646,6 +646,45 @@ void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
     specular_eval_ft(s, NULL, wo, wi, mode, out);
 }
 
+/* specular_eval_ft's record for the wi that the visible normal m (unit)
+ * reflects wo into, with the Fresnel at c = wo.m: that is |h| / 2 for h =
+ * wo + wi up to rounding, and known as soon as m is, so the Fresnel leaves
+ * the sampler's chain of dependent operations (the half vector's length,
+ * its square root, then the Fresnel, after wi). Everything else is
+ * specular_eval_ggx's arithmetic on the same wo and wi: D of a sharp lobe
+ * taken at m itself would differ from eval's by more than rounding (D
+ * magnifies the ulp by which wi's normalisation moves the half vector). The
+ * record agrees with specular_eval_ft at the returned wi to the Fresnel's
+ * rounding (tests/statistical: sample against eval). */
+static void specular_record_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                vec3 wi, float c, lobe_eval *out)
+{
+    lobe_eval zero = {{0, 0, 0}, 0, 0};
+    *out = zero;
+    if (!(wi.z > 0))
+        return;
+    const microfacet *m = &s->mf;
+    vec3 h = v3_add(wo, wi);
+    if (!(v3_dot(wo, h) > 0) || !(v3_dot(wi, h) > 0))
+        return;
+    float l2 = v3_dot(h, h);
+    float hx = h.x * m->inv_alpha_x, hy = h.y * m->inv_alpha_y;
+    float su = hx * hx + hy * hy + h.z * h.z;
+    float ox = m->alpha_x * wo.x, oy = m->alpha_y * wo.y;
+    float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
+    float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
+    float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
+    float dn = MTL_PI * m->alpha_x * m->alpha_y * su * su, num = l2 * l2;
+    rgb F = facet_fresnel(s, ft, c);
+    out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
+    out->pdf = num / (dn * 2 * (wo.z + so));
+    out->pdf_rev = num / (dn * 2 * (wi.z + si));
+    if (s->ms_norm > 0)
+        add_multiple_scattering(s, wo, wi, out);
+    if (!eval_is_finite(out))
+        *out = zero;
+}
+
 /* The mirror of a delta lobe: wi = reflect(wo, n), f = F(mu_o) / mu_i. */
 static int specular_sample_delta(const specular_state *s, const fresnel_table *ft, vec3 wo,
                                  lobe_sample *out)
@@ -681,14 +720,19 @@ int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo
     if (s->is_delta)
         return specular_sample_delta(s, ft, wo, out);
     vec3 wi;
+    lobe_eval e;
     if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
         wi = sample_ms(s->E_row, u[0], u[1]);
+        specular_eval_ft(s, ft, wo, wi, mode, &e);
     } else {
         vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
-        wi = v3_normalize(reflect_dir(wo, m));
+        float c = v3_dot(wo, m);
+        wi = v3_normalize(v3_sub(v3_scale(m, 2 * c), wo)); /* reflect_dir(wo, m) */
+        if (s->mf.ndf == MTL_NDF_GGX)
+            specular_record_ggx(s, ft, wo, wi, c, &e);
+        else
+            specular_eval_ft(s, ft, wo, wi, mode, &e);
     }
-    lobe_eval e;
-    specular_eval_ft(s, ft, wo, wi, mode, &e);
     if (!(e.pdf > 0))
         return 0;
     out->wi = wi;
