@@ -336,6 +336,61 @@ static void test_specular_consistency(void)
     CHECK(ok > 40000);
 }
 
+/* The GGX lobe beneath a coat (lobe.h under_coat) against the same BRDF in
+ * double: D, the height-correlated G2 and the artistic Fresnel at the cosine
+ * refracted into the coat, c' = c + u (sqrt(1 - (1 - c^2) / eta^2) - c). The
+ * lobe takes c^2 as |h|^2 / 4 beside c = |h| / 2 (specular_eval_ggx), so that
+ * the refraction does not wait for c's square root: this measures that the
+ * value stays at float rounding. */
+static double ggx_lambda_d(double ax, double ay, vec3 w)
+{
+    double t2 = (ax * ax * w.x * w.x + ay * ay * w.y * w.y) / ((double)w.z * w.z);
+    return 0.5 * (sqrt(1 + t2) - 1);
+}
+
+static void test_specular_under_coat_reference(void)
+{
+    static const float rough[] = {0.05f, 0.25f, 0.4f, 0.8f}, aniso[] = {0, 0.5f, -0.9f};
+    static const float etas[] = {1.33f, 1.5f, 2.0f}, blend[] = {0.25f, 1};
+    double worst = 0;
+    int n = 0;
+    for (int r = 0; r < 4; r++)
+        for (int a = 0; a < 3; a++)
+            for (int e = 0; e < 3; e++)
+                for (int b = 0; b < 2; b++) {
+                    spec_cfg c = {MTL_FRESNEL_ARTISTIC, MTL_NDF_GGX, {0.636f, 0.5f, 0.1f},
+                                  {0.706f, 0.9f, 1}, 5, 1.5f, 0, rough[r], aniso[a]};
+                    specular_state s;
+                    setup_spec(&s, SPECULAR_PRIMARY, &c);
+                    s.under_coat = blend[b];
+                    s.under_coat_inv_eta2 = 1 / (etas[e] * etas[e]);
+                    double ax = s.mf.alpha_x, ay = s.mf.alpha_y;
+                    for (int i = 0; i < 2000; i++) {
+                        vec3 wo = random_upper(), wi = random_upper();
+                        lobe_eval got;
+                        specular_eval(&s, wo, wi, MTL_TRANSPORT_RADIANCE, &got);
+                        double hx = (double)wo.x + wi.x, hy = (double)wo.y + wi.y,
+                               hz = (double)wo.z + wi.z, l = sqrt(hx * hx + hy * hy + hz * hz);
+                        double mx = hx / l, my = hy / l, mz = hz / l;
+                        double q = mx * mx / (ax * ax) + my * my / (ay * ay) + mz * mz;
+                        double D = 1 / (PI_D * ax * ay * q * q);
+                        double G2 = 1 / (1 + ggx_lambda_d(ax, ay, wo) + ggx_lambda_d(ax, ay, wi));
+                        double co = 0.5 * l, in = sqrt(1 - (1 - co * co) * s.under_coat_inv_eta2);
+                        double cc = co + s.under_coat * (in - co), x = 1 - fmin(fmax(cc, 0), 1);
+                        double w5 = x * x * x * x * x, base = D * G2 / (4.0 * wo.z * wi.z);
+                        const float *fc = &s.face.r, *ec = &s.edge.r, *fg = &got.f.r;
+                        for (int k = 0; k < 3; k++) {
+                            double want = (fc[k] + (ec[k] - fc[k]) * w5) * base;
+                            if (want > 1e-6) worst = fmax(worst, rel(fg[k], want));
+                        }
+                        n++;
+                    }
+                }
+    printf("GGX beneath a coat against double: worst relative error %.2e over %d pairs\n", worst,
+           n);
+    CHECK_MSG(worst < 2e-5, "GGX beneath a coat: worst relative error %.3g", worst);
+}
+
 /* f(wo, wi) = f(wi, wo) for the specular BRDF. */
 static void test_specular_reciprocity(void)
 {
@@ -863,5 +918,6 @@ int main(void)
     test_glass_smooth();
     test_glass_index_matched();
     test_fuzz();
+    test_specular_under_coat_reference(); /* last: it draws from the shared stream */
     return test_summary("test_specular_glass");
 }

@@ -281,6 +281,8 @@ typedef enum specular_energy_model {
  * implementation; setup picks the family. */
 typedef struct specular_state {
     microfacet mf;
+    float pi_alpha2;   /* MTL_PI mf.alpha_x mf.alpha_y in that order: GGX's D normalisation
+                          (specular.c specular_eval_ggx, the same bits as inline) */
     int is_delta;
     int fresnel_mode;  /* MTL_FRESNEL_ARTISTIC or MTL_FRESNEL_PHYSICAL */
     rgb face, edge;    /* artistic colours; in physical mode face is the tint */

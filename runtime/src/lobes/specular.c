@@ -71,6 +71,7 @@ static inline rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
 static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
 static int rgb_is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 static rgb specular_fresnel(const specular_state *s, float c);
+static rgb specular_fresnel_sq(const specular_state *s, float c, float c2);
 
 /* The clearcoat's absorption (coefficient x thickness, per channel) and the
  * real coat IOR used to refract into it: the mean of the clearcoatIor
@@ -310,6 +311,7 @@ static int setup_params(specular_state *s, const mtl_params *p, specular_family 
     s->under_coat_inv_eta2 = 1;
     s->coat_strength = 0;
     s->mf = microfacet_make(q.ndf, q.roughness, q.anisotropy, &s->is_delta);
+    s->pi_alpha2 = MTL_PI * s->mf.alpha_x * s->mf.alpha_y;
     s->fresnel_mode = q.mode == MTL_FRESNEL_PHYSICAL ? MTL_FRESNEL_PHYSICAL : MTL_FRESNEL_ARTISTIC;
     s->face = rgb_clamp_nan(q.face, 0, 1, 0);
     s->edge = rgb_clamp_nan(q.edge, 0, 1, 0);
@@ -385,11 +387,13 @@ static inline rgb specular_artistic(const specular_state *s, float c)
 }
 
 /* The lobe's Fresnel at the cosine c between wo and the facet normal
- * (refracted into the coat above it when under_coat > 0, lobe.h). */
-static rgb specular_fresnel(const specular_state *s, float c)
+ * (refracted into the coat above it when under_coat > 0, lobe.h), given c2,
+ * c^2 or the value it rounds from (specular_eval_ggx: |h|^2 / 4 for c = |h| / 2,
+ * so that the refraction's square root does not wait for c's). */
+static rgb specular_fresnel_sq(const specular_state *s, float c, float c2)
 {
     if (s->under_coat > 0) {
-        float in = safe_sqrtf(1 - (1 - c * c) * s->under_coat_inv_eta2);
+        float in = safe_sqrtf(1 - (1 - c2) * s->under_coat_inv_eta2);
         c += s->under_coat * (in - c);
     }
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
@@ -403,6 +407,12 @@ static rgb specular_fresnel(const specular_state *s, float c)
         F = rgb_make(fresnel_dielectric(c, s->eta.r), fresnel_dielectric(c, s->eta.g),
                      fresnel_dielectric(c, s->eta.b));
     return rgb_mul(F, s->face);
+}
+
+/* specular_fresnel_sq with c2 = c^2. */
+static rgb specular_fresnel(const specular_state *s, float c)
+{
+    return specular_fresnel_sq(s, c, c * c);
 }
 
 static int eval_is_finite(const lobe_eval *e)
@@ -436,8 +446,10 @@ static void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_ev
     float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
     float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
     float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
-    float dn = MTL_PI * m->alpha_x * m->alpha_y * su * su, num = l2 * l2;
-    rgb F = specular_fresnel(s, 0.5f * sqrtf(l2));
+    float dn = s->pi_alpha2 * su * su, num = l2 * l2;
+    /* the cosine to the facet and its square from l2 side by side: c^2 = l2 / 4
+     * exactly, where (|h| / 2)^2 is within 2 ulp of it (test_lobes_basic) */
+    rgb F = specular_fresnel_sq(s, 0.5f * sqrtf(l2), 0.25f * l2);
     out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
     out->pdf = num / (dn * 2 * (wo.z + so));
     out->pdf_rev = num / (dn * 2 * (wi.z + si));
