@@ -754,24 +754,29 @@ _Static_assert(sizeof(rgb) == 3 * sizeof(float), "rgb is 3 floats");
 _Static_assert(MTL_LOBE_REAL_COUNT == 10, "P is copied as 4 + 4 + 2 floats");
 
 /* The terms of w (above the surface) interpolated from the table: the P and
- * layer parts whole (unused entries included: the table is zeroed past its
- * records, and a record's room lies inside tab_own), one vector per half. */
+ * layer parts in whole vectors as far as the counts need them (the entries
+ * past count and layer_count, which no call reads, are left as they are; the
+ * table is zeroed past its records, and a record's room lies inside tab_own),
+ * one vector per half. A mixture without an EON lobe has a zero EON term in
+ * every record, so it gets 0 without the lookup (the same value). */
 static void terms_from_table(const bsdf_impl *d, vec3 w, dir_terms *t)
 {
     int i;
     float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
     const float *a = dir_table(d) + i * d->tab_rec, *b = a + d->tab_rec;
     t->w = w;
-    t->deficit = lerp1(a, b, f);
+    t->deficit = d->eon >= 0 ? lerp1(a, b, f) : 0.0f;
     float *lo = &t->layer_out[0].r; /* 9 floats: 1 - E of the 3 layers */
-    lerp4(lo, a + 1, b + 1, f);
-    lerp4(lo + 4, a + 5, b + 5, f);
-    lo[8] = lerp1(a + 9, b + 9, f);
+    if (d->layer_count > 0) lerp4(lo, a + 1, b + 1, f);
+    if (d->layer_count > 1) lerp4(lo + 4, a + 5, b + 5, f);
+    if (d->layer_count > 2) lo[8] = lerp1(a + 9, b + 9, f);
     int p = d->tab_p;
     lerp4(t->P, a + p, b + p, f);
-    lerp4(t->P + 4, a + p + 4, b + p + 4, f);
-    t->P[8] = lerp1(a + p + 8, b + p + 8, f);
-    t->P[9] = lerp1(a + p + 9, b + p + 9, f);
+    if (d->count > 4) {
+        lerp4(t->P + 4, a + p + 4, b + p + 4, f);
+        t->P[8] = lerp1(a + p + 8, b + p + 8, f);
+        t->P[9] = lerp1(a + p + 9, b + p + 9, f);
+    }
     t->halves = d->layer_count > 0;
     float *half = &t->half[0][0].h.r;
     for (int q = 0; q < d->tab_pairs; q++) {

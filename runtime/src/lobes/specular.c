@@ -415,10 +415,14 @@ static rgb specular_fresnel(const specular_state *s, float c)
     return specular_fresnel_sq(s, c, c * c);
 }
 
-static int eval_is_finite(const lobe_eval *e)
+/* All five numbers of e finite: x - x is +0 for a finite x and NaN for an
+ * infinite or NaN one, so the sum is 0 exactly when all are finite (the same
+ * answer as five isfinite tests, in half the instructions and one branch). */
+static inline int eval_is_finite(const lobe_eval *e)
 {
-    return isfinite(e->f.r) && isfinite(e->f.g) && isfinite(e->f.b) && isfinite(e->pdf) &&
-           isfinite(e->pdf_rev);
+    float z = ((e->f.r - e->f.r) + (e->f.g - e->f.g)) + ((e->f.b - e->f.b) + (e->pdf - e->pdf)) +
+              (e->pdf_rev - e->pdf_rev);
+    return z == 0;
 }
 
 /* GGX in closed form, without Lambda's divisions: with h = wo + wi (not
@@ -429,7 +433,7 @@ static int eval_is_finite(const lobe_eval *e)
  * (the form of Filament's V_SmithGGXCorrelated, anisotropic). The cosine of wo
  * to the half vector is |h| / 2 for unit wo, wi. Three independent divisions
  * and three square roots in all. */
-static void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+static inline void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
 {
     const microfacet *m = &s->mf;
     vec3 h = v3_add(wo, wi);
@@ -542,7 +546,8 @@ static float ms_share(const specular_state *s, float E)
  * to the single-scattering record, and the pdfs turned into those of the
  * sampler's mixture: visible normals, or with probability ms_share the
  * lobe's own shape (1 - E(mu_i)) mu_i / (pi (1 - Eavg)) (sample_ms). */
-static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+static inline void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi,
+                                           lobe_eval *out)
 {
     float eo = ms_energy(s, wo.z), ei = ms_energy(s, wi.z);
     float k = (1 - eo) * (1 - ei) * s->ms_norm;
@@ -560,18 +565,20 @@ static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, l
 void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode,
                    lobe_eval *out)
 {
-    lobe_eval zero = {{0, 0, 0}, 0, 0};
-    *out = zero;
-    if (s->is_delta || !(wo.z > 0) || !(wi.z > 0))
-        return;
-    if (s->mf.ndf == MTL_NDF_GGX)
-        specular_eval_ggx(s, wo, wi, out);
-    else
-        specular_eval_general(s, wo, wi, out);
-    if (s->ms_norm > 0)
-        add_multiple_scattering(s, wo, wi, out);
-    if (!eval_is_finite(out))
-        *out = zero;
+    /* worked out in a local record and stored once: the finiteness test then
+     * reads registers, not the stores it follows */
+    lobe_eval zero = {{0, 0, 0}, 0, 0}, e = zero;
+    if (!s->is_delta && wo.z > 0 && wi.z > 0) {
+        if (s->mf.ndf == MTL_NDF_GGX)
+            specular_eval_ggx(s, wo, wi, &e);
+        else
+            specular_eval_general(s, wo, wi, &e);
+        if (s->ms_norm > 0)
+            add_multiple_scattering(s, wo, wi, &e);
+        if (!eval_is_finite(&e))
+            e = zero;
+    }
+    *out = e;
 }
 
 /* The mirror of a delta lobe: wi = reflect(wo, n), f = F(mu_o) / mu_i. */
