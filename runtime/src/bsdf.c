@@ -1117,15 +1117,13 @@ static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
     return 1;
 }
 
-/* The product of the layer factors (layering.c) of lobe l for the
+/* The product of the layer factors (layering.c) of lobe k for the
  * directions of o and i. */
-static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms *o,
-                         const dir_terms *i)
+static rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const dir_terms *i)
 {
     rgb a = rgb_gray(1);
     int both_top = o->halves && i->halves;
-    const bsdf_lobe *L = LOBES(d);
-    size_t k = (size_t)(l - L);
+    const bsdf_lobe *L = LOBES(d), *l = &L[k];
     if (both_top && l->joined) { /* the layers' factors h_o h_i d with strength 1, at once */
         const layer_half *ho = &o->half[k][JOINED], *hi = &i->half[k][JOINED];
         a = rgb_mul(ho->h, hi->h);
@@ -1173,7 +1171,7 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
         else
             lobe_eval_call(l, wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
         if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
-        if (l->layered) e.f = rgb_mul(e.f, layer_product(d, l, o, i));
+        if (l->layered) e.f = rgb_mul(e.f, layer_product(d, k, o, i));
         if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
         value = rgb_add(value, e.f);
         pdf += P_wo[k] * e.pdf;
@@ -1353,7 +1351,7 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     if (alone) {
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
-        if (L[k].layered) f = rgb_mul(f, layer_product(d, &L[k], o, &ti));
+        if (L[k].layered) f = rgb_mul(f, layer_product(d, k, o, &ti));
         out->value = sanitize_rgb(f);
         out->pdf = sanitize_nonneg(o->P[k] * s->pdf);
         out->pdf_reverse = sanitize_nonneg(ti.P[k] * s->pdf_rev);

@@ -71,7 +71,6 @@ static inline rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
 static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
 static int rgb_is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 static rgb specular_fresnel(const specular_state *s, float c);
-static rgb specular_fresnel_sq(const specular_state *s, float c, float c2);
 
 /* The clearcoat's absorption (coefficient x thickness, per channel) and the
  * real coat IOR used to refract into it: the mean of the clearcoatIor
@@ -386,16 +385,10 @@ static inline rgb specular_artistic(const specular_state *s, float c)
                     clamp01_nan0(f.b + (e.b - f.b) * w));
 }
 
-/* The lobe's Fresnel at the cosine c between wo and the facet normal
- * (refracted into the coat above it when under_coat > 0, lobe.h), given c2,
- * c^2 or the value it rounds from (specular_eval_ggx: |h|^2 / 4 for c = |h| / 2,
- * so that the refraction's square root does not wait for c's). */
-static rgb specular_fresnel_sq(const specular_state *s, float c, float c2)
+/* The lobe's Fresnel at the cosine c, already refracted into the coat above
+ * it when under_coat > 0 (specular_fresnel, specular_eval_ggx). */
+static rgb specular_fresnel_at(const specular_state *s, float c)
 {
-    if (s->under_coat > 0) {
-        float in = safe_sqrtf(1 - (1 - c2) * s->under_coat_inv_eta2);
-        c += s->under_coat * (in - c);
-    }
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
         return specular_artistic(s, c);
     rgb F;
@@ -409,10 +402,35 @@ static rgb specular_fresnel_sq(const specular_state *s, float c, float c2)
     return rgb_mul(F, s->face);
 }
 
-/* specular_fresnel_sq with c2 = c^2. */
+/* The lobe's Fresnel at the cosine c between wo and the facet normal
+ * (refracted into the coat above it when under_coat > 0, lobe.h). */
 static rgb specular_fresnel(const specular_state *s, float c)
 {
-    return specular_fresnel_sq(s, c, c * c);
+    if (s->under_coat > 0) {
+        float in = safe_sqrtf(1 - (1 - c * c) * s->under_coat_inv_eta2);
+        c += s->under_coat * (in - c);
+    }
+    return specular_fresnel_at(s, c);
+}
+
+/* specular_fresnel of the cosine |h| / 2 to the facet, from l2 = |h|^2, in
+ * two chains side by side (GGX's eval is bound by their latency): c = sqrt(l2)
+ * / 2, and the cosine refracted into the coat, sqrt(1 - (1 - c^2) / eta^2)
+ * = sqrt((1 - 1/eta^2) + l2 / (4 eta^2)) (c^2 = l2 / 4 exactly), which does
+ * not wait for c's square root; then the blend (1 - u) c + u c', one step
+ * after both. The same value as specular_fresnel(s, c) to float rounding:
+ * test_specular_glass measures the lobe beneath a coat against double. The
+ * artistic Fresnel of the paints and plastics is inline. */
+static inline rgb specular_fresnel_half(const specular_state *s, float l2)
+{
+    float c = 0.5f * sqrtf(l2);
+    if (s->under_coat > 0) {
+        float inv = s->under_coat_inv_eta2, u = s->under_coat;
+        float in = safe_sqrtf((1 - inv) + (0.25f * inv) * l2);
+        c = (1 - u) * c + u * in;
+    }
+    return s->fresnel_mode == MTL_FRESNEL_ARTISTIC ? specular_artistic(s, c)
+                                                   : specular_fresnel_at(s, c);
 }
 
 /* All five numbers of e finite: x - x is +0 for a finite x and NaN for an
@@ -451,9 +469,7 @@ static inline void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, 
     float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
     float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
     float dn = s->pi_alpha2 * su * su, num = l2 * l2;
-    /* the cosine to the facet and its square from l2 side by side: c^2 = l2 / 4
-     * exactly, where (|h| / 2)^2 is within 2 ulp of it (test_lobes_basic) */
-    rgb F = specular_fresnel_sq(s, 0.5f * sqrtf(l2), 0.25f * l2);
+    rgb F = specular_fresnel_half(s, l2);
     out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
     out->pdf = num / (dn * 2 * (wo.z + so));
     out->pdf_rev = num / (dn * 2 * (wi.z + si));
