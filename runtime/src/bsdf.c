@@ -1155,27 +1155,33 @@ typedef struct mixture_out {
 static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const dir_terms *i,
                                 int skip, const lobe_eval *known, const mixture_out *out)
 {
-    vec3 wo = o->w, wi = i->w;
-    const float *P_wo = o->P, *P_wi = i->P;
+    const bsdf_lobe *L = LOBES(d);
+    /* The lobes' calls first, then their factors, then the sums (in the same
+     * order, so the same bits): no running sum is live across a call, where
+     * every SSE register would be spilled and reloaded. */
+    lobe_eval e[MTL_LOBE_REAL_COUNT];
+    for (int k = 0; k < d->count; k++) {
+        if (!L[k].has_density) continue;
+        if (k == skip)
+            e[k] = *known;
+        else
+            lobe_eval_call(&L[k], o->w, i->w, o->deficit, i->deficit, d->opt.mode, &e[k]);
+    }
+    rgb coat_t = rgb_gray(1);
+    int coated = coat_factor(d, -1, o->w, i->w, &coat_t);
+    for (int k = 0; k < d->count; k++) {
+        if (!L[k].has_density) continue;
+        if (coated && k != d->coat) e[k].f = rgb_mul(e[k].f, coat_t);
+        if (L[k].layered) e[k].f = rgb_mul(e[k].f, layer_product(d, k, o, i));
+    }
     rgb value = {0, 0, 0};
     float pdf = 0.0f, pdf_rev = 0.0f;
-    rgb coat_t = rgb_gray(1);
-    int coated = coat_factor(d, -1, wo, wi, &coat_t);
-    const bsdf_lobe *L = LOBES(d);
     for (int k = 0; k < d->count; k++) {
-        const bsdf_lobe *l = &L[k];
-        if (!l->has_density) continue;
-        lobe_eval e;
-        if (k == skip)
-            e = *known;
-        else
-            lobe_eval_call(l, wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
-        if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
-        if (l->layered) e.f = rgb_mul(e.f, layer_product(d, k, o, i));
-        if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
-        value = rgb_add(value, e.f);
-        pdf += P_wo[k] * e.pdf;
-        pdf_rev += P_wi[k] * e.pdf_rev;
+        if (!L[k].has_density) continue;
+        if (out->lobe_value) out->lobe_value[L[k].kind] = sanitize_rgb(e[k].f);
+        value = rgb_add(value, e[k].f);
+        pdf += o->P[k] * e[k].pdf;
+        pdf_rev += i->P[k] * e[k].pdf_rev;
     }
     *out->value = sanitize_rgb(value);
     *out->pdf = sanitize_nonneg(pdf);
