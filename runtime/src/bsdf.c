@@ -238,16 +238,14 @@ static vec3 reject_from(vec3 t, vec3 n) { return v3_sub(t, v3_scale(n, v3_dot(n,
  * The step is done twice ("twice is enough", Parlett 1980, sec. 6.9) so that
  * t.n is at rounding level even when t was close to n. Returns 0 when the
  * normal is unusable. */
-static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
+static int build_frame_general(bsdf_impl *d, const mtl_shading_point *sp)
 {
     vec3 n = unit(sp->normal);
     if (is_zero(n)) return 0;
     vec3 t = sp->tangent;
     float nt = v3_dot(n, t);
     if (fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE) {
-        /* the renderer's frame, orthonormal already (what callers pass): one
-         * Gram-Schmidt step leaves t unit to rounding, since its length is
-         * sqrt(1 - nt^2) and nt^2 is below half an ulp of 1 */
+        /* an orthonormal tangent (see build_frame) to a normal made unit here */
         d->normal = n;
         d->tangent = reject_from(t, n);
         d->bitangent = v3_cross(n, d->tangent);
@@ -263,6 +261,24 @@ static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
     d->normal = n;
     d->tangent = t;
     d->bitangent = v3_cross(n, t);
+    return 1;
+}
+
+/* build_frame_general, with the renderer's frame (what callers pass) first:
+ * a unit normal and a unit tangent perpendicular to it. One Gram-Schmidt
+ * step leaves t unit to rounding, since its length is sqrt(1 - nt^2) and
+ * nt^2 is below half an ulp of 1. The same frame as the general path would
+ * make of such input (unit() returns a unit normal as it is). */
+static inline int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
+{
+    vec3 n = sp->normal, t = sp->tangent;
+    float nt = v3_dot(n, t);
+    if (!(fabsf(v3_dot(n, n) - 1.0f) <= UNIT_TOLERANCE &&
+          fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE))
+        return build_frame_general(d, sp);
+    d->normal = n;
+    d->tangent = v3_sub(t, v3_scale(n, nt)); /* reject_from(t, n) */
+    d->bitangent = v3_cross(n, d->tangent);
     return 1;
 }
 
@@ -796,7 +812,14 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
         terms_exact(d, w, known, need_eval, t);
 }
 
-static inline int same_bits(mtl_vec3 a, mtl_vec3 b) { return memcmp(&a, &b, sizeof a) == 0; }
+/* a and b have the same bits (memcmp's answer, compared in registers). */
+static inline int same_bits(mtl_vec3 a, mtl_vec3 b)
+{
+    uint32_t x[3], y[3];
+    memcpy(x, &a, sizeof x);
+    memcpy(y, &b, sizeof y);
+    return ((x[0] ^ y[0]) | (x[1] ^ y[1]) | (x[2] ^ y[2])) == 0;
+}
 
 /* The terms of the world direction wo: mtl_bsdf_set_wo's when wo has the same
  * bits, else computed into *own. NULL when wo is zero or not finite. */
@@ -1169,11 +1192,12 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
     }
     rgb coat_t = rgb_gray(1);
     int coated = coat_factor(d, -1, o->w, i->w, &coat_t);
-    for (int k = 0; k < d->count; k++) {
-        if (!L[k].has_density) continue;
-        if (coated && k != d->coat) e[k].f = rgb_mul(e[k].f, coat_t);
-        if (L[k].layered) e[k].f = rgb_mul(e[k].f, layer_product(d, k, o, i));
-    }
+    if (coated || d->layer_count > 0) /* (a plastic has neither) */
+        for (int k = 0; k < d->count; k++) {
+            if (!L[k].has_density) continue;
+            if (coated && k != d->coat) e[k].f = rgb_mul(e[k].f, coat_t);
+            if (L[k].layered) e[k].f = rgb_mul(e[k].f, layer_product(d, k, o, i));
+        }
     rgb value = {0, 0, 0};
     float pdf = 0.0f, pdf_rev = 0.0f;
     for (int k = 0; k < d->count; k++) {
