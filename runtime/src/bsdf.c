@@ -114,8 +114,13 @@ typedef struct bsdf_lobe {
                              its own frame (bump_t, bump_b, bump_n), given in the
                              shading frame; a flat lobe (0) in the shading frame */
     vec3 bump_t, bump_b, bump_n;
+    int direct;           /* LOBE_DIRECT_*: how mixture_sums calls its eval */
     lobe_state_any state;
 } bsdf_lobe;
+
+/* bsdf_lobe.direct: the flat specular family and the diffuse lobe, whose
+ * evals mixture_sums calls itself, and the rest (lobe_eval_call). */
+enum { LOBE_DIRECT_NONE, LOBE_DIRECT_SPECULAR, LOBE_DIRECT_DIFFUSE };
 
 /* What one direction w (local, unit) gives every call that uses it: the
  * selection probabilities P(w), the diffuse lobe's EON term for w, and
@@ -865,6 +870,8 @@ static mtl_bsdf_options sanitize_options(const mtl_bsdf_options *opt)
     return o;
 }
 
+static int lobe_is_specular(int kind);
+
 /* Append lobe `kind` to d's list when its setup says it can contribute. */
 static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
 {
@@ -872,6 +879,9 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     l->kind = kind;
     l->flags = lobe_setup(l, p);
     if (l->flags == 0) return;
+    l->direct = kind == MTL_LOBE_DIFFUSE        ? LOBE_DIRECT_DIFFUSE
+                : lobe_is_specular(kind) && !l->bumped ? LOBE_DIRECT_SPECULAR
+                                                       : LOBE_DIRECT_NONE;
     l->has_density = (l->flags & (MTL_BSDF_DIFFUSE | MTL_BSDF_GLOSSY)) != 0;
     l->fixed_weight = 1.0f;
     if (d->opt.selection == MTL_SELECT_ALBEDO) l->fixed_weight = sanitize_nonneg(lobe_albedo(l));
@@ -1187,6 +1197,10 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
         if (!L[k].has_density) continue;
         if (k == skip)
             e[k] = *known;
+        else if (L[k].direct == LOBE_DIRECT_SPECULAR) /* lobe_eval_call's, without its call */
+            specular_eval(&L[k].state.specular, o->w, i->w, d->opt.mode, &e[k]);
+        else if (L[k].direct == LOBE_DIRECT_DIFFUSE)
+            diffuse_eval_deficit(&L[k].state.diffuse, o->w, i->w, o->deficit, i->deficit, &e[k]);
         else
             lobe_eval_call(&L[k], o->w, i->w, o->deficit, i->deficit, d->opt.mode, &e[k]);
     }
