@@ -86,7 +86,7 @@ static float fon_s_over_t(vec3 wo, vec3 wi)
  * where 1 - E(mu) = sigma A d(mu) (fon_deficit) and 1 - <E> = sigma A (FON_C1 - FON_C2).
  * d_o, d_i are diffuse_deficit(s, wo.z), diffuse_deficit(s, wi.z).
  * sigma = 0 is Lambert, bit for bit. */
-static rgb diffuse_value(const diffuse_state *s, vec3 wo, vec3 wi, float d_o, float d_i)
+static inline rgb diffuse_value(const diffuse_state *s, vec3 wo, vec3 wi, float d_o, float d_i)
 {
     if (s->sigma == 0)
         return rgb_scale(s->albedo, MTL_INV_PI);
@@ -151,10 +151,11 @@ int diffuse_setup(diffuse_state *s, const mtl_params *p)
 void diffuse_eval_deficit(const diffuse_state *s, vec3 wo, vec3 wi, float d_o, float d_i,
                           lobe_eval *out)
 {
-    out->f = rgb_gray(0);
-    out->pdf = out->pdf_rev = 0;
-    if (!(wo.z > 0 && wi.z > 0))
+    if (!(wo.z > 0 && wi.z > 0)) {
+        out->f = rgb_gray(0);
+        out->pdf = out->pdf_rev = 0;
         return;
+    }
     out->f = diffuse_value(s, wo, wi, d_o, d_i);
     out->pdf = wi.z * MTL_INV_PI;
     out->pdf_rev = wo.z * MTL_INV_PI;
