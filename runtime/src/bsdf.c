@@ -109,12 +109,14 @@ typedef struct bsdf_lobe {
     int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
     rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb); a lobe
                              with a trap row: layer_trap_row's b */
+    rgb dark_rho;         /* albedo clamped to [0, 1], as layer_darkening clamps it */
     unsigned char under[MAX_LAYERS]; /* beneath bsdf_impl.layer[j] (layer_covers) */
+    unsigned char dark_grey; /* albedo has one value in all three channels */
+    unsigned char direct;    /* LOBE_DIRECT_*: how mixture_sums calls its eval */
     int bumped;           /* a specular lobe with Bump-To-Roughness moments: it works in
                              its own frame (bump_t, bump_b, bump_n), given in the
                              shading frame; a flat lobe (0) in the shading frame */
     vec3 bump_t, bump_b, bump_n;
-    int direct;           /* LOBE_DIRECT_*: how mixture_sums calls its eval */
     lobe_state_any state;
 } bsdf_lobe;
 
@@ -879,9 +881,9 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     l->kind = kind;
     l->flags = lobe_setup(l, p);
     if (l->flags == 0) return;
-    l->direct = kind == MTL_LOBE_DIFFUSE        ? LOBE_DIRECT_DIFFUSE
-                : lobe_is_specular(kind) && !l->bumped ? LOBE_DIRECT_SPECULAR
-                                                       : LOBE_DIRECT_NONE;
+    l->direct = (unsigned char)(kind == MTL_LOBE_DIFFUSE ? LOBE_DIRECT_DIFFUSE
+                                : lobe_is_specular(kind) && !l->bumped ? LOBE_DIRECT_SPECULAR
+                                                                       : LOBE_DIRECT_NONE);
     l->has_density = (l->flags & (MTL_BSDF_DIFFUSE | MTL_BSDF_GLOSSY)) != 0;
     l->fixed_weight = 1.0f;
     if (d->opt.selection == MTL_SELECT_ALBEDO) l->fixed_weight = sanitize_nonneg(lobe_albedo(l));
@@ -1045,6 +1047,12 @@ static void find_layers(bsdf_impl *d)
 
         }
     }
+    for (int k = 0; k < d->count; k++) { /* the albedo is final (layer_trap_row's b) */
+        bsdf_lobe *l = &d->lobes[k];
+        l->dark_rho = rgb_make(clampf(l->albedo.r, 0, 1), clampf(l->albedo.g, 0, 1),
+                               clampf(l->albedo.b, 0, 1));
+        l->dark_grey = (unsigned char)(l->albedo.r == l->albedo.g && l->albedo.g == l->albedo.b);
+    }
 }
 
 /* Set up b for block at sp; see mtl/bsdf.h. */
@@ -1150,6 +1158,18 @@ static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
     return 1;
 }
 
+/* layer_coat_darkening(k_o, k_i, &l->albedo) with the albedo's clamp and
+ * grey test made at setup (dark_rho, dark_grey): the same arithmetic. */
+static inline rgb joined_darkening(const bsdf_lobe *l, float k_o, float k_i)
+{
+    float k = k_o * k_i;
+    if (k_o < 0 || k_i < 0) return layer_trapped_darkening(k, &l->albedo);
+    const rgb *r = &l->dark_rho;
+    if (l->dark_grey) return rgb_gray(layer_darkening_unit(k, r->g));
+    return rgb_make(layer_darkening_unit(k, r->r), layer_darkening_unit(k, r->g),
+                    layer_darkening_unit(k, r->b));
+}
+
 /* The product of the layer factors (layering.c) of lobe k for the
  * directions of o and i. */
 static rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const dir_terms *i)
@@ -1160,7 +1180,7 @@ static rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const di
     if (both_top && l->joined) { /* the layers' factors h_o h_i d with strength 1, at once */
         const layer_half *ho = &o->half[k][JOINED], *hi = &i->half[k][JOINED];
         a = rgb_mul(ho->h, hi->h);
-        if (l->dark_layer >= 0) a = rgb_mul(a, layer_coat_darkening(ho->k, hi->k, &l->albedo));
+        if (l->dark_layer >= 0) a = rgb_mul(a, joined_darkening(l, ho->k, hi->k));
         return rgb_make(sanitize_nonneg(a.r), sanitize_nonneg(a.g), sanitize_nonneg(a.b));
     }
     for (int j = 0; j < d->layer_count; j++) {

@@ -508,11 +508,17 @@ void layer_trap_row(const specular_state *coat, const specular_state *lobe, cons
  * coat's strength (as layer_trap_row) times clearcoatEnergyCompensation. */
 void layer_under_coat(const specular_state *coat, specular_state *lobe);
 
+/* (1 - K) / (1 - rho K) for rho already clamped to [0, 1]. */
+static inline float layer_darkening_unit(float k, float rho)
+{
+    float d = 1 - rho * k;
+    return d > 0 ? (1 - k) / d : 1;
+}
+
 /* (1 - K) / (1 - rho K), in (0, 1] for rho in [0, 1). */
 static inline float layer_darkening(float k, float rho)
 {
-    float d = 1 - clampf(rho, 0, 1) * k;
-    return d > 0 ? (1 - k) / d : 1;
+    return layer_darkening_unit(k, clampf(rho, 0, 1));
 }
 
 /* The coat darkening per channel for K = k (layer_join). */
