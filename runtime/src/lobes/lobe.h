@@ -238,6 +238,10 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h);
 /* Sample a visible normal for wo (wo.z may be negative: the upper hemisphere
  * of the flipped direction is used); u in [0, 1)^2. */
 vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1);
+/* reflect_dir(wo, microfacet_sample_visible(m, wo, u0, u1)) to float rounding
+ * (GGX skips the facet normal's normalisation), for wo.z >= 0; not unit to
+ * rounding: normalise it. */
+vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1);
 
 /* -------------------------------------------------------------- lobes -- */
 

@@ -181,7 +181,7 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h)
 /* GGX VNDF sample by Dupuy & Benyoub 2023 (spherical caps): stretch wo
  * (Heitz 2018 step 1), sample the spherical cap z in (-v.z, 1] uniformly, add v,
  * unstretch. wo.z >= 0. */
-static vec3 ggx_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
+static inline vec3 ggx_visible_unnormalized(const microfacet *m, vec3 wo, float u0, float u1)
 {
     vec3 v = v3_normalize(v3(m->alpha_x * wo.x, m->alpha_y * wo.y, wo.z));
     float sin_phi, cos_phi;
@@ -190,7 +190,12 @@ static vec3 ggx_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
     float sin_t = safe_sqrtf(1 - z * z);
     vec3 h = v3(sin_t * cos_phi + v.x, sin_t * sin_phi + v.y, z + v.z);
     float hz = h.z > SAMPLE_MIN_MZ ? h.z : SAMPLE_MIN_MZ; /* also NaN -> SAMPLE_MIN_MZ */
-    return v3_normalize(v3(m->alpha_x * h.x, m->alpha_y * h.y, hz));
+    return v3(m->alpha_x * h.x, m->alpha_y * h.y, hz);
+}
+
+static vec3 ggx_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
+{
+    return v3_normalize(ggx_visible_unnormalized(m, wo, u0, u1));
 }
 
 /* Single-precision inverse error function of x in (-1, 1), by Giles 2010
@@ -303,4 +308,20 @@ vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
     vec3 h = m->ndf == MTL_NDF_BECKMANN ? beckmann_sample_visible(m, wo, a, b)
                                         : ggx_sample_visible(m, wo, a, b);
     return h.z > 0 ? h : v3(0, 0, 1);
+}
+
+/* reflect_dir(wo, microfacet_sample_visible(m, wo, u0, u1)) for wo.z >= 0.
+ * For GGX the facet normal n is not made unit first: the mirror direction
+ * is 2 (wo.n) n / |n|^2 - wo, one division in place of a square root and a
+ * division in series, the same direction to float rounding. Its length is 1
+ * to rounding only: the caller normalises it. */
+vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1)
+{
+    if (m->ndf == MTL_NDF_GGX && wo.z >= 0) {
+        vec3 n = ggx_visible_unnormalized(m, wo, clampf_nan(u0, 0, 1, 0), clampf_nan(u1, 0, 1, 0));
+        float l2 = v3_dot(n, n);
+        if (l2 > 1e-30f && l2 <= 1e30f) /* else as v3_normalize's guard: the general path */
+            return v3_sub(v3_scale(n, 2 * v3_dot(wo, n) / l2), wo);
+    }
+    return reflect_dir(wo, microfacet_sample_visible(m, wo, u0, u1));
 }

@@ -625,22 +625,26 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
                     lobe_sample *out)
 {
     lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
-    *out = zero;
-    if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z))
+    if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z)) {
+        *out = zero;
         return 0;
-    if (s->is_delta)
+    }
+    if (s->is_delta) {
+        *out = zero; /* the mirror's record is filled from zero */
         return specular_sample_delta(s, wo, out);
+    }
     vec3 wi;
     if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
         wi = sample_ms(s->E_row, u[0], u[1]);
     } else {
-        vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
-        wi = v3_normalize(reflect_dir(wo, m));
+        wi = v3_normalize(microfacet_sample_reflect(&s->mf, wo, u[0], u[1]));
     }
     lobe_eval e;
     specular_eval(s, wo, wi, mode, &e);
-    if (!(e.pdf > 0))
+    if (!(e.pdf > 0)) {
+        *out = zero;
         return 0;
+    }
     out->wi = wi;
     out->f = e.f;
     out->pdf = e.pdf;
