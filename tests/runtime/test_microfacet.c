@@ -281,13 +281,14 @@ static void test_degenerate(void)
     CHECK_MSG(bad == 0, "%d degenerate microfacet outputs not finite/valid", bad);
 }
 
-/* microfacet_sample_reflect against the mirror of microfacet_sample_visible's
- * facet normal about wo, made in double: it skips the normal's square root
- * (2 (wo.n) n / |n|^2 - wo), so after normalising it may differ from the
- * float path at rounding level only. Measured: the worst angle (the chord
- * between the unit directions) over GGX widths from 1e-3 to 1 and
- * anisotropy, beside that of the float path it replaces,
- * v3_normalize(reflect_dir(wo, m)). */
+/* The specular lobe's sampled direction, v3_unit_near(microfacet_sample_reflect)
+ * (specular_sample), against the mirror of microfacet_sample_visible's facet
+ * normal about wo, made in double: it skips the normal's square root
+ * (2 (wo.n) n / |n|^2 - wo) and makes the result unit by a Newton step, so it
+ * may differ from the float path at rounding level only. Measured: the worst
+ * angle (the chord between the unit directions) and the worst | |wi| - 1 |
+ * over GGX widths from 1e-3 to 1 and anisotropy, beside those of the float
+ * path it replaces, v3_normalize(reflect_dir(wo, m)). */
 static double chord_to(vec3 a, const double r[3])
 {
     double x = a.x - r[0], y = a.y - r[1], z = a.z - r[2];
@@ -299,27 +300,35 @@ static void test_sample_reflect(void)
     static const double ggx_widths[][2] = {{1e-3, 1e-3}, {0.01, 0.01}, {0.0625, 0.0625},
                                            {0.16, 0.16}, {0.5, 0.5},   {1, 1},
                                            {0.02, 0.5},  {1, 0.05}};
-    double worst = 0, worst_float = 0;
+    double worst = 0, worst_float = 0, worst_len = 0, worst_len_float = 0;
     int n = 0;
     for (int a = 0; a < 8; a++) {
         microfacet m = mf_widths(MTL_NDF_GGX, (float)ggx_widths[a][0], (float)ggx_widths[a][1]);
         for (int i = 0; i < 20000; i++) {
             vec3 wo = dir_at(i == 0 ? 1e-4 : 1 - rnd(), 2 * PI_D * rnd());
             float u0 = rndf(), u1 = rndf();
-            vec3 got = v3_normalize(microfacet_sample_reflect(&m, wo, u0, u1));
+            vec3 got = v3_unit_near(microfacet_sample_reflect(&m, wo, u0, u1));
             vec3 h = microfacet_sample_visible(&m, wo, u0, u1);
             double c = (double)wo.x * h.x + (double)wo.y * h.y + (double)wo.z * h.z;
             double r[3] = {2 * c * h.x - wo.x, 2 * c * h.y - wo.y, 2 * c * h.z - wo.z};
             double len = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
             for (int k = 0; k < 3; k++) r[k] /= len;
             worst = fmax(worst, chord_to(got, r));
-            worst_float = fmax(worst_float, chord_to(v3_normalize(reflect_dir(wo, h)), r));
+            vec3 old = v3_normalize(reflect_dir(wo, h));
+            worst_float = fmax(worst_float, chord_to(old, r));
+            worst_len = fmax(worst_len, fabs(sqrt((double)got.x * got.x + (double)got.y * got.y +
+                                                  (double)got.z * got.z) - 1));
+            worst_len_float = fmax(worst_len_float, fabs(sqrt((double)old.x * old.x +
+                                                              (double)old.y * old.y +
+                                                              (double)old.z * old.z) - 1));
             n++;
         }
     }
-    printf("GGX reflected samples without the normal's square root: worst angle %.2e rad "
-           "(the float path with it: %.2e) over %d samples\n", worst, worst_float, n);
-    CHECK_MSG(worst < 1e-6, "microfacet_sample_reflect: worst angle %.3g rad", worst);
+    printf("GGX sampled mirror directions: worst angle %.2e rad, worst | |wi| - 1 | %.2e (the "
+           "float path with the normal's square root: %.2e, %.2e) over %d samples\n", worst,
+           worst_len, worst_float, worst_len_float, n);
+    CHECK_MSG(worst < 1e-6, "sampled mirror direction: worst angle %.3g rad", worst);
+    CHECK_MSG(worst_len < 2.5e-7, "sampled mirror direction: worst | |wi| - 1 | %.3g", worst_len);
 }
 
 int main(void)

@@ -66,6 +66,22 @@ static inline vec3 v3_normalize(vec3 a)
     return (l > 1e-20f && isfinite(l)) ? v3_scale(a, 1.0f / l) : v3(0, 0, 0);
 }
 
+/* Largest | |a|^2 - 1 | that v3_unit_near takes its Newton step for: the
+ * step's relative error (3/8) (|a|^2 - 1)^2 is then below 4e-7 before
+ * rounding, and far below it for the directions it is for (1e-6 off). */
+#define MTL_NEAR_UNIT 1e-3f
+/* a made unit, for an a of nearly unit length (a reflected unit direction):
+ * one Newton step of 1 / sqrt(s) about s = |a|^2 = 1, a (3 - s) / 2, which
+ * leaves it unit to float rounding in two multiplications instead of a
+ * square root and a division in series; v3_normalize when a is further off
+ * (or zero, or not finite). Error measured in tests/runtime/test_microfacet.c. */
+static inline vec3 v3_unit_near(vec3 a)
+{
+    float s = v3_dot(a, a);
+    if (!(fabsf(s - 1) <= MTL_NEAR_UNIT)) return v3_normalize(a);
+    return v3_scale(a, 1.5f - 0.5f * s);
+}
+
 static inline rgb rgb_make(float r, float g, float b) { rgb c = {r, g, b}; return c; }
 static inline rgb rgb_gray(float v) { return rgb_make(v, v, v); }
 static inline rgb rgb_add(rgb a, rgb b) { return rgb_make(a.r + b.r, a.g + b.g, a.b + b.b); }

@@ -637,7 +637,7 @@ int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_tran
     if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
         wi = sample_ms(s->E_row, u[0], u[1]);
     } else {
-        wi = v3_normalize(microfacet_sample_reflect(&s->mf, wo, u[0], u[1]));
+        wi = v3_unit_near(microfacet_sample_reflect(&s->mf, wo, u[0], u[1]));
     }
     lobe_eval e;
     specular_eval(s, wo, wi, mode, &e);
