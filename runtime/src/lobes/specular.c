@@ -481,6 +481,11 @@ static inline void specular_eval_ggx(const specular_state *s, vec3 wo, vec3 wi, 
  * reflection Jacobian of Walter et al. 2007 eq. 14); the w.m factors cancel
  * analytically, and leaving them out keeps pdf(wo, wi) and pdf(wi, wo) one
  * expression, whatever the rounding of |wo| and |wi|. */
+/* Not inlined (GCC, Clang): its spills would otherwise sit in the frame of
+ * the GGX path, which is the one the benchmarks and the paints use. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static void specular_eval_general(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
 {
     vec3 m = v3_normalize(v3_add(wo, wi));
