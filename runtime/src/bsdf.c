@@ -111,7 +111,10 @@ typedef struct bsdf_lobe {
     int has_albedo;       /* `albedo` is set: the coat darkens the lobe */
     rgb albedo;           /* its average albedo per channel (lobe_albedo_rgb); a lobe
                              with a trap row: layer_trap_row's b */
+    rgb dark_rho;         /* albedo clamped to [0, 1], as layer_darkening clamps it */
     unsigned char under[MAX_LAYERS]; /* beneath bsdf_impl.layer[j] (layer_covers) */
+    unsigned char dark_grey; /* albedo has one value in all three channels */
+    unsigned char direct;    /* LOBE_DIRECT_*: how mixture_sums calls its eval */
     int bumped;           /* a specular lobe with Bump-To-Roughness moments: it works in
                              its own frame (bump_t, bump_b, bump_n), given in the
                              shading frame; a flat lobe (0) in the shading frame */
@@ -119,6 +122,10 @@ typedef struct bsdf_lobe {
     int ftab;             /* its Fresnel table in FTABS (specular family, tabulated), or -1 */
     lobe_state_any state;
 } bsdf_lobe;
+
+/* bsdf_lobe.direct: the flat specular family and the diffuse lobe, whose
+ * evals mixture_sums calls itself, and the rest (lobe_eval_call). */
+enum { LOBE_DIRECT_NONE, LOBE_DIRECT_SPECULAR, LOBE_DIRECT_DIFFUSE };
 
 /* What one direction w (local, unit) gives every call that uses it: the
  * selection probabilities P(w), the diffuse lobe's EON term for w, and
@@ -256,16 +263,14 @@ static vec3 reject_from(vec3 t, vec3 n) { return v3_sub(t, v3_scale(n, v3_dot(n,
  * The step is done twice ("twice is enough", Parlett 1980, sec. 6.9) so that
  * t.n is at rounding level even when t was close to n. Returns 0 when the
  * normal is unusable. */
-static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
+static int build_frame_general(bsdf_impl *d, const mtl_shading_point *sp)
 {
     vec3 n = unit(sp->normal);
     if (is_zero(n)) return 0;
     vec3 t = sp->tangent;
     float nt = v3_dot(n, t);
     if (fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE) {
-        /* the renderer's frame, orthonormal already (what callers pass): one
-         * Gram-Schmidt step leaves t unit to rounding, since its length is
-         * sqrt(1 - nt^2) and nt^2 is below half an ulp of 1 */
+        /* an orthonormal tangent (see build_frame) to a normal made unit here */
         d->normal = n;
         d->tangent = reject_from(t, n);
         d->bitangent = v3_cross(n, d->tangent);
@@ -281,6 +286,24 @@ static int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
     d->normal = n;
     d->tangent = t;
     d->bitangent = v3_cross(n, t);
+    return 1;
+}
+
+/* build_frame_general, with the renderer's frame (what callers pass) first:
+ * a unit normal and a unit tangent perpendicular to it. One Gram-Schmidt
+ * step leaves t unit to rounding, since its length is sqrt(1 - nt^2) and
+ * nt^2 is below half an ulp of 1. The same frame as the general path would
+ * make of such input (unit() returns a unit normal as it is). */
+static inline int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
+{
+    vec3 n = sp->normal, t = sp->tangent;
+    float nt = v3_dot(n, t);
+    if (!(fabsf(v3_dot(n, n) - 1.0f) <= UNIT_TOLERANCE &&
+          fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE))
+        return build_frame_general(d, sp);
+    d->normal = n;
+    d->tangent = v3_sub(t, v3_scale(n, nt)); /* reject_from(t, n) */
+    d->bitangent = v3_cross(n, d->tangent);
     return 1;
 }
 
@@ -786,24 +809,29 @@ _Static_assert(sizeof(rgb) == 3 * sizeof(float), "rgb is 3 floats");
 _Static_assert(MTL_LOBE_REAL_COUNT == 10, "P is copied as 4 + 4 + 2 floats");
 
 /* The terms of w (above the surface) interpolated from the table: the P and
- * layer parts whole (unused entries included: the table is zeroed past its
- * records, and a record's room lies inside tab_own), one vector per half. */
+ * layer parts in whole vectors as far as the counts need them (the entries
+ * past count and layer_count, which no call reads, are left as they are; the
+ * table is zeroed past its records, and a record's room lies inside tab_own),
+ * one vector per half. A mixture without an EON lobe has a zero EON term in
+ * every record, so it gets 0 without the lookup (the same value). */
 static void terms_from_table(const bsdf_impl *d, vec3 w, dir_terms *t)
 {
     int i;
     float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
     const float *a = dir_table(d) + i * d->tab_rec, *b = a + d->tab_rec;
     t->w = w;
-    t->deficit = lerp1(a, b, f);
+    t->deficit = d->eon >= 0 ? lerp1(a, b, f) : 0.0f;
     float *lo = &t->layer_out[0].r; /* 9 floats: 1 - E of the 3 layers */
-    lerp4(lo, a + 1, b + 1, f);
-    lerp4(lo + 4, a + 5, b + 5, f);
-    lo[8] = lerp1(a + 9, b + 9, f);
+    if (d->layer_count > 0) lerp4(lo, a + 1, b + 1, f);
+    if (d->layer_count > 1) lerp4(lo + 4, a + 5, b + 5, f);
+    if (d->layer_count > 2) lo[8] = lerp1(a + 9, b + 9, f);
     int p = d->tab_p;
     lerp4(t->P, a + p, b + p, f);
-    lerp4(t->P + 4, a + p + 4, b + p + 4, f);
-    t->P[8] = lerp1(a + p + 8, b + p + 8, f);
-    t->P[9] = lerp1(a + p + 9, b + p + 9, f);
+    if (d->count > 4) {
+        lerp4(t->P + 4, a + p + 4, b + p + 4, f);
+        t->P[8] = lerp1(a + p + 8, b + p + 8, f);
+        t->P[9] = lerp1(a + p + 9, b + p + 9, f);
+    }
     t->halves = d->layer_count > 0;
     float *half = &t->half[0][0].h.r;
     for (int q = 0; q < d->tab_pairs; q++) {
@@ -823,7 +851,14 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
         terms_exact(d, w, known, need_eval, t);
 }
 
-static inline int same_bits(mtl_vec3 a, mtl_vec3 b) { return memcmp(&a, &b, sizeof a) == 0; }
+/* a and b have the same bits (memcmp's answer, compared in registers). */
+static inline int same_bits(mtl_vec3 a, mtl_vec3 b)
+{
+    uint32_t x[3], y[3];
+    memcpy(x, &a, sizeof x);
+    memcpy(y, &b, sizeof y);
+    return ((x[0] ^ y[0]) | (x[1] ^ y[1]) | (x[2] ^ y[2])) == 0;
+}
 
 /* The terms of the world direction wo: mtl_bsdf_set_wo's when wo has the same
  * bits, else computed into *own. NULL when wo is zero or not finite. */
@@ -869,6 +904,8 @@ static mtl_bsdf_options sanitize_options(const mtl_bsdf_options *opt)
     return o;
 }
 
+static int lobe_is_specular(int kind);
+
 /* Append lobe `kind` to d's list when its setup says it can contribute. */
 static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
 {
@@ -877,6 +914,9 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     l->ftab = -1;
     l->flags = lobe_setup(l, p);
     if (l->flags == 0) return;
+    l->direct = (unsigned char)(kind == MTL_LOBE_DIFFUSE ? LOBE_DIRECT_DIFFUSE
+                                : lobe_is_specular(kind) && !l->bumped ? LOBE_DIRECT_SPECULAR
+                                                                       : LOBE_DIRECT_NONE);
     l->has_density = (l->flags & (MTL_BSDF_DIFFUSE | MTL_BSDF_GLOSSY)) != 0;
     l->fixed_weight = 1.0f;
     if (d->opt.selection == MTL_SELECT_ALBEDO) l->fixed_weight = sanitize_nonneg(lobe_albedo(l));
@@ -1040,6 +1080,12 @@ static void find_layers(bsdf_impl *d)
 
         }
     }
+    for (int k = 0; k < d->count; k++) { /* the albedo is final (layer_trap_row's b) */
+        bsdf_lobe *l = &d->lobes[k];
+        l->dark_rho = rgb_make(clampf(l->albedo.r, 0, 1), clampf(l->albedo.g, 0, 1),
+                               clampf(l->albedo.b, 0, 1));
+        l->dark_grey = (unsigned char)(l->albedo.r == l->albedo.g && l->albedo.g == l->albedo.b);
+    }
 }
 
 /* Set up b for block at sp; see mtl/bsdf.h. */
@@ -1154,19 +1200,29 @@ static int coat_factor(const bsdf_impl *d, int k, vec3 wo, vec3 wi, rgb *t)
     return 1;
 }
 
-/* The product of the layer factors (layering.c) of lobe l for the
+/* layer_coat_darkening(k_o, k_i, &l->albedo) with the albedo's clamp and
+ * grey test made at setup (dark_rho, dark_grey): the same arithmetic. */
+static inline rgb joined_darkening(const bsdf_lobe *l, float k_o, float k_i)
+{
+    float k = k_o * k_i;
+    if (k_o < 0 || k_i < 0) return layer_trapped_darkening(k, &l->albedo);
+    const rgb *r = &l->dark_rho;
+    if (l->dark_grey) return rgb_gray(layer_darkening_unit(k, r->g));
+    return rgb_make(layer_darkening_unit(k, r->r), layer_darkening_unit(k, r->g),
+                    layer_darkening_unit(k, r->b));
+}
+
+/* The product of the layer factors (layering.c) of lobe k for the
  * directions of o and i. */
-static rgb layer_product(const bsdf_impl *d, const bsdf_lobe *l, const dir_terms *o,
-                         const dir_terms *i)
+static rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const dir_terms *i)
 {
     rgb a = rgb_gray(1);
     int both_top = o->halves && i->halves;
-    const bsdf_lobe *L = LOBES(d);
-    size_t k = (size_t)(l - L);
+    const bsdf_lobe *L = LOBES(d), *l = &L[k];
     if (both_top && l->joined) { /* the layers' factors h_o h_i d with strength 1, at once */
         const layer_half *ho = &o->half[k][JOINED], *hi = &i->half[k][JOINED];
         a = rgb_mul(ho->h, hi->h);
-        if (l->dark_layer >= 0) a = rgb_mul(a, layer_coat_darkening(ho->k, hi->k, &l->albedo));
+        if (l->dark_layer >= 0) a = rgb_mul(a, joined_darkening(l, ho->k, hi->k));
         return rgb_make(sanitize_nonneg(a.r), sanitize_nonneg(a.g), sanitize_nonneg(a.b));
     }
     for (int j = 0; j < d->layer_count; j++) {
@@ -1194,27 +1250,40 @@ typedef struct mixture_out {
 static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const dir_terms *i,
                                 int skip, const lobe_eval *known, const mixture_out *out)
 {
-    vec3 wo = o->w, wi = i->w;
-    const float *P_wo = o->P, *P_wi = i->P;
+    const bsdf_lobe *L = LOBES(d);
+    /* The lobes' calls first, then their factors, then the sums (in the same
+     * order, so the same bits): no running sum is live across a call, where
+     * every SSE register would be spilled and reloaded. */
+    lobe_eval e[MTL_LOBE_REAL_COUNT];
+    for (int k = 0; k < d->count; k++) {
+        if (!L[k].has_density) continue;
+        if (k == skip)
+            e[k] = *known;
+        else if (L[k].direct == LOBE_DIRECT_SPECULAR) /* lobe_eval_call's, without its call */
+            specular_eval_ft(&L[k].state.specular, lobe_ftab(d, &L[k]), o->w, i->w, d->opt.mode,
+                             &e[k]);
+        else if (L[k].direct == LOBE_DIRECT_DIFFUSE)
+            diffuse_eval_deficit(&L[k].state.diffuse, o->w, i->w, o->deficit, i->deficit, &e[k]);
+        else
+            lobe_eval_call(&L[k], lobe_ftab(d, &L[k]), o->w, i->w, o->deficit, i->deficit,
+                           d->opt.mode, &e[k]);
+    }
+    rgb coat_t = rgb_gray(1);
+    int coated = coat_factor(d, -1, o->w, i->w, &coat_t);
+    if (coated || d->layer_count > 0) /* (a plastic has neither) */
+        for (int k = 0; k < d->count; k++) {
+            if (!L[k].has_density) continue;
+            if (coated && k != d->coat) e[k].f = rgb_mul(e[k].f, coat_t);
+            if (L[k].layered) e[k].f = rgb_mul(e[k].f, layer_product(d, k, o, i));
+        }
     rgb value = {0, 0, 0};
     float pdf = 0.0f, pdf_rev = 0.0f;
-    rgb coat_t = rgb_gray(1);
-    int coated = coat_factor(d, -1, wo, wi, &coat_t);
-    const bsdf_lobe *L = LOBES(d);
     for (int k = 0; k < d->count; k++) {
-        const bsdf_lobe *l = &L[k];
-        if (!l->has_density) continue;
-        lobe_eval e;
-        if (k == skip)
-            e = *known;
-        else
-            lobe_eval_call(l, lobe_ftab(d, l), wo, wi, o->deficit, i->deficit, d->opt.mode, &e);
-        if (coated && k != d->coat) e.f = rgb_mul(e.f, coat_t);
-        if (l->layered) e.f = rgb_mul(e.f, layer_product(d, l, o, i));
-        if (out->lobe_value) out->lobe_value[l->kind] = sanitize_rgb(e.f);
-        value = rgb_add(value, e.f);
-        pdf += P_wo[k] * e.pdf;
-        pdf_rev += P_wi[k] * e.pdf_rev;
+        if (!L[k].has_density) continue;
+        if (out->lobe_value) out->lobe_value[L[k].kind] = sanitize_rgb(e[k].f);
+        value = rgb_add(value, e[k].f);
+        pdf += o->P[k] * e[k].pdf;
+        pdf_rev += i->P[k] * e[k].pdf_rev;
     }
     *out->value = sanitize_rgb(value);
     *out->pdf = sanitize_nonneg(pdf);
@@ -1391,7 +1460,7 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     if (alone) {
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
-        if (L[k].layered) f = rgb_mul(f, layer_product(d, &L[k], o, &ti));
+        if (L[k].layered) f = rgb_mul(f, layer_product(d, k, o, &ti));
         out->value = sanitize_rgb(f);
         out->pdf = sanitize_nonneg(o->P[k] * s->pdf);
         out->pdf_reverse = sanitize_nonneg(ti.P[k] * s->pdf_rev);

@@ -66,6 +66,22 @@ static inline vec3 v3_normalize(vec3 a)
     return (l > 1e-20f && isfinite(l)) ? v3_scale(a, 1.0f / l) : v3(0, 0, 0);
 }
 
+/* Largest | |a|^2 - 1 | that v3_unit_near takes its Newton step for: the
+ * step's relative error (3/8) (|a|^2 - 1)^2 is then below 4e-7 before
+ * rounding, and far below it for the directions it is for (1e-6 off). */
+#define MTL_NEAR_UNIT 1e-3f
+/* a made unit, for an a of nearly unit length (a reflected unit direction):
+ * one Newton step of 1 / sqrt(s) about s = |a|^2 = 1, a (3 - s) / 2, which
+ * leaves it unit to float rounding in two multiplications instead of a
+ * square root and a division in series; v3_normalize when a is further off
+ * (or zero, or not finite). Error measured in tests/runtime/test_microfacet.c. */
+static inline vec3 v3_unit_near(vec3 a)
+{
+    float s = v3_dot(a, a);
+    if (!(fabsf(s - 1) <= MTL_NEAR_UNIT)) return v3_normalize(a);
+    return v3_scale(a, 1.5f - 0.5f * s);
+}
+
 static inline rgb rgb_make(float r, float g, float b) { rgb c = {r, g, b}; return c; }
 static inline rgb rgb_gray(float v) { return rgb_make(v, v, v); }
 static inline rgb rgb_add(rgb a, rgb b) { return rgb_make(a.r + b.r, a.g + b.g, a.b + b.b); }
@@ -238,6 +254,11 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h);
 /* Sample a visible normal for wo (wo.z may be negative: the upper hemisphere
  * of the flipped direction is used); u in [0, 1)^2. */
 vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1);
+/* reflect_dir(wo, microfacet_sample_visible(m, wo, u0, u1)) to float rounding
+ * (GGX skips the facet normal's normalisation), for wo.z >= 0; not unit to
+ * rounding: normalise it. *cos (when cos is not NULL): wo's cosine to the
+ * sampled facet normal. */
+vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1, float *cos);
 
 /* -------------------------------------------------------------- lobes -- */
 
@@ -281,6 +302,8 @@ typedef enum specular_energy_model {
  * implementation; setup picks the family. */
 typedef struct specular_state {
     microfacet mf;
+    float pi_alpha2;   /* MTL_PI mf.alpha_x mf.alpha_y in that order: GGX's D normalisation
+                          (specular.c specular_eval_ggx, the same bits as inline) */
     int is_delta;
     int fresnel_mode;  /* MTL_FRESNEL_ARTISTIC or MTL_FRESNEL_PHYSICAL */
     rgb face, edge;    /* artistic colours; in physical mode face is the tint */
@@ -581,11 +604,17 @@ void layer_trap_row(const specular_state *coat, const specular_state *lobe, cons
  * coat's strength (as layer_trap_row) times clearcoatEnergyCompensation. */
 void layer_under_coat(const specular_state *coat, specular_state *lobe);
 
+/* (1 - K) / (1 - rho K) for rho already clamped to [0, 1]. */
+static inline float layer_darkening_unit(float k, float rho)
+{
+    float d = 1 - rho * k;
+    return d > 0 ? (1 - k) / d : 1;
+}
+
 /* (1 - K) / (1 - rho K), in (0, 1] for rho in [0, 1). */
 static inline float layer_darkening(float k, float rho)
 {
-    float d = 1 - clampf(rho, 0, 1) * k;
-    return d > 0 ? (1 - k) / d : 1;
+    return layer_darkening_unit(k, clampf(rho, 0, 1));
 }
 
 /* The coat darkening per channel for K = k (layer_join). */

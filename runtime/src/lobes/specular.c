@@ -310,6 +310,7 @@ static int setup_params(specular_state *s, const mtl_params *p, specular_family 
     s->under_coat_inv_eta2 = 1;
     s->coat_strength = 0;
     s->mf = microfacet_make(q.ndf, q.roughness, q.anisotropy, &s->is_delta);
+    s->pi_alpha2 = MTL_PI * s->mf.alpha_x * s->mf.alpha_y;
     s->fresnel_mode = q.mode == MTL_FRESNEL_PHYSICAL ? MTL_FRESNEL_PHYSICAL : MTL_FRESNEL_ARTISTIC;
     s->face = rgb_clamp_nan(q.face, 0, 1, 0);
     s->edge = rgb_clamp_nan(q.edge, 0, 1, 0);
@@ -384,14 +385,10 @@ static inline rgb specular_artistic(const specular_state *s, float c)
                     clamp01_nan0(f.b + (e.b - f.b) * w));
 }
 
-/* The lobe's Fresnel at the cosine c between wo and the facet normal
- * (refracted into the coat above it when under_coat > 0, lobe.h). */
-static rgb specular_fresnel(const specular_state *s, float c)
+/* The lobe's Fresnel at the cosine c, already refracted into the coat above
+ * it when under_coat > 0 (specular_fresnel, specular_eval_ggx). */
+static rgb specular_fresnel_at(const specular_state *s, float c)
 {
-    if (s->under_coat > 0) {
-        float in = safe_sqrtf(1 - (1 - c * c) * s->under_coat_inv_eta2);
-        c += s->under_coat * (in - c);
-    }
     if (s->fresnel_mode == MTL_FRESNEL_ARTISTIC)
         return specular_artistic(s, c);
     rgb F;
@@ -405,11 +402,58 @@ static rgb specular_fresnel(const specular_state *s, float c)
     return rgb_mul(F, s->face);
 }
 
+/* The lobe's Fresnel at the cosine c between wo and the facet normal
+ * (refracted into the coat above it when under_coat > 0, lobe.h). */
+static rgb specular_fresnel(const specular_state *s, float c)
+{
+    if (s->under_coat > 0) {
+        float in = safe_sqrtf(1 - (1 - c * c) * s->under_coat_inv_eta2);
+        c += s->under_coat * (in - c);
+    }
+    return specular_fresnel_at(s, c);
+}
+
+/* specular_fresnel of the cosine |h| / 2 to the facet, from l2 = |h|^2, in
+ * two chains side by side (GGX's eval is bound by their latency): c = sqrt(l2)
+ * / 2, and the cosine refracted into the coat, sqrt(1 - (1 - c^2) / eta^2)
+ * = sqrt((1 - 1/eta^2) + l2 / (4 eta^2)) (c^2 = l2 / 4 exactly), which does
+ * not wait for c's square root; then the blend (1 - u) c + u c', one step
+ * after both. The same value as specular_fresnel(s, c) to float rounding:
+ * test_specular_glass measures the lobe beneath a coat against double. The
+ * artistic Fresnel of the paints and plastics is inline. */
+static inline rgb specular_fresnel_half(const specular_state *s, float l2)
+{
+    float c = 0.5f * sqrtf(l2);
+    if (s->under_coat > 0) {
+        float inv = s->under_coat_inv_eta2, u = s->under_coat;
+        float in = safe_sqrtf((1 - inv) + (0.25f * inv) * l2);
+        c = (1 - u) * c + u * in;
+    }
+    return s->fresnel_mode == MTL_FRESNEL_ARTISTIC ? specular_artistic(s, c)
+                                                   : specular_fresnel_at(s, c);
+}
+
+/* All five numbers of e finite: x - x is +0 for a finite x and NaN for an
+ * infinite or NaN one, so the sum is 0 exactly when all are finite (the same
+ * answer as five isfinite tests, in half the instructions and one branch). */
+static inline int eval_is_finite(const lobe_eval *e)
+{
+    float z = ((e->f.r - e->f.r) + (e->f.g - e->f.g)) + ((e->f.b - e->f.b) + (e->pdf - e->pdf)) +
+              (e->pdf_rev - e->pdf_rev);
+    return z == 0;
+}
+
 /* ---------------------------------------------------- Fresnel table -- */
 
 static inline rgb facet_fresnel(const specular_state *s, const fresnel_table *ft, float c)
 {
     return ft ? fresnel_table_eval(ft, c) : specular_fresnel(s, c);
+}
+
+/* specular_fresnel_half, or the table at |h| / 2. */
+static inline rgb facet_fresnel_half(const specular_state *s, const fresnel_table *ft, float l2)
+{
+    return ft ? fresnel_table_eval(ft, 0.5f * sqrtf(l2)) : specular_fresnel_half(s, l2);
 }
 
 /* The cubic through (x[j], y[j]), j < 4, in powers of its variable: the
@@ -480,12 +524,6 @@ int specular_fresnel_table(const specular_state *s, fresnel_table *t)
     return 1;
 }
 
-static int eval_is_finite(const lobe_eval *e)
-{
-    return isfinite(e->f.r) && isfinite(e->f.g) && isfinite(e->f.b) && isfinite(e->pdf) &&
-           isfinite(e->pdf_rev);
-}
-
 /* GGX in closed form, without Lambda's divisions: with h = wo + wi (not
  * normalised), l2 = |h|^2 and s_u = (hx/ax)^2 + (hy/ay)^2 + hz^2,
  * D(h/|h|) = l2^2 / (pi ax ay s_u^2); with S_w = sqrt(w.z^2 + (ax wx)^2 + (ay wy)^2),
@@ -494,8 +532,8 @@ static int eval_is_finite(const lobe_eval *e)
  * (the form of Filament's V_SmithGGXCorrelated, anisotropic). The cosine of wo
  * to the half vector is |h| / 2 for unit wo, wi. Three independent divisions
  * and three square roots in all. */
-static void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
-                              lobe_eval *out)
+static inline void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                     vec3 wi, lobe_eval *out)
 {
     const microfacet *m = &s->mf;
     vec3 h = v3_add(wo, wi);
@@ -512,8 +550,8 @@ static void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, 
     float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
     float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
     float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
-    float dn = MTL_PI * m->alpha_x * m->alpha_y * su * su, num = l2 * l2;
-    rgb F = facet_fresnel(s, ft, 0.5f * sqrtf(l2));
+    float dn = s->pi_alpha2 * su * su, num = l2 * l2;
+    rgb F = facet_fresnel_half(s, ft, l2);
     out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
     out->pdf = num / (dn * 2 * (wo.z + so));
     out->pdf_rev = num / (dn * 2 * (wi.z + si));
@@ -525,6 +563,11 @@ static void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, 
  * reflection Jacobian of Walter et al. 2007 eq. 14); the w.m factors cancel
  * analytically, and leaving them out keeps pdf(wo, wi) and pdf(wi, wo) one
  * expression, whatever the rounding of |wo| and |wi|. */
+/* Not inlined (GCC, Clang): its spills would otherwise sit in the frame of
+ * the GGX path, which is the one the benchmarks and the paints use. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static void specular_eval_general(const specular_state *s, const fresnel_table *ft, vec3 wo,
                                   vec3 wi, lobe_eval *out)
 {
@@ -607,7 +650,8 @@ static float ms_share(const specular_state *s, float E)
  * to the single-scattering record, and the pdfs turned into those of the
  * sampler's mixture: visible normals, or with probability ms_share the
  * lobe's own shape (1 - E(mu_i)) mu_i / (pi (1 - Eavg)) (sample_ms). */
-static void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi, lobe_eval *out)
+static inline void add_multiple_scattering(const specular_state *s, vec3 wo, vec3 wi,
+                                           lobe_eval *out)
 {
     float eo = ms_energy(s, wo.z), ei = ms_energy(s, wi.z);
     float k = (1 - eo) * (1 - ei) * s->ms_norm;
@@ -626,18 +670,20 @@ void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo,
                       mtl_transport mode, lobe_eval *out)
 {
     (void)mode;
-    lobe_eval zero = {{0, 0, 0}, 0, 0};
-    *out = zero;
-    if (s->is_delta || !(wo.z > 0) || !(wi.z > 0))
-        return;
-    if (s->mf.ndf == MTL_NDF_GGX)
-        specular_eval_ggx(s, ft, wo, wi, out);
-    else
-        specular_eval_general(s, ft, wo, wi, out);
-    if (s->ms_norm > 0)
-        add_multiple_scattering(s, wo, wi, out);
-    if (!eval_is_finite(out))
-        *out = zero;
+    /* worked out in a local record and stored once: the finiteness test then
+     * reads registers, not the stores it follows */
+    lobe_eval zero = {{0, 0, 0}, 0, 0}, e = zero;
+    if (!s->is_delta && wo.z > 0 && wi.z > 0) {
+        if (s->mf.ndf == MTL_NDF_GGX)
+            specular_eval_ggx(s, ft, wo, wi, &e);
+        else
+            specular_eval_general(s, ft, wo, wi, &e);
+        if (s->ms_norm > 0)
+            add_multiple_scattering(s, wo, wi, &e);
+        if (!eval_is_finite(&e))
+            e = zero;
+    }
+    *out = e;
 }
 
 void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode,
@@ -646,43 +692,42 @@ void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode
     specular_eval_ft(s, NULL, wo, wi, mode, out);
 }
 
-/* specular_eval_ft's record for the wi that the visible normal m (unit)
- * reflects wo into, with the Fresnel at c = wo.m: that is |h| / 2 for h =
- * wo + wi up to rounding, and known as soon as m is, so the Fresnel leaves
- * the sampler's chain of dependent operations (the half vector's length,
- * its square root, then the Fresnel, after wi). Everything else is
+/* specular_eval_ft's record for the wi that a sampled visible normal
+ * reflects wo into, with the Fresnel at its cosine c to wo
+ * (microfacet_sample_reflect): that is |h| / 2 for h = wo + wi up to
+ * rounding, and known as soon as the normal is, so the Fresnel leaves the
+ * sampler's chain of dependent operations (the half vector's length, its
+ * square root, then the Fresnel, after wi). Everything else is
  * specular_eval_ggx's arithmetic on the same wo and wi: D of a sharp lobe
- * taken at m itself would differ from eval's by more than rounding (D
- * magnifies the ulp by which wi's normalisation moves the half vector). The
- * record agrees with specular_eval_ft at the returned wi to the Fresnel's
+ * taken at the sampled normal itself would differ from eval's by more than
+ * rounding (D magnifies the ulp by which wi's normalisation moves the half
+ * vector). The record agrees with specular_eval_ft at wi to the Fresnel's
  * rounding (tests/statistical: sample against eval). */
 static void specular_record_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo,
                                 vec3 wi, float c, lobe_eval *out)
 {
-    lobe_eval zero = {{0, 0, 0}, 0, 0};
-    *out = zero;
-    if (!(wi.z > 0))
-        return;
+    lobe_eval zero = {{0, 0, 0}, 0, 0}, e = zero;
     const microfacet *m = &s->mf;
     vec3 h = v3_add(wo, wi);
-    if (!(v3_dot(wo, h) > 0) || !(v3_dot(wi, h) > 0))
-        return;
-    float l2 = v3_dot(h, h);
-    float hx = h.x * m->inv_alpha_x, hy = h.y * m->inv_alpha_y;
-    float su = hx * hx + hy * hy + h.z * h.z;
-    float ox = m->alpha_x * wo.x, oy = m->alpha_y * wo.y;
-    float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
-    float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
-    float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
-    float dn = MTL_PI * m->alpha_x * m->alpha_y * su * su, num = l2 * l2;
-    rgb F = facet_fresnel(s, ft, c);
-    out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
-    out->pdf = num / (dn * 2 * (wo.z + so));
-    out->pdf_rev = num / (dn * 2 * (wi.z + si));
-    if (s->ms_norm > 0)
-        add_multiple_scattering(s, wo, wi, out);
-    if (!eval_is_finite(out))
-        *out = zero;
+    if (wi.z > 0 && v3_dot(wo, h) > 0 && v3_dot(wi, h) > 0) {
+        float l2 = v3_dot(h, h);
+        float hx = h.x * m->inv_alpha_x, hy = h.y * m->inv_alpha_y;
+        float su = hx * hx + hy * hy + h.z * h.z;
+        float ox = m->alpha_x * wo.x, oy = m->alpha_y * wo.y;
+        float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
+        float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
+        float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
+        float dn = s->pi_alpha2 * su * su, num = l2 * l2;
+        rgb F = facet_fresnel(s, ft, c);
+        e.f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
+        e.pdf = num / (dn * 2 * (wo.z + so));
+        e.pdf_rev = num / (dn * 2 * (wi.z + si));
+        if (s->ms_norm > 0)
+            add_multiple_scattering(s, wo, wi, &e);
+        if (!eval_is_finite(&e))
+            e = zero;
+    }
+    *out = e;
 }
 
 /* The mirror of a delta lobe: wi = reflect(wo, n), f = F(mu_o) / mu_i. */
@@ -714,27 +759,31 @@ int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo
                        const float u[3], mtl_transport mode, lobe_sample *out)
 {
     lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
-    *out = zero;
-    if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z))
+    if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z)) {
+        *out = zero;
         return 0;
-    if (s->is_delta)
+    }
+    if (s->is_delta) {
+        *out = zero; /* the mirror's record is filled from zero */
         return specular_sample_delta(s, ft, wo, out);
+    }
     vec3 wi;
     lobe_eval e;
     if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
         wi = sample_ms(s->E_row, u[0], u[1]);
         specular_eval_ft(s, ft, wo, wi, mode, &e);
     } else {
-        vec3 m = microfacet_sample_visible(&s->mf, wo, u[0], u[1]);
-        float c = v3_dot(wo, m);
-        wi = v3_normalize(v3_sub(v3_scale(m, 2 * c), wo)); /* reflect_dir(wo, m) */
+        float c;
+        wi = v3_unit_near(microfacet_sample_reflect(&s->mf, wo, u[0], u[1], &c));
         if (s->mf.ndf == MTL_NDF_GGX)
             specular_record_ggx(s, ft, wo, wi, c, &e);
         else
             specular_eval_ft(s, ft, wo, wi, mode, &e);
     }
-    if (!(e.pdf > 0))
+    if (!(e.pdf > 0)) {
+        *out = zero;
         return 0;
+    }
     out->wi = wi;
     out->f = e.f;
     out->pdf = e.pdf;
