@@ -1132,6 +1132,23 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     return d->count;
 }
 
+/* Everything before the lobe list of p into d. In 16-byte moves rather than
+ * memcpy: for its few hundred bytes GCC emits `rep movsq`, whose start-up
+ * cost on x86 is several times the moves' (perf: a quarter of
+ * mtl_bsdf_setup_from). */
+static inline void copy_header(bsdf_impl *d, const bsdf_impl *p)
+{
+    enum { HEADER = offsetof(bsdf_impl, lobes) };
+    unsigned char *t = (unsigned char *)d;
+    const unsigned char *s = (const unsigned char *)p;
+    size_t i = 0;
+#if defined(__SSE2__)
+    for (; i + 16 <= HEADER; i += 16)
+        _mm_storeu_si128((__m128i *)(void *)(t + i), _mm_loadu_si128((const __m128i *)(const void *)(s + i)));
+#endif
+    if (i < HEADER) memcpy(t + i, s + i, HEADER - i);
+}
+
 /* Set up b from a prepared BSDF; see mtl/bsdf.h. Only the used part is
  * copied: everything before the lobe list, the lobes and energy rows in use. */
 int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp)
@@ -1148,11 +1165,12 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
         if (p->tabulated) {
             /* the lobes and the table are read where they are; the rows serve
              * only terms_exact above the surface, which the table replaces */
-            memcpy(d, p, offsetof(bsdf_impl, lobes));
+            copy_header(d, p);
             d->tab_shared = dir_table(p);
             d->lobes_shared = LOBES(p);
         } else {
-            memcpy(d, p, offsetof(bsdf_impl, lobes) + (size_t)p->count * sizeof(bsdf_lobe));
+            copy_header(d, p);
+            memcpy(d->lobes, p->lobes, (size_t)p->count * sizeof(bsdf_lobe));
             memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
             memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
             memcpy(d->trap, p->trap, (size_t)p->scaling_count * sizeof d->trap[0]);
@@ -1338,7 +1356,10 @@ static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
         d_i = diffuse_deficit(&L[0].state.diffuse, li.z);
     }
     lobe_eval e;
-    lobe_eval_call(&L[0], lobe_ftab(d, &L[0]), lo, li, d_o, d_i, d->opt.mode, &e);
+    if (L[0].direct == LOBE_DIRECT_SPECULAR) /* lobe_eval_call's, without its call */
+        specular_eval_ft(&L[0].state.specular, lobe_ftab(d, &L[0]), lo, li, d->opt.mode, &e);
+    else
+        lobe_eval_call(&L[0], lobe_ftab(d, &L[0]), lo, li, d_o, d_i, d->opt.mode, &e);
     out->value = sanitize_rgb(e.f);
     if (lobe_value) lobe_value[L[0].kind] = out->value;
     out->pdf = sanitize_nonneg(e.pdf);

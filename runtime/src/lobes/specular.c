@@ -445,9 +445,17 @@ static inline int eval_is_finite(const lobe_eval *e)
 
 /* ---------------------------------------------------- Fresnel table -- */
 
+/* specular_fresnel (the same operations), or the table; inline, with the
+ * artistic form inline too: the sampler calls it for every GGX sample. */
 static inline rgb facet_fresnel(const specular_state *s, const fresnel_table *ft, float c)
 {
-    return ft ? fresnel_table_eval(ft, c) : specular_fresnel(s, c);
+    if (ft) return fresnel_table_eval(ft, c);
+    if (s->under_coat > 0) {
+        float in = safe_sqrtf(1 - (1 - c * c) * s->under_coat_inv_eta2);
+        c += s->under_coat * (in - c);
+    }
+    return s->fresnel_mode == MTL_FRESNEL_ARTISTIC ? specular_artistic(s, c)
+                                                   : specular_fresnel_at(s, c);
 }
 
 /* specular_fresnel_half, or the table at |h| / 2. */
