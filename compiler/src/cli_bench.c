@@ -274,7 +274,15 @@ static double run_setup(const mtl_block *blk, const mtl_bsdf_options *opt,
     return (t1 - t0) / calls;
 }
 
-static double run_eval(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
+/* The eval loop, for mtl_bsdf_eval and for the empty function of its
+ * signature (the call floor): inlined with a constant `fn`, so each is a
+ * direct call in the same loop. */
+typedef void (*eval_fn)(const mtl_bsdf *, mtl_vec3, mtl_vec3, mtl_bsdf_eval_result *);
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline double eval_loop(eval_fn fn, const mtl_bsdf *b, const bench_inputs *in,
+                               uint32_t calls)
 {
     volatile float sink = 0;
     mtl_bsdf_eval_result r;
@@ -282,13 +290,18 @@ static double run_eval(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls
     double t0 = now_ns();
     for (uint32_t i = 0; i < calls; i++) {
         uint32_t j = i & BENCH_INPUT_MASK;
-        mtl_bsdf_eval(b, in->wo[j], in->wi[j], &r);
+        fn(b, in->wo[j], in->wi[j], &r);
         acc += r.value.g + r.pdf;
     }
     double t1 = now_ns();
     sink = acc;
     (void)sink;
     return (t1 - t0) / calls;
+}
+
+static double run_eval(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
+{
+    return eval_loop(mtl_bsdf_eval, b, in, calls);
 }
 
 static double run_sample(const mtl_bsdf *b, const bench_inputs *in, uint32_t calls)
@@ -379,19 +392,7 @@ static void empty_eval(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_eva
  * (the call, the argument passing, the loads of the inputs, the sink). */
 static double run_empty_eval(const bench_inputs *in, uint32_t calls)
 {
-    volatile float sink = 0;
-    mtl_bsdf_eval_result r;
-    float acc = 0;
-    double t0 = now_ns();
-    for (uint32_t i = 0; i < calls; i++) {
-        uint32_t j = i & BENCH_INPUT_MASK;
-        empty_eval(NULL, in->wo[j], in->wi[j], &r);
-        acc += r.value.g + r.pdf;
-    }
-    double t1 = now_ns();
-    sink = acc;
-    (void)sink;
-    return (t1 - t0) / calls;
+    return eval_loop(empty_eval, NULL, in, calls);
 }
 
 /* mtl_bsdf_setup_from `prepared` at each input point, then one eval: the
@@ -461,6 +462,13 @@ static int compare_doubles(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The median of runs[0 .. repeat), which it sorts. */
+static double median_of(double *runs, uint32_t repeat)
+{
+    qsort(runs, repeat, sizeof *runs, compare_doubles);
+    return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
+}
+
 /* Median ns per call of `repeat` timed runs, after a warm-up run. */
 static double time_measure(measure m, const bench_case *c, const mtl_bsdf *b,
                            const mtl_bsdf *tab, const bench_inputs *in, uint32_t repeat,
@@ -468,8 +476,7 @@ static double time_measure(measure m, const bench_case *c, const mtl_bsdf *b,
 {
     run_once(m, c, b, tab, in, BENCH_INPUTS);
     for (uint32_t r = 0; r < repeat; r++) runs[r] = run_once(m, c, b, tab, in, BENCH_CALLS);
-    qsort(runs, repeat, sizeof *runs, compare_doubles);
-    return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
+    return median_of(runs, repeat);
 }
 
 /* The call floor: median of `repeat` runs of run_empty_eval after a warm-up. */
@@ -477,8 +484,7 @@ static double time_floor(const bench_inputs *in, uint32_t repeat, double *runs)
 {
     run_empty_eval(in, BENCH_INPUTS);
     for (uint32_t r = 0; r < repeat; r++) runs[r] = run_empty_eval(in, BENCH_CALLS);
-    qsort(runs, repeat, sizeof *runs, compare_doubles);
-    return repeat % 2 ? runs[repeat / 2] : 0.5 * (runs[repeat / 2 - 1] + runs[repeat / 2]);
+    return median_of(runs, repeat);
 }
 
 static void time_case(bench_case *c, const bench_inputs *in, uint32_t repeat, double *runs)

@@ -2,7 +2,7 @@
  * test_fresnel_table.c - the Fresnel table of a specular-family lobe
  * (specular_fresnel_table, fresnel_table_eval in runtime/src/lobes/lobe.h;
  * made when mtl_bsdf_options.tabulate is set) against the Fresnel equations
- * written independently here, in complex double arithmetic.
+ * written independently in complex double arithmetic (fresnel_ref.h).
  *
  * Over the physical parameter box (per channel n from 0.02 to 5 and k from
  * 0 to 10, log-spaced, the three channels different), the six measured
@@ -22,29 +22,17 @@
  * The worst difference and the acceptance count are printed: they are the
  * table's measured error (docs/runtime.md).
  */
-#include <complex.h>
 #include <stdio.h>
 
 #include "harness.h"
 #include "lobe_test.h"
+#include "fresnel_ref.h"
 
 /* Cosines drawn per accepted table. */
 #define TEST_POINTS 4000
 /* What the float exact form the table is fitted to may differ from the
  * double reference (its measured error in test_specular_glass is ~1e-6). */
 #define REF_SLACK 1e-5
-
-static double norm2c(double complex z) { return creal(z) * creal(z) + cimag(z) * cimag(z); }
-
-/* Unpolarised reflectance at cosine c for the complex IOR n + ik. */
-static double reference_fresnel(double c, double n, double k)
-{
-    double complex eta = n + k * I;
-    double complex cos_t = csqrt(1 - (1 - c * c) / (eta * eta));
-    double complex r_par = (eta * c - cos_t) / (eta * c + cos_t);
-    double complex r_perp = (c - eta * cos_t) / (c + eta * cos_t);
-    return 0.5 * (norm2c(r_par) + norm2c(r_perp));
-}
 
 typedef struct case_ior {
     double n[3], k[3];
@@ -75,7 +63,7 @@ static void make_lobe(specular_state *s, const case_ior *c, double coat_eta)
 static double reference_at(const specular_state *s, const case_ior *ci, int l, double c)
 {
     if (s->under_coat > 0) c = sqrt(fmax(0, 1 - (1 - c * c) * s->under_coat_inv_eta2));
-    return reference_fresnel(c, (float)ci->n[l], (float)ci->k[l]);
+    return textbook_conductor(c, (float)ci->n[l], (float)ci->k[l]);
 }
 
 /* Offer the lobe a table; check it when accepted. Returns acceptance. */

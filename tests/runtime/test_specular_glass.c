@@ -17,6 +17,7 @@
 
 #include "harness.h"
 #include "lobe_test.h"
+#include "fresnel_ref.h"
 #include "energy.h"
 
 /* ------------------------------------------------------------ helpers -- */
@@ -178,20 +179,6 @@ static double textbook_dielectric(double cos_i, double eta)
     double rs = (n1 * c - n2 * ct) / (n1 * c + n2 * ct);
     double rp = (n1 * ct - n2 * c) / (n1 * ct + n2 * c);
     return 0.5 * (rs * rs + rp * rp);
-}
-
-/* Conductor Fresnel in complex arithmetic (the Fresnel equations with a
- * complex IOR, as pbrt-v4's FrComplex writes them), in double: independent of
- * the runtime's real-arithmetic (Lagarde) form. */
-static double norm2c(double complex z) { return creal(z) * creal(z) + cimag(z) * cimag(z); }
-
-static double textbook_conductor(double c, double n, double k)
-{
-    double complex eta = n + k * I;
-    double complex cos_t = csqrt(1 - (1 - c * c) / (eta * eta));
-    double complex r_par = (eta * c - cos_t) / (eta * c + cos_t);
-    double complex r_perp = (c - eta * cos_t) / (c + eta * cos_t);
-    return 0.5 * (norm2c(r_par) + norm2c(r_perp));
 }
 
 static const float test_etas[] = {1.0001f, 1.33f, 1.5f, 2.4f, 1 / 1.5f, 0.2f, 4.0f};

@@ -541,7 +541,7 @@ int specular_fresnel_table(const specular_state *s, fresnel_table *t)
  * to the half vector is |h| / 2 for unit wo, wi. Three independent divisions
  * and three square roots in all. */
 static inline void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo,
-                                     vec3 wi, lobe_eval *out)
+                                     vec3 wi, float c, lobe_eval *out)
 {
     const microfacet *m = &s->mf;
     vec3 h = v3_add(wo, wi);
@@ -559,7 +559,7 @@ static inline void specular_eval_ggx(const specular_state *s, const fresnel_tabl
     float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
     float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
     float dn = s->pi_alpha2 * su * su, num = l2 * l2;
-    rgb F = facet_fresnel_half(s, ft, l2);
+    rgb F = c >= 0 ? facet_fresnel(s, ft, c) : facet_fresnel_half(s, ft, l2);
     out->f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
     out->pdf = num / (dn * 2 * (wo.z + so));
     out->pdf_rev = num / (dn * 2 * (wi.z + si));
@@ -674,16 +674,24 @@ static inline void add_multiple_scattering(const specular_state *s, vec3 wo, vec
  * above the surface and the lobe is not a delta lobe. The mode is unused
  * (reflection is symmetric).
  */
-void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
-                      mtl_transport mode, lobe_eval *out)
+/* specular_eval_ft's record, with the facet Fresnel at the cosine c when c
+ * >= 0 (GGX; the sampler knows c = |h| / 2 up to rounding before wi, from
+ * the sampled facet normal, so the Fresnel leaves its chain of dependent
+ * operations: the half vector's length, its square root, then the Fresnel),
+ * else at |h| / 2. D stays at the half vector of wo + wi: D of a sharp lobe
+ * taken at the sampled normal itself would differ from eval's by more than
+ * rounding (D magnifies the ulp by which wi's normalisation moves the half
+ * vector). With c the record agrees with eval's to the Fresnel's rounding
+ * (tests/statistical: sample against eval). */
+static inline void specular_record(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                   vec3 wi, float c, lobe_eval *out)
 {
-    (void)mode;
     /* worked out in a local record and stored once: the finiteness test then
      * reads registers, not the stores it follows */
     lobe_eval zero = {{0, 0, 0}, 0, 0}, e = zero;
     if (!s->is_delta && wo.z > 0 && wi.z > 0) {
         if (s->mf.ndf == MTL_NDF_GGX)
-            specular_eval_ggx(s, ft, wo, wi, &e);
+            specular_eval_ggx(s, ft, wo, wi, c, &e);
         else
             specular_eval_general(s, ft, wo, wi, &e);
         if (s->ms_norm > 0)
@@ -694,48 +702,17 @@ void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo,
     *out = e;
 }
 
+void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
+                      mtl_transport mode, lobe_eval *out)
+{
+    (void)mode;
+    specular_record(s, ft, wo, wi, -1.0f, out);
+}
+
 void specular_eval(const specular_state *s, vec3 wo, vec3 wi, mtl_transport mode,
                    lobe_eval *out)
 {
     specular_eval_ft(s, NULL, wo, wi, mode, out);
-}
-
-/* specular_eval_ft's record for the wi that a sampled visible normal
- * reflects wo into, with the Fresnel at its cosine c to wo
- * (microfacet_sample_reflect): that is |h| / 2 for h = wo + wi up to
- * rounding, and known as soon as the normal is, so the Fresnel leaves the
- * sampler's chain of dependent operations (the half vector's length, its
- * square root, then the Fresnel, after wi). Everything else is
- * specular_eval_ggx's arithmetic on the same wo and wi: D of a sharp lobe
- * taken at the sampled normal itself would differ from eval's by more than
- * rounding (D magnifies the ulp by which wi's normalisation moves the half
- * vector). The record agrees with specular_eval_ft at wi to the Fresnel's
- * rounding (tests/statistical: sample against eval). */
-static void specular_record_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo,
-                                vec3 wi, float c, lobe_eval *out)
-{
-    lobe_eval zero = {{0, 0, 0}, 0, 0}, e = zero;
-    const microfacet *m = &s->mf;
-    vec3 h = v3_add(wo, wi);
-    if (wi.z > 0 && v3_dot(wo, h) > 0 && v3_dot(wi, h) > 0) {
-        float l2 = v3_dot(h, h);
-        float hx = h.x * m->inv_alpha_x, hy = h.y * m->inv_alpha_y;
-        float su = hx * hx + hy * hy + h.z * h.z;
-        float ox = m->alpha_x * wo.x, oy = m->alpha_y * wo.y;
-        float ix = m->alpha_x * wi.x, iy = m->alpha_y * wi.y;
-        float so = sqrtf(wo.z * wo.z + ox * ox + oy * oy);
-        float si = sqrtf(wi.z * wi.z + ix * ix + iy * iy);
-        float dn = s->pi_alpha2 * su * su, num = l2 * l2;
-        rgb F = facet_fresnel(s, ft, c);
-        e.f = rgb_scale(F, num / (dn * 2 * (wi.z * so + wo.z * si)));
-        e.pdf = num / (dn * 2 * (wo.z + so));
-        e.pdf_rev = num / (dn * 2 * (wi.z + si));
-        if (s->ms_norm > 0)
-            add_multiple_scattering(s, wo, wi, &e);
-        if (!eval_is_finite(&e))
-            e = zero;
-    }
-    *out = e;
 }
 
 /* The mirror of a delta lobe: wi = reflect(wo, n), f = F(mu_o) / mu_i. */
@@ -781,12 +758,9 @@ int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo
         wi = sample_ms(s->E_row, u[0], u[1]);
         specular_eval_ft(s, ft, wo, wi, mode, &e);
     } else {
-        float c;
+        float c; /* the sampled facet's cosine (GGX; the general NDF takes its own) */
         wi = v3_unit_near(microfacet_sample_reflect(&s->mf, wo, u[0], u[1], &c));
-        if (s->mf.ndf == MTL_NDF_GGX)
-            specular_record_ggx(s, ft, wo, wi, c, &e);
-        else
-            specular_eval_ft(s, ft, wo, wi, mode, &e);
+        specular_record(s, ft, wo, wi, c, &e);
     }
     if (!(e.pdf > 0)) {
         *out = zero;
