@@ -213,6 +213,7 @@ sh "$ROOT/examples/mcqueen_textures.sh" "$MTL" "$ROOT/build/textures" 2>/dev/nul
 if run 0 "bench --repeat 1 --json" bench --repeat 1 --json --stdlib "$ROOT/stdlib_materials"; then
     has "$logs/out" '"machine": {"arch": ' "bench names the machine"
     has "$logs/out" '"command": "mtl bench --repeat 1 --json' "bench echoes its command line"
+    has "$logs/out" '"call_floor": ' "bench times the call floor"
     has "$logs/out" '"name": "diffuse (Lambert)", "lobes": 1' "bench times the Lambert"
     has "$logs/out" '"kind": "material", "name": "Plastic"' "bench times the Plastic"
     has "$logs/out" '"name": "McQueen' "bench times McQueen"
