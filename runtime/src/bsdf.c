@@ -446,6 +446,20 @@ static void lobe_eval_call(const bsdf_lobe *l, const fresnel_table *ft, vec3 wo,
     }
 }
 
+/* Lobe l of d at (wo, wi): the flat specular family's and the diffuse
+ * lobe's evals called directly (bsdf_lobe.direct), the others through
+ * lobe_eval_call; the specular family with its Fresnel table, if any. */
+static inline void lobe_eval_at(const bsdf_impl *d, const bsdf_lobe *l, vec3 wo, vec3 wi,
+                                float d_o, float d_i, lobe_eval *out)
+{
+    if (l->direct == LOBE_DIRECT_SPECULAR)
+        specular_eval_ft(&l->state.specular, lobe_ftab(d, l), wo, wi, d->opt.mode, out);
+    else if (l->direct == LOBE_DIRECT_DIFFUSE)
+        diffuse_eval_deficit(&l->state.diffuse, wo, wi, d_o, d_i, out);
+    else
+        lobe_eval_call(l, lobe_ftab(d, l), wo, wi, d_o, d_i, d->opt.mode, out);
+}
+
 /* The diffuse lobe takes wo's EON term from o and writes the sampled
  * direction's to *d_i; the other lobes leave *d_i alone. */
 static int lobe_sample_call(const bsdf_lobe *l, const fresnel_table *ft, const dir_terms *o,
@@ -751,9 +765,7 @@ static void build_fresnel_tables(bsdf_impl *d)
 {
     for (int k = 0; k < d->count && d->ftab_count < MAX_FRESNEL_TABLES; k++) {
         bsdf_lobe *l = &d->lobes[k];
-        int family = l->kind == MTL_LOBE_SPECULAR || l->kind == MTL_LOBE_ROUGH_SPECULAR ||
-                     l->kind == MTL_LOBE_CLEARCOAT;
-        if (!family || l->bumped) continue;
+        if (l->direct != LOBE_DIRECT_SPECULAR) continue; /* not the flat specular family */
         if (specular_fresnel_table(&l->state.specular, &d->ftab_own[d->ftab_count]))
             l->ftab = d->ftab_count++;
     }
@@ -1162,14 +1174,13 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     }
     const bsdf_impl *p = impl_const(prepared);
     if (d != p) {
+        copy_header(d, p);
         if (p->tabulated) {
             /* the lobes and the table are read where they are; the rows serve
              * only terms_exact above the surface, which the table replaces */
-            copy_header(d, p);
             d->tab_shared = dir_table(p);
             d->lobes_shared = LOBES(p);
         } else {
-            copy_header(d, p);
             memcpy(d->lobes, p->lobes, (size_t)p->count * sizeof(bsdf_lobe));
             memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
             memcpy(d->scaling, p->scaling, (size_t)p->scaling_count * sizeof d->scaling[0]);
@@ -1275,9 +1286,11 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
     lobe_eval e[MTL_LOBE_REAL_COUNT];
     for (int k = 0; k < d->count; k++) {
         if (!L[k].has_density) continue;
+        /* lobe_eval_at written out: with the call GCC makes this loop about
+         * 2 % slower (a McQueen vertex, callgrind +1.3 % instructions) */
         if (k == skip)
             e[k] = *known;
-        else if (L[k].direct == LOBE_DIRECT_SPECULAR) /* lobe_eval_call's, without its call */
+        else if (L[k].direct == LOBE_DIRECT_SPECULAR)
             specular_eval_ft(&L[k].state.specular, lobe_ftab(d, &L[k]), o->w, i->w, d->opt.mode,
                              &e[k]);
         else if (L[k].direct == LOBE_DIRECT_DIFFUSE)
@@ -1356,10 +1369,7 @@ static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
         d_i = diffuse_deficit(&L[0].state.diffuse, li.z);
     }
     lobe_eval e;
-    if (L[0].direct == LOBE_DIRECT_SPECULAR) /* lobe_eval_call's, without its call */
-        specular_eval_ft(&L[0].state.specular, lobe_ftab(d, &L[0]), lo, li, d->opt.mode, &e);
-    else
-        lobe_eval_call(&L[0], lobe_ftab(d, &L[0]), lo, li, d_o, d_i, d->opt.mode, &e);
+    lobe_eval_at(d, &L[0], lo, li, d_o, d_i, &e);
     out->value = sanitize_rgb(e.f);
     if (lobe_value) lobe_value[L[0].kind] = out->value;
     out->pdf = sanitize_nonneg(e.pdf);
@@ -1472,8 +1482,7 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
         /* the lobe's value used the exact EON term of wi; eval will see the
          * table's, so the sample takes that one too */
         lobe_eval e;
-        lobe_eval_call(&L[k], lobe_ftab(d, &L[k]), o->w, s->wi, o->deficit, ti.deficit,
-                       d->opt.mode, &e);
+        lobe_eval_at(d, &L[k], o->w, s->wi, o->deficit, ti.deficit, &e);
         own = *s;
         own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
         s = &own;

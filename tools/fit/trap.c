@@ -152,30 +152,25 @@ static int base_bounce(const trap_case *c, const double v[3], trap_rng *r, doubl
         }
     }
     double m[3];
-    if (c->ms && c->ndf == FIT_GGX && c->alpha > 0) {
-        /* GGX's visible normals: weight G2 / G1(v) <= 1, where the normals'
-         * proposal has heavy weights at grazing (the compensated base sends
-         * light there) */
+    /* GGX's visible normals for the compensated base: weight G2 / G1(v) <= 1,
+     * where the normals' proposal has heavy weights at grazing (the
+     * compensated base sends light there); else the normals of D */
+    int visible = c->ms && c->ndf == FIT_GGX && c->alpha > 0;
+    if (visible)
         ggx_visible_normal(c->alpha, v, next_unit(r), next_unit(r), m);
-        double vm = v[0] * m[0] + v[1] * m[1] + v[2] * m[2];
-        if (!(vm > 0) || !(pick > 0))
-            return 0;
-        for (int k = 0; k < 3; k++) wi[k] = 2 * vm * m[k] - v[k];
-        if (!(wi[2] > 0))
-            return 0;
-        double lo = lambda(c->ndf, c->alpha, v[2]);
-        *q *= (1 + lo) / (1 + lo + lambda(c->ndf, c->alpha, wi[2])) / pick;
-        return 1;
-    }
-    sample_normal(c->ndf, c->alpha, next_unit(r), next_unit(r), m);
+    else
+        sample_normal(c->ndf, c->alpha, next_unit(r), next_unit(r), m);
     double vm = v[0] * m[0] + v[1] * m[1] + v[2] * m[2];
     if (!(vm > 0) || !(pick > 0))
         return 0;
     for (int k = 0; k < 3; k++) wi[k] = 2 * vm * m[k] - v[k];
     if (!(wi[2] > 0))
         return 0;
-    double g2 = 1 / (1 + lambda(c->ndf, c->alpha, v[2]) + lambda(c->ndf, c->alpha, wi[2]));
-    *q *= g2 * vm / (v[2] * m[2]) / pick;
+    double lo = lambda(c->ndf, c->alpha, v[2]), li = lambda(c->ndf, c->alpha, wi[2]);
+    if (visible)
+        *q *= (1 + lo) / (1 + lo + li) / pick;
+    else
+        *q *= 1 / (1 + lo + li) * vm / (v[2] * m[2]) / pick;
     return 1;
 }
 

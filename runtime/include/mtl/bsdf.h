@@ -74,14 +74,18 @@ typedef struct mtl_bsdf_options {
                                      "Direction table"). The set-up costs about that many
                                      directions' work more, so this is for a BSDF
                                      prepared once per block for mtl_bsdf_setup_from,
-                                     whose copies then share the table. Ignored (the
-                                     exact terms) for a single lobe, a lobe with
-                                     Bump-To-Roughness moments, or a mixture whose terms
-                                     do not fit the table. */
+                                     whose copies then share the table. No direction
+                                     table (the exact terms) for a single lobe, a lobe
+                                     with Bump-To-Roughness moments, or a mixture whose
+                                     terms do not fit it. Also, each flat specular,
+                                     roughSpecular or clearcoat lobe with a physical
+                                     Fresnel gets a Fresnel table (a cubic per 1/16 of the
+                                     cosine, kept only within 1e-3 of the exact Fresnel;
+                                     docs/runtime.md, "Fresnel table"), a lone lobe too. */
 } mtl_bsdf_options;
 
 /* Cosines of the direction table (mtl_bsdf_options.tabulate): nodes evenly
- * spaced in sqrt(mu) from 0 to 1. */
+ * spaced in mu^(1/4) from 0 to 1. */
 #define MTL_BSDF_TABLE_NODES 64
 
 /* The shading point. */
@@ -156,11 +160,12 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
  * not carried over. */
 int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp);
 
-/* Non-zero when b interpolates its direction table (mtl_bsdf_options.tabulate
- * was set and the mixture qualifies). A BSDF set up from a tabulated
- * `prepared` refers to prepared's lobes and table instead of copying them
- * (the copy is then the frame and a few counts): keep `prepared` alive and
- * unchanged while such copies are in use. */
+/* Non-zero when b interpolates a table (mtl_bsdf_options.tabulate was set and
+ * the mixture has a direction table, or a lobe has a Fresnel table). A BSDF
+ * set up from a tabulated `prepared` refers to prepared's tables (and, with a
+ * direction table, its lobes) instead of copying them (the copy is then the
+ * frame and a few counts): keep `prepared` alive and unchanged while such
+ * copies are in use. */
 int mtl_bsdf_is_tabulated(const mtl_bsdf *b);
 
 /* Optional: compute, once, what depends on wo alone (the frame change of wo,
