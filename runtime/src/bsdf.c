@@ -163,6 +163,9 @@ typedef struct wo_cache {
 /* What mtl_bsdf holds. */
 typedef struct BSDF_MAY_ALIAS bsdf_impl {
     vec3 normal, tangent, bitangent; /* orthonormal, right-handed: t x b = n */
+    float frame_row[3][4];           /* tangent, bitangent, normal, each padded with a 0
+                                        (to_world's SSE form) */
+    float frame_col[3][4];           /* their transpose: (t.x, b.x, n.x, 0), ... (to_local's) */
     mtl_bsdf_options opt;
     int count;                       /* lobes in use */
     int density_count;               /* lobes with has_density */
@@ -171,6 +174,9 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int eon;                         /* the same when it is EON (sigma > 0), else -1:
                                         Lambert has no per-direction terms */
     int lambert;                     /* the only lobe is a Lambert diffuse */
+    int lone_specular;               /* the only lobe is a flat lobe of the specular family
+                                        (bsdf_lobe.direct LOBE_DIRECT_SPECULAR), which
+                                        mtl_bsdf_sample hands to specular_sample_ft */
     int layer_count;                 /* attenuating layers (specular atten > 0) */
     int layer[MAX_LAYERS];           /* their lobe indices, clearcoat first */
     int scaling_count;               /* rows of scaling (and trap) in use */
@@ -258,6 +264,26 @@ static vec3 any_perpendicular(vec3 n)
 /* t minus its component along the unit n (one Gram-Schmidt step). */
 static vec3 reject_from(vec3 t, vec3 n) { return v3_sub(t, v3_scale(n, v3_dot(n, t))); }
 
+/* The frame n, t, b = n x t into d, with its SSE rows and columns. Each
+ * row and column is stored in one 16-byte move, so that the loads of
+ * to_local and to_world right after a setup are forwarded from the store
+ * (four separate stores would stall a 16-byte load until they retire). */
+static inline void set_frame(bsdf_impl *d, vec3 n, vec3 t)
+{
+    vec3 b = v3_cross(n, t);
+    d->normal = n;
+    d->tangent = t;
+    d->bitangent = b;
+#if defined(__SSE2__)
+    _mm_storeu_ps(d->frame_row[0], _mm_setr_ps(t.x, t.y, t.z, 0.0f));
+    _mm_storeu_ps(d->frame_row[1], _mm_setr_ps(b.x, b.y, b.z, 0.0f));
+    _mm_storeu_ps(d->frame_row[2], _mm_setr_ps(n.x, n.y, n.z, 0.0f));
+    _mm_storeu_ps(d->frame_col[0], _mm_setr_ps(t.x, b.x, n.x, 0.0f));
+    _mm_storeu_ps(d->frame_col[1], _mm_setr_ps(t.y, b.y, n.y, 0.0f));
+    _mm_storeu_ps(d->frame_col[2], _mm_setr_ps(t.z, b.z, n.z, 0.0f));
+#endif
+}
+
 /* The frame of sp: unit normal, the tangent Gram-Schmidt'ed against it (any
  * perpendicular when it is zero, (nearly) parallel or not finite), b = n x t.
  * The step is done twice ("twice is enough", Parlett 1980, sec. 6.9) so that
@@ -271,9 +297,7 @@ static int build_frame_general(bsdf_impl *d, const mtl_shading_point *sp)
     float nt = v3_dot(n, t);
     if (fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE) {
         /* an orthonormal tangent (see build_frame) to a normal made unit here */
-        d->normal = n;
-        d->tangent = reject_from(t, n);
-        d->bitangent = v3_cross(n, d->tangent);
+        set_frame(d, n, reject_from(t, n));
         return 1;
     }
     vec3 r = reject_from(t, n);
@@ -283,9 +307,7 @@ static int build_frame_general(bsdf_impl *d, const mtl_shading_point *sp)
     else
         t = v3(0, 0, 0);
     if (is_zero(t)) t = any_perpendicular(n);
-    d->normal = n;
-    d->tangent = t;
-    d->bitangent = v3_cross(n, t);
+    set_frame(d, n, t);
     return 1;
 }
 
@@ -301,9 +323,7 @@ static inline int build_frame(bsdf_impl *d, const mtl_shading_point *sp)
     if (!(fabsf(v3_dot(n, n) - 1.0f) <= UNIT_TOLERANCE &&
           fabsf(v3_dot(t, t) - 1.0f) <= UNIT_TOLERANCE && fabsf(nt) <= ORTHO_TOLERANCE))
         return build_frame_general(d, sp);
-    d->normal = n;
-    d->tangent = v3_sub(t, v3_scale(n, nt)); /* reject_from(t, n) */
-    d->bitangent = v3_cross(n, d->tangent);
+    set_frame(d, n, v3_sub(t, v3_scale(n, nt))); /* reject_from(t, n) */
     return 1;
 }
 
@@ -317,14 +337,35 @@ static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
         w = v3_normalize(w);                                /* it may be zero */
         if (is_zero(w)) return 0;
     }
+#if defined(__SSE2__)
+    /* the three dot products as (x c0 + y c1) + z c2 over the columns: the
+     * same operations in the same order, so the same bits */
+    __m128 r = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(w.x), _mm_loadu_ps(d->frame_col[0])),
+                                     _mm_mul_ps(_mm_set1_ps(w.y), _mm_loadu_ps(d->frame_col[1]))),
+                          _mm_mul_ps(_mm_set1_ps(w.z), _mm_loadu_ps(d->frame_col[2])));
+    float v[4];
+    _mm_storeu_ps(v, r);
+    *out = v3(v[0], v[1], v[2]);
+#else
     *out = v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal));
+#endif
     return 1;
 }
 
 static inline vec3 to_world(const bsdf_impl *d, vec3 l)
 {
+#if defined(__SSE2__)
+    /* (t l.x + b l.y) + n l.z over the rows, as the scalar form below */
+    __m128 r = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(d->frame_row[0]), _mm_set1_ps(l.x)),
+                                     _mm_mul_ps(_mm_loadu_ps(d->frame_row[1]), _mm_set1_ps(l.y))),
+                          _mm_mul_ps(_mm_loadu_ps(d->frame_row[2]), _mm_set1_ps(l.z)));
+    float v[4];
+    _mm_storeu_ps(v, r);
+    return v3(v[0], v[1], v[2]);
+#else
     return v3_add(v3_add(v3_scale(d->tangent, l.x), v3_scale(d->bitangent, l.y)),
                   v3_scale(d->normal, l.z));
+#endif
 }
 
 /* --------------------------------------------------------- dispatch -- */
@@ -904,6 +945,31 @@ static rgb sanitize_rgb(rgb c)
     return rgb_make(sanitize_nonneg(c.r), sanitize_nonneg(c.g), sanitize_nonneg(c.b));
 }
 
+/* Both result structs keep the value and the pdf side by side, so that
+ * put_result stores them in one move. */
+_Static_assert(offsetof(mtl_bsdf_eval_result, pdf) == offsetof(mtl_bsdf_eval_result, value) + 12,
+               "eval result: pdf after the value");
+_Static_assert(offsetof(mtl_bsdf_sample_result, pdf) ==
+                   offsetof(mtl_bsdf_sample_result, value) + 12,
+               "sample result: pdf after the value");
+
+/* The value f and the pdfs sanitised (sanitize_rgb, sanitize_nonneg) into
+ * *value, the float after it (the pdf) and *pdf_rev: the value and the pdf
+ * in one SSE compare-and-mask, the same numbers (a -0 stays -0, as
+ * sanitize_nonneg keeps it) in a few instructions without a branch. */
+static inline void put_result(mtl_rgb *value, rgb f, float pdf, float pdf_rev, float *pdf_rev_out)
+{
+#if defined(__SSE2__)
+    __m128 x = _mm_setr_ps(f.r, f.g, f.b, pdf);
+    __m128 ok = _mm_and_ps(_mm_cmpge_ps(x, _mm_setzero_ps()), _mm_cmple_ps(x, _mm_set1_ps(3.0e38f)));
+    _mm_storeu_ps((float *)(void *)value, _mm_and_ps(ok, x));
+#else
+    *value = sanitize_rgb(f);
+    ((float *)(void *)value)[3] = sanitize_nonneg(pdf);
+#endif
+    *pdf_rev_out = sanitize_nonneg(pdf_rev);
+}
+
 static mtl_bsdf_options sanitize_options(const mtl_bsdf_options *opt)
 {
     mtl_bsdf_options o;
@@ -1112,6 +1178,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->coat = -1;
     d->diffuse = d->eon = -1;
     d->lambert = 0;
+    d->lone_specular = 0;
     d->layer_count = 0;
     d->scaling_count = 0;
     d->tabulated = 0;
@@ -1137,6 +1204,8 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
         d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
         d->lambert_value = sanitize_rgb(rgb_scale(LOBES(d)[0].state.diffuse.albedo, MTL_INV_PI));
     }
+    d->lone_specular = d->count == 1 && LOBES(d)[0].direct == LOBE_DIRECT_SPECULAR &&
+                       !LOBES(d)[0].layered;
     if (opt && opt->tabulate) {
         build_fresnel_tables(d);
         build_table(d);
@@ -1266,8 +1335,8 @@ static rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const di
 /* Where mixture_sums writes: straight into the caller's result record, so
  * that no temporary is copied through memory. lobe_value may be NULL. */
 typedef struct mixture_out {
-    rgb *value;
-    float *pdf, *pdf_rev;
+    rgb *value;      /* the value, with the pdf in the float after it (put_result) */
+    float *pdf_rev;
     rgb *lobe_value; /* [MTL_LOBE_REAL_COUNT], by mtl_lobe */
 } mixture_out;
 
@@ -1316,9 +1385,7 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
         pdf += o->P[k] * e[k].pdf;
         pdf_rev += i->P[k] * e[k].pdf_rev;
     }
-    *out->value = sanitize_rgb(value);
-    *out->pdf = sanitize_nonneg(pdf);
-    *out->pdf_rev = sanitize_nonneg(pdf_rev);
+    put_result(out->value, value, pdf, pdf_rev, out->pdf_rev);
 }
 
 static void zero_eval_result(mtl_bsdf_eval_result *out)
@@ -1370,10 +1437,8 @@ static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
     }
     lobe_eval e;
     lobe_eval_at(d, &L[0], lo, li, d_o, d_i, &e);
-    out->value = sanitize_rgb(e.f);
+    put_result(&out->value, e.f, e.pdf, e.pdf_rev, &out->pdf_reverse);
     if (lobe_value) lobe_value[L[0].kind] = out->value;
-    out->pdf = sanitize_nonneg(e.pdf);
-    out->pdf_reverse = sanitize_nonneg(e.pdf_rev);
 }
 
 /* Several lobes: the mixture sums with the terms of both directions. */
@@ -1388,7 +1453,7 @@ static void eval_mixture(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_
         return;
     }
     terms_of(d, li, -1.0f, 1, &ti);
-    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, lobe_value};
+    mixture_out m = {&out->value, &out->pdf_reverse, lobe_value};
     mixture_sums(d, o, &ti, -1, NULL, &m);
 }
 
@@ -1491,28 +1556,78 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
         if (L[k].layered) f = rgb_mul(f, layer_product(d, k, o, &ti));
-        out->value = sanitize_rgb(f);
-        out->pdf = sanitize_nonneg(o->P[k] * s->pdf);
-        out->pdf_reverse = sanitize_nonneg(ti.P[k] * s->pdf_rev);
+        put_result(&out->value, f, o->P[k] * s->pdf, ti.P[k] * s->pdf_rev, &out->pdf_reverse);
         return;
     }
     lobe_eval known = {s->f, s->pdf, s->pdf_rev};
-    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, NULL};
+    mixture_out m = {&out->value, &out->pdf_reverse, NULL};
     mixture_sums(d, o, &ti, k, &known, &m);
 }
 
-/* Sample a direction for wo; see mtl/bsdf.h. */
-int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
-                    mtl_bsdf_sample_result *out)
+/* u clamped to [0, 1) for the lobe samplers, NaN to 0: clampf_nan(u[i], 0,
+ * ONE_MINUS_EPSILON, 0), with SSE in one compare, mask and minimum. uu has
+ * room for four. */
+static inline void clamp_u(const float u[3], float uu[4])
+{
+#if defined(__SSE2__)
+    __m128 x = _mm_setr_ps(u[0], u[1], u[2], 0.0f);
+    x = _mm_and_ps(_mm_cmpge_ps(x, _mm_setzero_ps()), x); /* NaN and x < 0 to +0 */
+    _mm_storeu_ps(uu, _mm_min_ps(x, _mm_set1_ps(ONE_MINUS_EPSILON)));
+#else
+    for (int i = 0; i < 3; i++) uu[i] = clampf_nan(u[i], 0.0f, ONE_MINUS_EPSILON, 0.0f);
+#endif
+}
+
+/* A lone flat lobe of the specular family (bsdf_impl.lone_specular): what
+ * the general path below gives it, bit for bit, without the mixture's
+ * bookkeeping. Its selection probability is 1 both ways; it is the top
+ * layer, so no coat or layer factor applies. */
+#if defined(__GNUC__)
+__attribute__((noinline)) /* its own small frame, not the mixture's */
+#endif
+static int sample_lone_specular(const bsdf_impl *d, mtl_vec3 wo, const float u[3],
+                                mtl_bsdf_sample_result *out)
+{
+    const bsdf_lobe *l = LOBES(d);
+    vec3 lo;
+    float uu[4];
+    lobe_sample s;
+    if (!u || !to_local(d, wo, &lo)) goto none;
+    clamp_u(u, uu);
+    if (!specular_sample_ft(&l->state.specular, lobe_ftab(d, l), lo, uu, d->opt.mode, &s) ||
+        !(s.pdf > 0.0f))
+        goto none;
+    if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
+        s.wi = v3_normalize(s.wi);
+        if (is_zero(s.wi)) goto none;
+    }
+    put_result(&out->value, s.f, s.pdf, s.pdf_rev, &out->pdf_reverse);
+    if (!(out->pdf > 0.0f)) goto none;
+    out->wi = to_world(d, s.wi);
+    out->flags = s.flags;
+    out->eta = s.eta > 0.0f && s.eta <= 3.0e38f ? s.eta : 1.0f;
+    out->lobe = l->kind;
+    return 1;
+none:
+    memset(out, 0, sizeof *out);
+    return 0;
+}
+
+/* The general sample: lobe selection, then the lobe's sample finished by
+ * finish_sample. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static int sample_general(const bsdf_impl *d, mtl_vec3 wo, const float u[3],
+                          mtl_bsdf_sample_result *out)
 {
     memset(out, 0, sizeof *out);
-    const bsdf_impl *d = impl_const(b);
     const bsdf_lobe *L = LOBES(d);
     dir_terms own;
     const dir_terms *o;
     if (d->count == 0 || !u || !(o = wo_terms(d, wo, 1, &own))) return 0;
-    float uu[3];
-    for (int i = 0; i < 3; i++) uu[i] = clampf_nan(u[i], 0.0f, ONE_MINUS_EPSILON, 0.0f);
+    float uu[4];
+    clamp_u(u, uu);
     /* a lone lobe's slice is all of [0, 1): u0 would come back unchanged */
     int k = d->count == 1 ? 0 : pick_lobe(o->P, d->count, &uu[0]);
     lobe_sample s;
@@ -1537,4 +1652,12 @@ int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
     out->eta = s.eta > 0.0f && s.eta <= 3.0e38f ? s.eta : 1.0f;
     out->lobe = L[k].kind;
     return 1;
+}
+
+/* Sample a direction for wo; see mtl/bsdf.h. */
+int mtl_bsdf_sample(const mtl_bsdf *b, mtl_vec3 wo, const float u[3],
+                    mtl_bsdf_sample_result *out)
+{
+    const bsdf_impl *d = impl_const(b);
+    return d->lone_specular ? sample_lone_specular(d, wo, u, out) : sample_general(d, wo, u, out);
 }

@@ -260,6 +260,44 @@ vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
  * sampled facet normal. */
 vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1, float *cos);
 
+/* Smallest z of a sampled normal before normalisation (pbrt-v4 Sample_wm):
+ * keeps the normal strictly in the upper hemisphere. */
+#define SAMPLE_MIN_MZ 1e-6f
+
+/* GGX VNDF sample by Dupuy & Benyoub 2023 (spherical caps): stretch wo
+ * (Heitz 2018 step 1), sample the spherical cap z in (-v.z, 1] uniformly, add v,
+ * unstretch. wo.z >= 0; u0, u1 in [0, 1]. Inline here so that the specular
+ * sampler runs it in its own frame (microfacet.c uses it too). */
+static inline vec3 ggx_visible_unnormalized(const microfacet *m, vec3 wo, float u0, float u1)
+{
+    vec3 v = v3_normalize(v3(m->alpha_x * wo.x, m->alpha_y * wo.y, wo.z));
+    float sin_phi, cos_phi;
+    sincos_turn(u0, &sin_phi, &cos_phi);
+    float z = (1 - u1) * (1 + v.z) - v.z;
+    float sin_t = safe_sqrtf(1 - z * z);
+    vec3 h = v3(sin_t * cos_phi + v.x, sin_t * sin_phi + v.y, z + v.z);
+    float hz = h.z > SAMPLE_MIN_MZ ? h.z : SAMPLE_MIN_MZ; /* also NaN -> SAMPLE_MIN_MZ */
+    return v3(m->alpha_x * h.x, m->alpha_y * h.y, hz);
+}
+
+/* The GGX branch of microfacet_sample_reflect (wo.z >= 0, u0, u1 in [0, 1]):
+ * the mirror direction of the unnormalised visible normal n, 2 (wo.n) n /
+ * |n|^2 - wo, one division in place of a square root and a division in
+ * series, and in *cos the cosine (wo.n) / |n| from a square root beside that
+ * division. Returns 0 (nothing written) when |n|^2 is outside v3_normalize's
+ * range: then microfacet_sample_reflect's general path. */
+static inline int ggx_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1, vec3 *wi,
+                                     float *cos)
+{
+    vec3 n = ggx_visible_unnormalized(m, wo, u0, u1);
+    float l2 = v3_dot(n, n);
+    if (!(l2 > 1e-30f && l2 <= 1e30f)) return 0;
+    float on = v3_dot(wo, n);
+    *cos = on / sqrtf(l2);
+    *wi = v3_sub(v3_scale(n, 2 * on / l2), wo);
+    return 1;
+}
+
 /* -------------------------------------------------------------- lobes -- */
 
 /* diffuse.c: cosine-weighted direction on the upper hemisphere (pdf z / pi)
@@ -492,6 +530,11 @@ void specular_eval_ft(const specular_state *s, const fresnel_table *ft, vec3 wo,
                       mtl_transport mode, lobe_eval *out);
 int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo,
                        const float u[3], mtl_transport mode, lobe_sample *out);
+/* specular_sample_ft's visible-normal sample alone (no multiple-scattering
+ * draw), for a non-delta lobe and a finite wo with wo.z > 0; u0, u1 in
+ * [0, 1]. The same record as specular_sample_ft when it takes that branch. */
+int specular_sample_visible(const specular_state *s, const fresnel_table *ft, vec3 wo, float u0,
+                            float u1, lobe_sample *out);
 /* Clearcoat Beer-Lambert transmittance for the lobes beneath the coat, for
  * light entering along wi and leaving along wo (1 without absorption). */
 rgb specular_coat_transmittance(const specular_state *s, vec3 wo, vec3 wi);

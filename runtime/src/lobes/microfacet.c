@@ -31,9 +31,6 @@
 /* Beckmann D is 0 below this cos^4 (pbrt-v4: tan^2 overflows; exp(-tan^2/a^2)
  * has underflowed long before for any alpha this module allows). */
 #define BECKMANN_MIN_COS4 1e-16f
-/* Smallest z of a sampled normal before normalisation (pbrt-v4 Sample_wm):
- * keeps the normal strictly in the upper hemisphere. */
-#define SAMPLE_MIN_MZ 1e-6f
 /* Beckmann VNDF: above this stretched cosine the incidence is treated as
  * normal, where the visible slopes are the plain Beckmann slopes and the
  * erf-domain inversion loses precision (Mitsuba: 0.99999). */
@@ -178,21 +175,6 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h)
     return isfinite(p) ? p : 0;
 }
 
-/* GGX VNDF sample by Dupuy & Benyoub 2023 (spherical caps): stretch wo
- * (Heitz 2018 step 1), sample the spherical cap z in (-v.z, 1] uniformly, add v,
- * unstretch. wo.z >= 0. */
-static inline vec3 ggx_visible_unnormalized(const microfacet *m, vec3 wo, float u0, float u1)
-{
-    vec3 v = v3_normalize(v3(m->alpha_x * wo.x, m->alpha_y * wo.y, wo.z));
-    float sin_phi, cos_phi;
-    sincos_turn(u0, &sin_phi, &cos_phi);
-    float z = (1 - u1) * (1 + v.z) - v.z;
-    float sin_t = safe_sqrtf(1 - z * z);
-    vec3 h = v3(sin_t * cos_phi + v.x, sin_t * sin_phi + v.y, z + v.z);
-    float hz = h.z > SAMPLE_MIN_MZ ? h.z : SAMPLE_MIN_MZ; /* also NaN -> SAMPLE_MIN_MZ */
-    return v3(m->alpha_x * h.x, m->alpha_y * h.y, hz);
-}
-
 static vec3 ggx_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
 {
     return v3_normalize(ggx_visible_unnormalized(m, wo, u0, u1));
@@ -319,14 +301,12 @@ vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
  * length is 1 to rounding only: the caller normalises it. */
 vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1, float *cos)
 {
-    if (m->ndf == MTL_NDF_GGX && wo.z >= 0) {
-        vec3 n = ggx_visible_unnormalized(m, wo, clampf_nan(u0, 0, 1, 0), clampf_nan(u1, 0, 1, 0));
-        float l2 = v3_dot(n, n);
-        if (l2 > 1e-30f && l2 <= 1e30f) { /* else as v3_normalize's guard: the general path */
-            float on = v3_dot(wo, n);
-            if (cos) *cos = on / sqrtf(l2);
-            return v3_sub(v3_scale(n, 2 * on / l2), wo);
-        }
+    vec3 wi;
+    float c;
+    if (m->ndf == MTL_NDF_GGX && wo.z >= 0 &&
+        ggx_sample_reflect(m, wo, clampf_nan(u0, 0, 1, 0), clampf_nan(u1, 0, 1, 0), &wi, &c)) {
+        if (cos) *cos = c;
+        return wi;
     }
     vec3 h = microfacet_sample_visible(m, wo, u0, u1);
     if (cos) *cos = v3_dot(wo, h);

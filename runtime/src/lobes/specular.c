@@ -735,6 +735,33 @@ static int specular_sample_delta(const specular_state *s, const fresnel_table *f
     return 1;
 }
 
+/* The visible-normal half of specular_sample_ft, for a non-delta lobe and a
+ * wo above the surface (wo.z > 0, finite): a visible normal from u0, u1 in
+ * [0, 1], then the mirror direction, with specular_eval_ft's record. */
+int specular_sample_visible(const specular_state *s, const fresnel_table *ft, vec3 wo, float u0,
+                            float u1, lobe_sample *out)
+{
+    float c; /* the sampled facet's cosine */
+    vec3 wi;
+    if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u0, u1, &wi, &c))
+        wi = microfacet_sample_reflect(&s->mf, wo, u0, u1, &c); /* the general NDF, or n out of range */
+    wi = v3_unit_near(wi);
+    lobe_eval e;
+    specular_record(s, ft, wo, wi, c, &e);
+    if (!(e.pdf > 0)) {
+        lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
+        *out = zero;
+        return 0;
+    }
+    out->wi = wi;
+    out->f = e.f;
+    out->pdf = e.pdf;
+    out->pdf_rev = e.pdf_rev;
+    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
+    out->eta = 1;
+    return 1;
+}
+
 /*
  * Sample wi from wo (above the surface) with u[0], u[1]: a visible normal,
  * then the mirror direction; rejected (0) when it lands below the surface.
@@ -752,16 +779,12 @@ int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo
         *out = zero; /* the mirror's record is filled from zero */
         return specular_sample_delta(s, ft, wo, out);
     }
-    vec3 wi;
+    if (!(s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))))
+        return specular_sample_visible(s, ft, wo, clampf_nan(u[0], 0, 1, 0),
+                                       clampf_nan(u[1], 0, 1, 0), out);
+    vec3 wi = sample_ms(s->E_row, u[0], u[1]);
     lobe_eval e;
-    if (s->ms_norm > 0 && u[2] < ms_share(s, ms_energy(s, wo.z))) {
-        wi = sample_ms(s->E_row, u[0], u[1]);
-        specular_eval_ft(s, ft, wo, wi, mode, &e);
-    } else {
-        float c; /* the sampled facet's cosine (GGX; the general NDF takes its own) */
-        wi = v3_unit_near(microfacet_sample_reflect(&s->mf, wo, u[0], u[1], &c));
-        specular_record(s, ft, wo, wi, c, &e);
-    }
+    specular_eval_ft(s, ft, wo, wi, mode, &e);
     if (!(e.pdf > 0)) {
         *out = zero;
         return 0;
