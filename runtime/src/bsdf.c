@@ -127,6 +127,12 @@ typedef struct bsdf_lobe {
  * evals mixture_sums calls itself, and the rest (lobe_eval_call). */
 enum { LOBE_DIRECT_NONE, LOBE_DIRECT_SPECULAR, LOBE_DIRECT_DIFFUSE };
 
+/* bsdf_impl.lone_specular: not a lone specular-family lobe; one, sampled by
+ * specular_sample_ft; one with neither a delta nor a multiple-scattering
+ * part, sampled by specular_sample_visible (what specular_sample_ft would
+ * call for it). */
+enum { LONE_NONE, LONE_SPECULAR, LONE_VISIBLE };
+
 /* What one direction w (local, unit) gives every call that uses it: the
  * selection probabilities P(w), the diffuse lobe's EON term for w, and
  * 1 - E(w) of each attenuating layer. */
@@ -174,9 +180,9 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int eon;                         /* the same when it is EON (sigma > 0), else -1:
                                         Lambert has no per-direction terms */
     int lambert;                     /* the only lobe is a Lambert diffuse */
-    int lone_specular;               /* the only lobe is a flat lobe of the specular family
-                                        (bsdf_lobe.direct LOBE_DIRECT_SPECULAR), which
-                                        mtl_bsdf_sample hands to specular_sample_ft */
+    int lone_specular;               /* LONE_*: the only lobe is a flat lobe of the specular
+                                        family (bsdf_lobe.direct LOBE_DIRECT_SPECULAR), which
+                                        mtl_bsdf_sample hands to the lobe's sampler itself */
     int layer_count;                 /* attenuating layers (specular atten > 0) */
     int layer[MAX_LAYERS];           /* their lobe indices, clearcoat first */
     int scaling_count;               /* rows of scaling (and trap) in use */
@@ -1204,8 +1210,10 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
         d->lambert = 1; /* what diffuse_eval's value is, sanitised as eval_into does */
         d->lambert_value = sanitize_rgb(rgb_scale(LOBES(d)[0].state.diffuse.albedo, MTL_INV_PI));
     }
-    d->lone_specular = d->count == 1 && LOBES(d)[0].direct == LOBE_DIRECT_SPECULAR &&
-                       !LOBES(d)[0].layered;
+    if (d->count == 1 && LOBES(d)[0].direct == LOBE_DIRECT_SPECULAR && !LOBES(d)[0].layered) {
+        const specular_state *ss = &LOBES(d)[0].state.specular;
+        d->lone_specular = !ss->is_delta && !(ss->ms_norm > 0) ? LONE_VISIBLE : LONE_SPECULAR;
+    }
     if (opt && opt->tabulate) {
         build_fresnel_tables(d);
         build_table(d);
@@ -1594,9 +1602,14 @@ static int sample_lone_specular(const bsdf_impl *d, mtl_vec3 wo, const float u[3
     lobe_sample s;
     if (!u || !to_local(d, wo, &lo)) goto none;
     clamp_u(u, uu);
-    if (!specular_sample_ft(&l->state.specular, lobe_ftab(d, l), lo, uu, d->opt.mode, &s) ||
-        !(s.pdf > 0.0f))
-        goto none;
+    const specular_state *ss = &l->state.specular;
+    const fresnel_table *ft = lobe_ftab(d, l);
+    /* specular_sample_ft rejects wo.z <= 0 (lo is finite), then calls
+     * specular_sample_visible with u clamped to [0, 1], as uu already is */
+    int ok = d->lone_specular == LONE_VISIBLE
+                 ? lo.z > 0 && specular_sample_visible(ss, ft, lo, uu[0], uu[1], &s)
+                 : specular_sample_ft(ss, ft, lo, uu, d->opt.mode, &s);
+    if (!ok || !(s.pdf > 0.0f)) goto none;
     if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
         s.wi = v3_normalize(s.wi);
         if (is_zero(s.wi)) goto none;

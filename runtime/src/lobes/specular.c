@@ -540,6 +540,11 @@ int specular_fresnel_table(const specular_state *s, fresnel_table *t)
  * (the form of Filament's V_SmithGGXCorrelated, anisotropic). The cosine of wo
  * to the half vector is |h| / 2 for unit wo, wi. Three independent divisions
  * and three square roots in all. */
+/* Inlined in both its callers (GCC, Clang), the eval and the sampler: as a
+ * call, its vec3 arguments go through memory. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
 static inline void specular_eval_ggx(const specular_state *s, const fresnel_table *ft, vec3 wo,
                                      vec3 wi, float c, lobe_eval *out)
 {
