@@ -751,8 +751,14 @@ int specular_sample_visible(const specular_state *s, const fresnel_table *ft, ve
     if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u0, u1, &wi, &c))
         wi = microfacet_sample_reflect(&s->mf, wo, u0, u1, &c); /* the general NDF, or n out of range */
     wi = v3_unit_near(wi);
-    lobe_eval e;
-    specular_record(s, ft, wo, wi, c, &e);
+    lobe_eval e = {{0, 0, 0}, 0, 0};
+    if (s->mf.ndf == MTL_NDF_GGX && !(s->ms_norm > 0)) {
+        /* specular_record's GGX branch, in this frame (wo.z > 0, not delta) */
+        if (wi.z > 0) specular_eval_ggx(s, ft, wo, wi, c, &e);
+        if (!eval_is_finite(&e)) e.pdf = 0;
+    } else {
+        specular_record(s, ft, wo, wi, c, &e);
+    }
     if (!(e.pdf > 0)) {
         lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
         *out = zero;
