@@ -168,10 +168,14 @@ typedef struct wo_cache {
 
 /* What mtl_bsdf holds. */
 typedef struct BSDF_MAY_ALIAS bsdf_impl {
-    vec3 normal, tangent, bitangent; /* orthonormal, right-handed: t x b = n */
+    /* The shading frame, orthonormal and right-handed (t x b = n). */
+#if defined(__SSE2__)
     float frame_row[3][4];           /* tangent, bitangent, normal, each padded with a 0
                                         (to_world's SSE form) */
     float frame_col[3][4];           /* their transpose: (t.x, b.x, n.x, 0), ... (to_local's) */
+#else
+    vec3 normal, tangent, bitangent;
+#endif
     mtl_bsdf_options opt;
     int count;                       /* lobes in use */
     int density_count;               /* lobes with has_density */
@@ -277,9 +281,6 @@ static vec3 reject_from(vec3 t, vec3 n) { return v3_sub(t, v3_scale(n, v3_dot(n,
 static inline void set_frame(bsdf_impl *d, vec3 n, vec3 t)
 {
     vec3 b = v3_cross(n, t);
-    d->normal = n;
-    d->tangent = t;
-    d->bitangent = b;
 #if defined(__SSE2__)
     _mm_storeu_ps(d->frame_row[0], _mm_setr_ps(t.x, t.y, t.z, 0.0f));
     _mm_storeu_ps(d->frame_row[1], _mm_setr_ps(b.x, b.y, b.z, 0.0f));
@@ -287,6 +288,10 @@ static inline void set_frame(bsdf_impl *d, vec3 n, vec3 t)
     _mm_storeu_ps(d->frame_col[0], _mm_setr_ps(t.x, b.x, n.x, 0.0f));
     _mm_storeu_ps(d->frame_col[1], _mm_setr_ps(t.y, b.y, n.y, 0.0f));
     _mm_storeu_ps(d->frame_col[2], _mm_setr_ps(t.z, b.z, n.z, 0.0f));
+#else
+    d->normal = n;
+    d->tangent = t;
+    d->bitangent = b;
 #endif
 }
 
@@ -1407,7 +1412,11 @@ static void zero_eval_result(mtl_bsdf_eval_result *out)
 static inline float local_cos(const bsdf_impl *d, vec3 w)
 {
     w = unit(w);
+#if defined(__SSE2__)
+    return v3_dot(w, v3(d->frame_row[2][0], d->frame_row[2][1], d->frame_row[2][2]));
+#else
     return v3_dot(w, d->normal);
+#endif
 }
 
 /* A lone Lambert lobe: diffuse_eval needs only the two cosines, and its
