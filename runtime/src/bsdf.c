@@ -170,9 +170,8 @@ typedef struct wo_cache {
 typedef struct BSDF_MAY_ALIAS bsdf_impl {
     /* The shading frame, orthonormal and right-handed (t x b = n). */
 #if defined(__SSE2__)
-    float frame_row[3][4];           /* tangent, bitangent, normal, each padded with a 0
-                                        (to_world's SSE form) */
-    float frame_col[3][4];           /* their transpose: (t.x, b.x, n.x, 0), ... (to_local's) */
+    float frame_col[3][4];           /* its columns (t.x, b.x, n.x, 0), (t.y, b.y, n.y, 0),
+                                        (t.z, b.z, n.z, 0): to_local's SSE form */
 #else
     vec3 normal, tangent, bitangent;
 #endif
@@ -274,17 +273,14 @@ static vec3 any_perpendicular(vec3 n)
 /* t minus its component along the unit n (one Gram-Schmidt step). */
 static vec3 reject_from(vec3 t, vec3 n) { return v3_sub(t, v3_scale(n, v3_dot(n, t))); }
 
-/* The frame n, t, b = n x t into d, with its SSE rows and columns. Each
- * row and column is stored in one 16-byte move, so that the loads of
- * to_local and to_world right after a setup are forwarded from the store
- * (four separate stores would stall a 16-byte load until they retire). */
+/* The frame n, t, b = n x t into d (with SSE, as its columns). Each column
+ * is stored in one 16-byte move, so that the loads of to_local right after
+ * a setup are forwarded from the store (four separate stores would stall a
+ * 16-byte load until they retire). */
 static inline void set_frame(bsdf_impl *d, vec3 n, vec3 t)
 {
     vec3 b = v3_cross(n, t);
 #if defined(__SSE2__)
-    _mm_storeu_ps(d->frame_row[0], _mm_setr_ps(t.x, t.y, t.z, 0.0f));
-    _mm_storeu_ps(d->frame_row[1], _mm_setr_ps(b.x, b.y, b.z, 0.0f));
-    _mm_storeu_ps(d->frame_row[2], _mm_setr_ps(n.x, n.y, n.z, 0.0f));
     _mm_storeu_ps(d->frame_col[0], _mm_setr_ps(t.x, b.x, n.x, 0.0f));
     _mm_storeu_ps(d->frame_col[1], _mm_setr_ps(t.y, b.y, n.y, 0.0f));
     _mm_storeu_ps(d->frame_col[2], _mm_setr_ps(t.z, b.z, n.z, 0.0f));
@@ -366,13 +362,11 @@ static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
 static inline vec3 to_world(const bsdf_impl *d, vec3 l)
 {
 #if defined(__SSE2__)
-    /* (t l.x + b l.y) + n l.z over the rows, as the scalar form below */
-    __m128 r = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(d->frame_row[0]), _mm_set1_ps(l.x)),
-                                     _mm_mul_ps(_mm_loadu_ps(d->frame_row[1]), _mm_set1_ps(l.y))),
-                          _mm_mul_ps(_mm_loadu_ps(d->frame_row[2]), _mm_set1_ps(l.z)));
-    float v[4];
-    _mm_storeu_ps(v, r);
-    return v3(v[0], v[1], v[2]);
+    /* (t l.x + b l.y) + n l.z, as the form below, from the columns */
+    const float(*c)[4] = d->frame_col;
+    return v3((c[0][0] * l.x + c[0][1] * l.y) + c[0][2] * l.z,
+              (c[1][0] * l.x + c[1][1] * l.y) + c[1][2] * l.z,
+              (c[2][0] * l.x + c[2][1] * l.y) + c[2][2] * l.z);
 #else
     return v3_add(v3_add(v3_scale(d->tangent, l.x), v3_scale(d->bitangent, l.y)),
                   v3_scale(d->normal, l.z));
@@ -1413,7 +1407,7 @@ static inline float local_cos(const bsdf_impl *d, vec3 w)
 {
     w = unit(w);
 #if defined(__SSE2__)
-    return v3_dot(w, v3(d->frame_row[2][0], d->frame_row[2][1], d->frame_row[2][2]));
+    return v3_dot(w, v3(d->frame_col[0][2], d->frame_col[1][2], d->frame_col[2][2]));
 #else
     return v3_dot(w, d->normal);
 #endif
