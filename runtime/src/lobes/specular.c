@@ -447,6 +447,9 @@ static inline int eval_is_finite(const lobe_eval *e)
 
 /* specular_fresnel (the same operations), or the table; inline, with the
  * artistic form inline too: the sampler calls it for every GGX sample. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
 static inline rgb facet_fresnel(const specular_state *s, const fresnel_table *ft, float c)
 {
     if (ft) return fresnel_table_eval(ft, c);
