@@ -33,3 +33,12 @@ bench_pattern = executable('bench_pattern', files('pattern_bench.c'),
   dependencies : [mtl_compiler_dep],
   build_by_default : true,
   install : false)
+
+# A hash of every bit eval, sample and pdf return, per block and set-up: a
+# change meant to change no result prints the same lines before and after.
+#   build/tests/bench/bsdf_hash BLOCK.mtlb ...
+executable('bsdf_hash', files('bsdf_hash.c'),
+  c_args : common_defines,
+  dependencies : [mtl_compiler_dep],
+  build_by_default : true,
+  install : false)
