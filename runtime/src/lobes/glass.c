@@ -34,9 +34,7 @@
  * |eta - 1| >= 1e-3 it is at least (1e-3)^2 for opposite-side pairs. */
 #define GLASS_MIN_HALF_LEN2 1e-12f
 
-static float sqr(float x) { return x * x; }
 
-static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
 
 /* Weight of refraction used to choose between the events: tg lum(c). */
 static float refraction_weight(const glass_state *s)
@@ -128,10 +126,10 @@ static rgb glass_value(const glass_state *s, vec3 wo, vec3 wi, mtl_transport mod
      * that f(wo, wi) and f(wi, wo) use the very same F. */
     int wo_in_rarer = (wo.z > 0) == (s->eta > 1);
     float F = fresnel_dielectric(wo_in_rarer ? g->cos_om : g->cos_im, s->eta);
-    float denom = sqr(g->cos_im + g->cos_om / g->etap);
+    float denom = sqrf(g->cos_im + g->cos_om / g->etap);
     float ft = dg * (1 - F) * fabsf(g->cos_im * g->cos_om) / (cos2 * denom);
     if (mode == MTL_TRANSPORT_RADIANCE)
-        ft /= sqr(g->etap); /* radiance is compressed by eta'^2 across the interface */
+        ft /= sqrf(g->etap); /* radiance is compressed by eta'^2 across the interface */
     return rgb_scale(s->refraction_color, s->refraction_gain * ft);
 }
 
@@ -146,7 +144,7 @@ static float glass_pair_pdf(const glass_state *s, vec3 wo, const glass_pair *g)
     float pv = microfacet_pdf_visible(&s->mf, wo, g->m);
     if (g->reflect)
         return pv * pr / (4 * fabsf(g->cos_om));
-    return pv * pt * fabsf(g->cos_im) / sqr(g->cos_im + g->cos_om / g->etap);
+    return pv * pt * fabsf(g->cos_im) / sqrf(g->cos_im + g->cos_om / g->etap);
 }
 
 static mtl_transport adjoint(mtl_transport mode)
@@ -230,7 +228,7 @@ static int sample_smooth(const glass_state *s, vec3 wo, float u, mtl_transport m
     float etap = wo.z > 0 ? s->eta : 1 / s->eta;
     float ft = (1 - F) / fabsf(wi.z);
     if (mode == MTL_TRANSPORT_RADIANCE)
-        ft /= sqr(etap);
+        ft /= sqrf(etap);
     /* The reverse event has the same Fresnel (F is symmetric across a
      * refraction pair), hence the same probability. */
     return delta_record(wi, rgb_scale(s->refraction_color, s->refraction_gain * ft), pt, pt,

@@ -91,6 +91,9 @@ static inline rgb rgb_scale(rgb a, float s) { return rgb_make(a.r * s, a.g * s, 
 static inline float rgb_luminance(rgb c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 
 static inline float safe_sqrtf(float x) { return x > 0 ? sqrtf(x) : 0; }
+static inline float sqrf(float x) { return x * x; }
+/* Some channel of c is above 0 (NaN is not). */
+static inline int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
 static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 /* x if finite and >= 0, else 0. */
 static inline float sanitize_nonneg(float x) { return (x >= 0 && x <= 3.0e38f) ? x : 0; }

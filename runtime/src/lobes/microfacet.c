@@ -48,7 +48,6 @@
 
 #define SQRT_PI_INV 0.56418958354775628695f
 
-static float sqr(float x) { return x * x; }
 
 /*
  * The distribution for perceptual roughness r (NaN -> 0, clamped to [0, 1];
@@ -91,14 +90,14 @@ float microfacet_D(const microfacet *m, vec3 h)
     float sx = h.x * m->inv_alpha_x, sy = h.y * m->inv_alpha_y;
     float norm = MTL_PI * m->alpha_x * m->alpha_y;
     if (m->ndf == MTL_NDF_GGX) {
-        float s = sqr(sx) + sqr(sy) + sqr(h.z);
+        float s = sqrf(sx) + sqrf(sy) + sqrf(h.z);
         float d = 1 / (norm * s * s);
         return isfinite(d) ? d : 0;
     }
-    float cos2 = sqr(h.z);
+    float cos2 = sqrf(h.z);
     if (cos2 * cos2 < BECKMANN_MIN_COS4)
         return 0;
-    float d = expf(-(sqr(sx) + sqr(sy)) / cos2) / (norm * cos2 * cos2);
+    float d = expf(-(sqrf(sx) + sqrf(sy)) / cos2) / (norm * cos2 * cos2);
     return isfinite(d) ? d : 0;
 }
 
@@ -107,8 +106,8 @@ float microfacet_D(const microfacet *m, vec3 h)
  * tangent plane. */
 static float stretched_tan2(const microfacet *m, vec3 w)
 {
-    float t = sqr(m->alpha_x * w.x) + sqr(m->alpha_y * w.y);
-    float z2 = sqr(w.z);
+    float t = sqrf(m->alpha_x * w.x) + sqrf(m->alpha_y * w.y);
+    float z2 = sqrf(w.z);
     return z2 > 0 ? t / z2 : INFINITY;
 }
 
@@ -259,7 +258,7 @@ static vec3 beckmann_sample_visible(const microfacet *m, vec3 wo, float u0, floa
     vec3 v = v3_normalize(v3(m->alpha_x * wo.x, m->alpha_y * wo.y, wo.z));
     float ua = clampf(u0, BECKMANN_U_EPS, 1 - BECKMANN_U_EPS);
     float ub = clampf(u1, BECKMANN_U_EPS, 1 - BECKMANN_U_EPS);
-    float sx, sy, sin_t = sqrtf(sqr(v.x) + sqr(v.y));
+    float sx, sy, sin_t = sqrtf(sqrf(v.x) + sqrf(v.y));
     float cos_phi = 1, sin_phi = 0;
     if (v.z >= BECKMANN_NORMAL_COS || !(sin_t > 0)) {
         /* normal incidence: slope radius sqrt(-log(1 - u)), Walter 2007 eq. 28 */

@@ -68,7 +68,6 @@ static inline rgb rgb_clamp_nan(rgb c, float lo, float hi, float fallback)
                     clampf_nan(c.b, lo, hi, fallback));
 }
 
-static int rgb_any_positive(rgb c) { return c.r > 0 || c.g > 0 || c.b > 0; }
 static int rgb_is_gray(rgb c) { return c.r == c.g && c.g == c.b; }
 static rgb specular_fresnel(const specular_state *s, float c);
 
