@@ -308,14 +308,7 @@ int iridescence_sample(const iridescence_state *s, vec3 wo, const float u[3],
     vec3 wi = v3_normalize(reflect_dir(wo, h));
     lobe_eval e;
     iridescence_core(s, wo, wi, &e);
-    if (!(e.pdf > 0))
-        return 0;
-    out->wi = wi;
-    out->f = e.f;
-    out->pdf = e.pdf;
-    out->pdf_rev = e.pdf_rev;
-    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
-    return 1;
+    return glossy_reflection_sample(wi, &e, out);
 }
 
 /* The pdf iridescence_eval returns. */

@@ -200,6 +200,24 @@ typedef struct lobe_sample {
     float eta;      /* relative IOR along the sampled path (1 for reflection) */
 } lobe_sample;
 
+/* A glossy reflection's sample record: wi with e's value and pdfs, or, when
+ * e's pdf is not positive, a zeroed record. Returns 1 or 0 as X_sample. */
+static inline int glossy_reflection_sample(vec3 wi, const lobe_eval *e, lobe_sample *out)
+{
+    if (!(e->pdf > 0)) {
+        lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 1};
+        *out = zero;
+        return 0;
+    }
+    out->wi = wi;
+    out->f = e->f;
+    out->pdf = e->pdf;
+    out->pdf_rev = e->pdf_rev;
+    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
+    out->eta = 1;
+    return 1;
+}
+
 /* ------------------------------------------------------------ Fresnel -- */
 /* fresnel.c: exact dielectric and conductor Fresnel, artistic Schlick-style
  * face/edge Fresnel (REFERENCES.md sec. 3). */

@@ -761,18 +761,7 @@ int specular_sample_visible(const specular_state *s, const fresnel_table *ft, ve
     } else {
         specular_record(s, ft, wo, wi, c, &e);
     }
-    if (!(e.pdf > 0)) {
-        lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
-        *out = zero;
-        return 0;
-    }
-    out->wi = wi;
-    out->f = e.f;
-    out->pdf = e.pdf;
-    out->pdf_rev = e.pdf_rev;
-    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
-    out->eta = 1;
-    return 1;
+    return glossy_reflection_sample(wi, &e, out);
 }
 
 /*
@@ -798,17 +787,7 @@ int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo
     vec3 wi = sample_ms(s->E_row, u[0], u[1]);
     lobe_eval e;
     specular_eval_ft(s, ft, wo, wi, mode, &e);
-    if (!(e.pdf > 0)) {
-        *out = zero;
-        return 0;
-    }
-    out->wi = wi;
-    out->f = e.f;
-    out->pdf = e.pdf;
-    out->pdf_rev = e.pdf_rev;
-    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
-    out->eta = 1;
-    return 1;
+    return glossy_reflection_sample(wi, &e, out);
 }
 
 int specular_sample(const specular_state *s, vec3 wo, const float u[3], mtl_transport mode,
