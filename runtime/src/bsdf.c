@@ -1237,6 +1237,16 @@ static inline void copy_header(bsdf_impl *d, const bsdf_impl *p)
     if (i < HEADER) memcpy(t + i, s + i, HEADER - i);
 }
 
+/* d shades nothing (a failed set-up): no lobe, and none of the lone-lobe
+ * paths that eval and sample take before they look at the count. */
+static void set_empty(bsdf_impl *d)
+{
+    d->count = d->density_count = 0;
+    d->lambert = 0;
+    d->lone_specular = LONE_NONE;
+    d->cache.valid = 0;
+}
+
 /* Set up b from a prepared BSDF; see mtl/bsdf.h. Only the used part is
  * copied: everything before the lobe list, the lobes and energy rows in use. */
 int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp)
@@ -1244,8 +1254,7 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     if (!b) return 0;
     bsdf_impl *d = impl(b);
     if (!prepared || !sp || impl_const(prepared)->count <= 0) {
-        d->count = d->density_count = 0;
-        d->cache.valid = 0;
+        set_empty(d);
         return 0;
     }
     const bsdf_impl *p = impl_const(prepared);
@@ -1266,7 +1275,7 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
     }
     d->cache.valid = 0;
     if (!build_frame(d, sp)) {
-        d->count = d->density_count = 0;
+        set_empty(d);
         return 0;
     }
     return d->count;

@@ -67,6 +67,25 @@ static int eval_ok(const mtl_bsdf_eval_result *e)
            finite_nonneg(e->pdf) && finite_nonneg(e->pdf_reverse);
 }
 
+/* A BSDF whose set-up failed gives zeros everywhere, whatever it held
+ * before: eval, sample and pdf, for a pair the block would shade. */
+static int shades_nothing(const mtl_bsdf *b)
+{
+    mtl_vec3 wo = {0.3f, 0.2f, 0.9327379f}, wi = {-0.4f, 0.1f, 0.9110434f};
+    float u[3] = {0.3f, 0.6f, 0.2f};
+    mtl_bsdf_eval_result e;
+    mtl_bsdf_sample_result s;
+    mtl_bsdf_eval(b, wo, wi, &e);
+    int sampled = mtl_bsdf_sample(b, wo, u, &s);
+    float pdf = mtl_bsdf_pdf(b, wo, wi);
+    int ok = e.value.r == 0 && e.value.g == 0 && e.value.b == 0 && e.pdf == 0 &&
+             e.pdf_reverse == 0 && !sampled && s.pdf == 0 && pdf == 0;
+    if (!ok)
+        fprintf(stderr, "a failed set-up shades: eval %g %g, sampled %d pdf %g, pdf %g\n",
+                (double)e.value.g, (double)e.pdf, sampled, (double)s.pdf, (double)pdf);
+    return ok;
+}
+
 /* Every call on `plain` (never given a wo) and on `cached` (given `wo` or
  * another direction) must give the same bits. Returns the mismatches. */
 static int compare(const mtl_bsdf *plain, const mtl_bsdf *cached, mtl_vec3 wo, mtl_vec3 wi,
@@ -159,11 +178,17 @@ static void test_setup_from(const char *label, const char *const *sets, int no_m
     mtl_bsdf prepared, b, failed;
     mtl_bsdf_setup(&prepared, &blk, &good, &opt);
     CHECK(mtl_bsdf_setup_from(&b, &prepared, &zero) == 0); /* unusable normal */
+    bad += !shades_nothing(&b);
     CHECK(mtl_bsdf_setup(&failed, &blk, &zero, &opt) == 0);
+    bad += !shades_nothing(&failed);
+    mtl_bsdf_setup_from(&b, &prepared, &good); /* a usable copy first, then a failed one */
     CHECK(mtl_bsdf_setup_from(&b, &failed, &good) == 0); /* nothing was prepared */
+    bad += !shades_nothing(&b);
+    mtl_bsdf_setup_from(&b, &prepared, &good);
     CHECK(mtl_bsdf_setup_from(&b, NULL, &good) == 0);
+    bad += !shades_nothing(&b);
     CHECK_MSG(bad == 0, "%s (no_mis %d): %d results differ between mtl_bsdf_setup_from and "
-              "mtl_bsdf_setup", label, no_mis, bad);
+              "mtl_bsdf_setup, or a failed set-up shades", label, no_mis, bad);
 }
 
 int main(void)
@@ -202,6 +227,8 @@ int main(void)
         test_block("conductor", conductor, no_mis);
         test_block("all ten lobes", all, no_mis);
         test_block("diffuse + delta specular", smooth, no_mis);
+        test_setup_from("Lambert", lambert, no_mis);
+        test_setup_from("conductor", conductor, no_mis);
         test_setup_from("plastic", plastic, no_mis);
         test_setup_from("coat stack", stack, no_mis);
         test_setup_from("all ten lobes", all, no_mis);
