@@ -1328,7 +1328,10 @@ static inline rgb joined_darkening(const bsdf_lobe *l, float k_o, float k_i)
 
 /* The product of the layer factors (layering.c) of lobe k for the
  * directions of o and i. */
-static rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const dir_terms *i)
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, const dir_terms *i)
 {
     rgb a = rgb_gray(1);
     int both_top = o->halves && i->halves;
