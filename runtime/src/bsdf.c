@@ -350,9 +350,10 @@ static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
     __m128 r = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(w.x), _mm_loadu_ps(d->frame_col[0])),
                                      _mm_mul_ps(_mm_set1_ps(w.y), _mm_loadu_ps(d->frame_col[1]))),
                           _mm_mul_ps(_mm_set1_ps(w.z), _mm_loadu_ps(d->frame_col[2])));
-    float v[4];
-    _mm_storeu_ps(v, r);
-    *out = v3(v[0], v[1], v[2]);
+    /* the lanes taken in registers: a store and reloads would add a
+     * store-forwarding delay to every caller's chain */
+    *out = v3(_mm_cvtss_f32(r), _mm_cvtss_f32(_mm_shuffle_ps(r, r, 1)),
+              _mm_cvtss_f32(_mm_movehl_ps(r, r)));
 #else
     *out = v3(v3_dot(w, d->tangent), v3_dot(w, d->bitangent), v3_dot(w, d->normal));
 #endif
