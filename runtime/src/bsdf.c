@@ -952,7 +952,7 @@ static rgb sanitize_rgb(rgb c)
 }
 
 /* Both result structs keep the value and the pdf side by side, so that
- * put_result stores them in one move. */
+ * put_result can store them in one move. */
 _Static_assert(offsetof(mtl_bsdf_eval_result, pdf) == offsetof(mtl_bsdf_eval_result, value) + 12,
                "eval result: pdf after the value");
 _Static_assert(offsetof(mtl_bsdf_sample_result, pdf) ==
@@ -960,18 +960,21 @@ _Static_assert(offsetof(mtl_bsdf_sample_result, pdf) ==
                "sample result: pdf after the value");
 
 /* The value f and the pdfs sanitised (sanitize_rgb, sanitize_nonneg) into
- * *value, the float after it (the pdf) and *pdf_rev: the value and the pdf
- * in one SSE compare-and-mask, the same numbers (a -0 stays -0, as
- * sanitize_nonneg keeps it) in a few instructions without a branch. */
-static inline void put_result(mtl_rgb *value, rgb f, float pdf, float pdf_rev, float *pdf_rev_out)
+ * *value, *pdf_out and *pdf_rev_out. With SSE the value and the pdf, which
+ * both result structs keep side by side (pdf_out == value + 12 bytes,
+ * asserted above), take one compare-and-mask and one store: the same numbers
+ * (a -0 stays -0, as sanitize_nonneg keeps it) without a branch. */
+static inline void put_result(mtl_rgb *value, float *pdf_out, float *pdf_rev_out, rgb f,
+                              float pdf, float pdf_rev)
 {
 #if defined(__SSE2__)
+    (void)pdf_out;
     __m128 x = _mm_setr_ps(f.r, f.g, f.b, pdf);
     __m128 ok = _mm_and_ps(_mm_cmpge_ps(x, _mm_setzero_ps()), _mm_cmple_ps(x, _mm_set1_ps(3.0e38f)));
     _mm_storeu_ps((float *)(void *)value, _mm_and_ps(ok, x));
 #else
     *value = sanitize_rgb(f);
-    ((float *)(void *)value)[3] = sanitize_nonneg(pdf);
+    *pdf_out = sanitize_nonneg(pdf);
 #endif
     *pdf_rev_out = sanitize_nonneg(pdf_rev);
 }
@@ -1355,8 +1358,8 @@ static inline rgb layer_product(const bsdf_impl *d, int k, const dir_terms *o, c
 /* Where mixture_sums writes: straight into the caller's result record, so
  * that no temporary is copied through memory. lobe_value may be NULL. */
 typedef struct mixture_out {
-    rgb *value;      /* the value, with the pdf in the float after it (put_result) */
-    float *pdf_rev;
+    rgb *value;      /* as put_result's arguments */
+    float *pdf, *pdf_rev;
     rgb *lobe_value; /* [MTL_LOBE_REAL_COUNT], by mtl_lobe */
 } mixture_out;
 
@@ -1405,7 +1408,7 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
         pdf += o->P[k] * e[k].pdf;
         pdf_rev += i->P[k] * e[k].pdf_rev;
     }
-    put_result(out->value, value, pdf, pdf_rev, out->pdf_rev);
+    put_result(out->value, out->pdf, out->pdf_rev, value, pdf, pdf_rev);
 }
 
 static void zero_eval_result(mtl_bsdf_eval_result *out)
@@ -1461,7 +1464,7 @@ static void eval_single(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_e
     }
     lobe_eval e;
     lobe_eval_at(d, &L[0], lo, li, d_o, d_i, &e);
-    put_result(&out->value, e.f, e.pdf, e.pdf_rev, &out->pdf_reverse);
+    put_result(&out->value, &out->pdf, &out->pdf_reverse, e.f, e.pdf, e.pdf_rev);
     if (lobe_value) lobe_value[L[0].kind] = out->value;
 }
 
@@ -1477,7 +1480,7 @@ static void eval_mixture(const bsdf_impl *d, mtl_vec3 wo, mtl_vec3 wi, mtl_bsdf_
         return;
     }
     terms_of(d, li, -1.0f, 1, &ti);
-    mixture_out m = {&out->value, &out->pdf_reverse, lobe_value};
+    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, lobe_value};
     mixture_sums(d, o, &ti, -1, NULL, &m);
 }
 
@@ -1580,11 +1583,12 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
         rgb t, f = s->f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
         if (L[k].layered) f = rgb_mul(f, layer_product(d, k, o, &ti));
-        put_result(&out->value, f, o->P[k] * s->pdf, ti.P[k] * s->pdf_rev, &out->pdf_reverse);
+        put_result(&out->value, &out->pdf, &out->pdf_reverse, f, o->P[k] * s->pdf,
+                   ti.P[k] * s->pdf_rev);
         return;
     }
     lobe_eval known = {s->f, s->pdf, s->pdf_rev};
-    mixture_out m = {&out->value, &out->pdf_reverse, NULL};
+    mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, NULL};
     mixture_sums(d, o, &ti, k, &known, &m);
 }
 
@@ -1630,7 +1634,7 @@ static int sample_lone_specular(const bsdf_impl *d, mtl_vec3 wo, const float u[3
         s.wi = v3_normalize(s.wi);
         if (is_zero(s.wi)) goto none;
     }
-    put_result(&out->value, s.f, s.pdf, s.pdf_rev, &out->pdf_reverse);
+    put_result(&out->value, &out->pdf, &out->pdf_reverse, s.f, s.pdf, s.pdf_rev);
     if (!(out->pdf > 0.0f)) goto none;
     out->wi = to_world(d, s.wi);
     out->flags = s.flags;
