@@ -281,14 +281,15 @@ static void test_degenerate(void)
     CHECK_MSG(bad == 0, "%d degenerate microfacet outputs not finite/valid", bad);
 }
 
-/* The specular lobe's sampled direction, v3_unit_near(microfacet_sample_reflect)
- * (specular_sample), against the mirror of microfacet_sample_visible's facet
- * normal about wo, made in double: it skips the normal's square root
- * (2 (wo.n) n / |n|^2 - wo) and makes the result unit by a Newton step, so it
- * may differ from the float path at rounding level only. Measured: the worst
- * angle (the chord between the unit directions) and the worst | |wi| - 1 |
- * over GGX widths from 1e-3 to 1 and anisotropy, beside those of the float
- * path it replaces, v3_normalize(reflect_dir(wo, m)). */
+/* The specular lobe's sampled direction, microfacet_sample_reflect as it is
+ * (specular_sample takes it without normalising), against the mirror of
+ * microfacet_sample_visible's facet normal about wo, made in double: it skips
+ * the normal's square root (2 (wo.n) n / |n|^2 - wo), so it may differ from
+ * the float path at rounding level only. Measured: the worst angle (the chord
+ * between the directions), the worst | |wi| - 1 |, and how often | |wi|^2 - 1 |
+ * exceeds the BSDF's unit tolerance 1e-6 (mtl_bsdf_sample then normalises
+ * wi), over GGX widths from 1e-3 to 1 and anisotropy, beside those of the
+ * float path it replaces, v3_normalize(reflect_dir(wo, m)). */
 static double chord_to(vec3 a, const double r[3])
 {
     double x = a.x - r[0], y = a.y - r[1], z = a.z - r[2];
@@ -301,13 +302,14 @@ static void test_sample_reflect(void)
                                            {0.16, 0.16}, {0.5, 0.5},   {1, 1},
                                            {0.02, 0.5},  {1, 0.05}};
     double worst = 0, worst_float = 0, worst_len = 0, worst_len_float = 0;
-    int n = 0;
+    int n = 0, off_unit = 0;
     for (int a = 0; a < 8; a++) {
         microfacet m = mf_widths(MTL_NDF_GGX, (float)ggx_widths[a][0], (float)ggx_widths[a][1]);
         for (int i = 0; i < 20000; i++) {
             vec3 wo = dir_at(i == 0 ? 1e-4 : 1 - rnd(), 2 * PI_D * rnd());
             float u0 = rndf(), u1 = rndf();
-            vec3 got = v3_unit_near(microfacet_sample_reflect(&m, wo, u0, u1, NULL));
+            vec3 got = microfacet_sample_reflect(&m, wo, u0, u1, NULL);
+            off_unit += !(fabsf(v3_dot(got, got) - 1.0f) <= 1e-6f);
             vec3 h = microfacet_sample_visible(&m, wo, u0, u1);
             double c = (double)wo.x * h.x + (double)wo.y * h.y + (double)wo.z * h.z;
             double r[3] = {2 * c * h.x - wo.x, 2 * c * h.y - wo.y, 2 * c * h.z - wo.z};
@@ -324,11 +326,13 @@ static void test_sample_reflect(void)
             n++;
         }
     }
-    printf("GGX sampled mirror directions: worst angle %.2e rad, worst | |wi| - 1 | %.2e (the "
-           "float path with the normal's square root: %.2e, %.2e) over %d samples\n", worst,
-           worst_len, worst_float, worst_len_float, n);
+    printf("GGX sampled mirror directions: worst angle %.2e rad, worst | |wi| - 1 | %.2e, "
+           "%d of %d beyond the unit tolerance (the float path with the normal's square "
+           "root: %.2e, %.2e)\n", worst, worst_len, off_unit, n, worst_float, worst_len_float);
     CHECK_MSG(worst < 1e-6, "sampled mirror direction: worst angle %.3g rad", worst);
-    CHECK_MSG(worst_len < 2.5e-7, "sampled mirror direction: worst | |wi| - 1 | %.3g", worst_len);
+    CHECK_MSG(worst_len < 1e-6, "sampled mirror direction: worst | |wi| - 1 | %.3g", worst_len);
+    CHECK_MSG(off_unit * 1e4 <= n, "sampled mirror direction: %d of %d beyond the unit tolerance",
+              off_unit, n);
 }
 
 int main(void)

@@ -745,6 +745,19 @@ static int specular_sample_delta(const specular_state *s, const fresnel_table *f
 /* The visible-normal half of specular_sample_ft, for a non-delta lobe and a
  * wo above the surface (wo.z > 0, finite): a visible normal from u0, u1 in
  * [0, 1], then the mirror direction, with specular_eval_ft's record. */
+/* The cosine of wo from which the sampled mirror direction is taken as
+ * microfacet_sample_reflect gives it, unit to a few ulp (| |wi|^2 - 1 | <=
+ * 1.1e-6; the BSDF normalises the rare one past its unit tolerance 1e-6;
+ * test_microfacet measures both). Below it, v3_unit_near makes it unit to
+ * rounding. There the half vector wo + wi can be mostly rounding (wo and
+ * wi both near the horizon, nearly opposite), and the record's facing tests
+ * wo.h > 0 and wi.h > 0, both about |h|^2 / 2, would differ from those of
+ * the unit direction eval sees by | |wi|^2 - 1 |: the sampler would keep
+ * directions of a sharp lobe that eval gives no density (tests/statistical,
+ * stat-chi2 at mu 1e-4, GGX r 0.05). From this cosine on, |h|^2 / 2 >=
+ * (wo.z)^2 / 2 >= 1.2e-4, a hundred times that difference. */
+#define SAMPLE_NEAR_UNIT_MU (1.0f / 64)
+
 int specular_sample_visible(const specular_state *s, const fresnel_table *ft, vec3 wo, float u0,
                             float u1, lobe_sample *out)
 {
@@ -752,7 +765,7 @@ int specular_sample_visible(const specular_state *s, const fresnel_table *ft, ve
     vec3 wi;
     if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u0, u1, &wi, &c))
         wi = microfacet_sample_reflect(&s->mf, wo, u0, u1, &c); /* the general NDF, or n out of range */
-    wi = v3_unit_near(wi);
+    if (!(wo.z >= SAMPLE_NEAR_UNIT_MU)) wi = v3_unit_near(wi);
     lobe_eval e = {{0, 0, 0}, 0, 0};
     if (s->mf.ndf == MTL_NDF_GGX && !(s->ms_norm > 0)) {
         /* specular_record's GGX branch, in this frame (wo.z > 0, not delta) */
