@@ -1638,7 +1638,7 @@ static int sample_lone_specular(const bsdf_impl *d, mtl_vec3 wo, const float u[3
     if (!(out->pdf > 0.0f)) goto none;
     out->wi = to_world(d, s.wi);
     out->flags = s.flags;
-    out->eta = s.eta > 0.0f && s.eta <= 3.0e38f ? s.eta : 1.0f; /* 1: a reflection */
+    out->eta = 1.0f; /* the specular family only reflects: its samplers give 1 */
     out->lobe = l->kind;
     return 1;
 none:
