@@ -172,6 +172,7 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
 #if defined(__SSE2__)
     float frame_col[3][4];           /* its columns (t.x, b.x, n.x, 0), (t.y, b.y, n.y, 0),
                                         (t.z, b.z, n.z, 0): to_local's SSE form */
+    float frame_row[3][4];           /* its rows t, b, n as (x, y, z, 0): to_world's */
 #else
     vec3 normal, tangent, bitangent;
 #endif
@@ -284,6 +285,9 @@ static inline void set_frame(bsdf_impl *d, vec3 n, vec3 t)
     _mm_storeu_ps(d->frame_col[0], _mm_setr_ps(t.x, b.x, n.x, 0.0f));
     _mm_storeu_ps(d->frame_col[1], _mm_setr_ps(t.y, b.y, n.y, 0.0f));
     _mm_storeu_ps(d->frame_col[2], _mm_setr_ps(t.z, b.z, n.z, 0.0f));
+    _mm_storeu_ps(d->frame_row[0], _mm_setr_ps(t.x, t.y, t.z, 0.0f));
+    _mm_storeu_ps(d->frame_row[1], _mm_setr_ps(b.x, b.y, b.z, 0.0f));
+    _mm_storeu_ps(d->frame_row[2], _mm_setr_ps(n.x, n.y, n.z, 0.0f));
 #else
     d->normal = n;
     d->tangent = t;
@@ -363,11 +367,12 @@ static inline int to_local(const bsdf_impl *d, vec3 w, vec3 *out)
 static inline vec3 to_world(const bsdf_impl *d, vec3 l)
 {
 #if defined(__SSE2__)
-    /* (t l.x + b l.y) + n l.z, as the form below, from the columns */
-    const float(*c)[4] = d->frame_col;
-    return v3((c[0][0] * l.x + c[0][1] * l.y) + c[0][2] * l.z,
-              (c[1][0] * l.x + c[1][1] * l.y) + c[1][2] * l.z,
-              (c[2][0] * l.x + c[2][1] * l.y) + c[2][2] * l.z);
+    /* (t l.x + b l.y) + n l.z, as the form below, over the rows */
+    __m128 r = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(d->frame_row[0]), _mm_set1_ps(l.x)),
+                                     _mm_mul_ps(_mm_loadu_ps(d->frame_row[1]), _mm_set1_ps(l.y))),
+                          _mm_mul_ps(_mm_loadu_ps(d->frame_row[2]), _mm_set1_ps(l.z)));
+    return v3(_mm_cvtss_f32(r), _mm_cvtss_f32(_mm_shuffle_ps(r, r, 1)),
+              _mm_cvtss_f32(_mm_movehl_ps(r, r)));
 #else
     return v3_add(v3_add(v3_scale(d->tangent, l.x), v3_scale(d->bitangent, l.y)),
                   v3_scale(d->normal, l.z));
@@ -1224,16 +1229,18 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     return d->count;
 }
 
-/* Everything before the lobe list of p into d. In 16-byte moves rather than
+/* What lies between the frame and the lobe list of p, into d. In 16-byte moves rather than
  * memcpy: for its few hundred bytes GCC emits `rep movsq`, whose start-up
  * cost on x86 is several times the moves' (perf: a quarter of
  * mtl_bsdf_setup_from). */
 static inline void copy_header(bsdf_impl *d, const bsdf_impl *p)
 {
+    /* from opt on: the frame before it is set by build_frame, or unused
+     * after a failed set-up (set_empty) */
     enum { HEADER = offsetof(bsdf_impl, lobes) };
     unsigned char *t = (unsigned char *)d;
     const unsigned char *s = (const unsigned char *)p;
-    size_t i = 0;
+    size_t i = offsetof(bsdf_impl, opt);
 #if defined(__SSE2__)
     for (; i + 16 <= HEADER; i += 16)
         _mm_storeu_si128((__m128i *)(void *)(t + i), _mm_loadu_si128((const __m128i *)(const void *)(s + i)));
