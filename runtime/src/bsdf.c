@@ -1636,13 +1636,13 @@ static int sample_lone_specular(const bsdf_impl *d, mtl_vec3 wo, const float u[3
     int ok = d->lone_specular == LONE_VISIBLE
                  ? lo.z > 0 && specular_sample_visible(ss, ft, lo, uu[0], uu[1], &s)
                  : specular_sample_ft(ss, ft, lo, uu, d->opt.mode, &s);
-    if (!ok || !(s.pdf > 0.0f)) goto none;
+    /* the pdf put_result keeps, positive: (0, 3e38] (it makes others 0) */
+    if (!ok || !(s.pdf > 0.0f && s.pdf <= 3.0e38f)) goto none;
     if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
         s.wi = v3_normalize(s.wi);
         if (is_zero(s.wi)) goto none;
     }
     put_result(&out->value, &out->pdf, &out->pdf_reverse, s.f, s.pdf, s.pdf_rev);
-    if (!(out->pdf > 0.0f)) goto none;
     out->wi = to_world(d, s.wi);
     out->flags = s.flags;
     out->eta = 1.0f; /* the specular family only reflects: its samplers give 1 */
