@@ -1192,7 +1192,7 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->coat = -1;
     d->diffuse = d->eon = -1;
     d->lambert = 0;
-    d->lone_specular = 0;
+    d->lone_specular = LONE_NONE;
     d->layer_count = 0;
     d->scaling_count = 0;
     d->tabulated = 0;
@@ -1229,8 +1229,8 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     return d->count;
 }
 
-/* What lies between the frame and the lobe list of p, into d. In 16-byte moves rather than
- * memcpy: for its few hundred bytes GCC emits `rep movsq`, whose start-up
+/* What lies between the frame and the lobe list of p, into d. In 16-byte
+ * moves rather than memcpy: for its few hundred bytes GCC emits `rep movsq`, whose start-up
  * cost on x86 is several times the moves' (perf: a quarter of
  * mtl_bsdf_setup_from). */
 static inline void copy_header(bsdf_impl *d, const bsdf_impl *p)
@@ -1259,7 +1259,8 @@ static void set_empty(bsdf_impl *d)
 }
 
 /* Set up b from a prepared BSDF; see mtl/bsdf.h. Only the used part is
- * copied: everything before the lobe list, the lobes and energy rows in use. */
+ * copied: the header after the frame (which is built here), the lobes and
+ * energy rows in use. */
 int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading_point *sp)
 {
     if (!b) return 0;

@@ -282,7 +282,7 @@ static void test_degenerate(void)
 }
 
 /* The specular lobe's sampled direction, microfacet_sample_reflect as it is
- * (specular_sample takes it without normalising), against the mirror of
+ * (specular_sample takes it without normalising from wo.z >= 1/64), against the mirror of
  * microfacet_sample_visible's facet normal about wo, made in double: it skips
  * the normal's square root (2 (wo.n) n / |n|^2 - wo), so it may differ from
  * the float path at rounding level only. Measured: the worst angle (the chord
@@ -330,7 +330,8 @@ static void test_sample_reflect(void)
            "%d of %d beyond the unit tolerance (the float path with the normal's square "
            "root: %.2e, %.2e)\n", worst, worst_len, off_unit, n, worst_float, worst_len_float);
     CHECK_MSG(worst < 1e-6, "sampled mirror direction: worst angle %.3g rad", worst);
-    CHECK_MSG(worst_len < 1e-6, "sampled mirror direction: worst | |wi| - 1 | %.3g", worst_len);
+    /* | |wi| - 1 | < 5e-7 keeps | |wi|^2 - 1 | within the BSDF's unit tolerance 1e-6 */
+    CHECK_MSG(worst_len < 5e-7, "sampled mirror direction: worst | |wi| - 1 | %.3g", worst_len);
     CHECK_MSG(off_unit * 1e4 <= n, "sampled mirror direction: %d of %d beyond the unit tolerance",
               off_unit, n);
 }

@@ -34,8 +34,6 @@
  * |eta - 1| >= 1e-3 it is at least (1e-3)^2 for opposite-side pairs. */
 #define GLASS_MIN_HALF_LEN2 1e-12f
 
-
-
 /* Weight of refraction used to choose between the events: tg lum(c). */
 static float refraction_weight(const glass_state *s)
 {

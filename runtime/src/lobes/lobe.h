@@ -276,8 +276,8 @@ float microfacet_pdf_visible(const microfacet *m, vec3 wo, vec3 h);
  * of the flipped direction is used); u in [0, 1)^2. */
 vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1);
 /* reflect_dir(wo, microfacet_sample_visible(m, wo, u0, u1)) to float rounding
- * (GGX skips the facet normal's normalisation), for wo.z >= 0; not unit to
- * rounding: normalise it. *cos (when cos is not NULL): wo's cosine to the
+ * (GGX skips the facet normal's normalisation), for wo.z >= 0; unit to a
+ * few ulp, not to rounding (see microfacet.c). *cos (when cos is not NULL): wo's cosine to the
  * sampled facet normal. */
 vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1, float *cos);
 

@@ -48,7 +48,6 @@
 
 #define SQRT_PI_INV 0.56418958354775628695f
 
-
 /*
  * The distribution for perceptual roughness r (NaN -> 0, clamped to [0, 1];
  * alpha = r^2) and anisotropy a (NaN -> 0, clamped to [-1, 1]); see the file
@@ -297,7 +296,9 @@ vec3 microfacet_sample_visible(const microfacet *m, vec3 wo, float u0, float u1)
  * 2 (wo.n) n / |n|^2 - wo, one division in place of a square root and a
  * division in series, the same direction to float rounding; the cosine
  * (wo.n) / |n| comes from a square root beside that division. The direction's
- * length is 1 to rounding only: the caller normalises it. */
+ * length is 1 to a few ulp only (test_microfacet measures it): the caller
+ * normalises it, or takes it where that is close enough (specular.c,
+ * SAMPLE_NEAR_UNIT_MU). */
 vec3 microfacet_sample_reflect(const microfacet *m, vec3 wo, float u0, float u1, float *cos)
 {
     vec3 wi;

@@ -742,9 +742,6 @@ static int specular_sample_delta(const specular_state *s, const fresnel_table *f
     return 1;
 }
 
-/* The visible-normal half of specular_sample_ft, for a non-delta lobe and a
- * wo above the surface (wo.z > 0, finite): a visible normal from u0, u1 in
- * [0, 1], then the mirror direction, with specular_eval_ft's record. */
 /* The cosine of wo from which the sampled mirror direction is taken as
  * microfacet_sample_reflect gives it, unit to a few ulp (| |wi|^2 - 1 | <=
  * 1.1e-6; the BSDF normalises the rare one past its unit tolerance 1e-6;
@@ -758,6 +755,9 @@ static int specular_sample_delta(const specular_state *s, const fresnel_table *f
  * (wo.z)^2 / 2 >= 1.2e-4, a hundred times that difference. */
 #define SAMPLE_NEAR_UNIT_MU (1.0f / 64)
 
+/* The visible-normal half of specular_sample_ft, for a non-delta lobe and a
+ * wo above the surface (wo.z > 0, finite): a visible normal from u0, u1 in
+ * [0, 1], then the mirror direction, with specular_eval_ft's record. */
 int specular_sample_visible(const specular_state *s, const fresnel_table *ft, vec3 wo, float u0,
                             float u1, lobe_sample *out)
 {
