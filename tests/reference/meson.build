@@ -18,7 +18,7 @@ test('ref-interface',
 
 ref_stack_exe = executable('ref_stack', 'test_ref_stack.c',
   include_directories : inc_tests, dependencies : [mtl_reference_dep])
-foreach part : ['energy', 'identity', 'black', 'consistency']
+foreach part : ['energy', 'identity', 'black', 'consistency', 'pdf']
   test('ref-stack-' + part, ref_stack_exe, args : [part],
     suite : 'statistical', timeout : 300)
 endforeach

@@ -152,11 +152,37 @@ int ref_stack_init(ref_stack *s, const ref_stack_params *p, const mtl_block *bas
  * next-event connections to wi, combined by the power heuristic. */
 void ref_stack_eval(const ref_stack *s, ref_vec wo, ref_vec wi, ref_rng *rng, double out[3]);
 
-/* One unbiased estimate of the directional albedo at wo (above the surface)
- * by one random walk that only samples: the weight of the walk when it leaves
- * through the top, 0 when it is absorbed, leaves through the base, or is
- * ended by Russian roulette. */
+/* One sampled exit of the stack (ref_stack_sample). */
+typedef struct ref_stack_exit {
+    int ok;           /* the walk left through the top; all else is 0 when it did not */
+    ref_vec wi;       /* the exit direction, above the surface */
+    double weight[3]; /* f |cos wi| / pdf of the whole walk (its throughput) */
+    int vertices;     /* base vertices on the way (0: the coat's own reflection) */
+    int delta;        /* the smooth coat's mirror reflection (a delta event) */
+} ref_stack_exit;
+
+/* One random walk from wo (above the surface) that only samples: the coat,
+ * then base and coat in turn, Russian roulette as in ref_stack_eval, until
+ * it leaves through the top (out->ok), is absorbed, leaves through the base
+ * or is ended. What a renderer's BSDF sample of the stack is: its weight is
+ * unbiased, but the walk has no pdf in closed form (ref_stack_pdf). */
+void ref_stack_sample(const ref_stack *s, ref_vec wo, ref_rng *rng, ref_stack_exit *out);
+
+/* One unbiased estimate of the directional albedo at wo: ref_stack_sample's
+ * weight when it leaves through the top, 0 when it does not. */
 void ref_stack_albedo_sample(const ref_stack *s, ref_vec wo, ref_rng *rng, double out[3]);
+
+/* One estimate of the density (solid angle, wo and wi above the surface; 0
+ * otherwise) with which ref_stack_sample leaves at wi, for the weights of
+ * multiple importance sampling, which a walk does not give: the non-delta
+ * exits with at most one base vertex, unbiased for those (the coat's own
+ * reflection exactly; through the coat, one sampled entry and base sample,
+ * then the coat's exit density at wi; a smooth coat's way in and out is
+ * deterministic and the estimate exact). Deeper exits are left out, as
+ * pbrt-v4's LayeredBxDF::PDF leaves them out; a renderer calls this for
+ * the light's direction and for the sampled one (its PathIntegrator does,
+ * for a BSDF whose pdf is only proportional). */
+double ref_stack_pdf(const ref_stack *s, ref_vec wo, ref_vec wi, ref_rng *rng);
 
 /* ------------------------------------------------------- estimates -- */
 

@@ -247,9 +247,9 @@ void ref_stack_eval(const ref_stack *s, ref_vec wo, ref_vec wi, ref_rng *rng, do
     }
 }
 
-/* The walk of the albedo estimate after it entered the coat; out gets the
- * throughput when it leaves through the top. */
-static void albedo_walk(const ref_stack *s, path *p, ref_rng *rng, double out[3])
+/* The sampling walk after it entered the coat (p->w: travelling down);
+ * out gets the exit when it leaves through the top. */
+static void sample_walk(const ref_stack *s, path *p, ref_rng *rng, ref_stack_exit *out)
 {
     for (int depth = 0; depth < MAX_VERTICES; depth++) {
         transmit(s, p->w, p->beta);
@@ -264,7 +264,10 @@ static void albedo_walk(const ref_stack *s, path *p, ref_rng *rng, double out[3]
         if (!ref_interface_sample(&s->coat, neg(up), u, &cs)) return;
         for (int c = 0; c < 3; c++) p->beta[c] *= cs.weight;
         if (cs.wi.z > 0) {
-            memcpy(out, p->beta, sizeof p->beta);
+            out->ok = 1;
+            out->wi = cs.wi;
+            memcpy(out->weight, p->beta, sizeof p->beta);
+            out->vertices = depth + 1;
             return;
         }
         p->w = cs.wi;
@@ -272,20 +275,71 @@ static void albedo_walk(const ref_stack *s, path *p, ref_rng *rng, double out[3]
     }
 }
 
-void ref_stack_albedo_sample(const ref_stack *s, ref_vec wo, ref_rng *rng, double out[3])
+void ref_stack_sample(const ref_stack *s, ref_vec wo, ref_rng *rng, ref_stack_exit *out)
 {
-    out[0] = out[1] = out[2] = 0;
+    memset(out, 0, sizeof *out);
     if (!(wo.z > 0)) return;
     double u[3];
     ref_sample cs;
     rand3(rng, u);
     if (!ref_interface_sample(&s->coat, wo, u, &cs)) return;
     if (cs.wi.z > 0) {
-        out[0] = out[1] = out[2] = cs.weight;
+        out->ok = 1;
+        out->wi = cs.wi;
+        out->weight[0] = out->weight[1] = out->weight[2] = cs.weight;
+        out->delta = cs.delta;
         return;
     }
     path p = {.beta = {cs.weight, cs.weight, cs.weight}, .w = cs.wi};
-    albedo_walk(s, &p, rng, out);
+    sample_walk(s, &p, rng, out);
+}
+
+void ref_stack_albedo_sample(const ref_stack *s, ref_vec wo, ref_rng *rng, double out[3])
+{
+    ref_stack_exit e;
+    ref_stack_sample(s, wo, rng, &e);
+    memcpy(out, e.weight, sizeof e.weight);
+}
+
+/* The density of the coat's sampler producing wi from w (either side), 0
+ * where its f is 0 (the sampler rejects those directions). */
+static double coat_density(const ref_stack *s, ref_vec w, ref_vec wi)
+{
+    double pdf;
+    return ref_interface_eval(&s->coat, w, wi, &pdf) > 0 ? pdf : 0.0;
+}
+
+/* The smooth coat's one-vertex exit density at wi, exactly: refraction in
+ * with probability 1 - F(wo), the base's density of the direction up that
+ * refracts to wi, refraction out with probability 1 - F, and Snell's
+ * compression of solid angle d(omega_in) / d(omega_out) = |cos wi| /
+ * (eta^2 |cos up|) (the mirror image of exit_setup's factor). */
+static double smooth_pdf(const ref_stack *s, ref_vec wo, ref_vec wi)
+{
+    double eta = s->coat.eta;
+    double sin2_o = (1.0 - wo.z * wo.z) / (eta * eta), sin2_i = (1.0 - wi.z * wi.z) / (eta * eta);
+    if (sin2_o >= 1.0 || sin2_i >= 1.0) return 0.0;
+    ref_vec down = {-wo.x / eta, -wo.y / eta, -sqrt(1.0 - sin2_o)};
+    ref_vec up = {wi.x / eta, wi.y / eta, sqrt(1.0 - sin2_i)};
+    double p_in = 1.0 - ref_fresnel(wo.z, eta), p_out = 1.0 - ref_fresnel(-up.z, eta);
+    float pb = mtl_bsdf_pdf(&s->base, ref_to_mtl(neg(down)), ref_to_mtl(up));
+    double p = p_in * (double)pb * p_out * wi.z / (eta * eta * up.z);
+    return p > 0 && isfinite(p) ? p : 0.0;
+}
+
+double ref_stack_pdf(const ref_stack *s, ref_vec wo, ref_vec wi, ref_rng *rng)
+{
+    if (!(wo.z > 0) || !(wi.z > 0)) return 0.0;
+    if (s->base_black) return s->coat.smooth ? 0.0 : coat_density(s, wo, wi);
+    if (s->coat.smooth) return smooth_pdf(s, wo, wi);
+    double p = coat_density(s, wo, wi), u[3];
+    ref_sample cs;
+    mtl_bsdf_sample_result bs;
+    double bw[3];
+    rand3(rng, u);
+    if (!ref_interface_sample(&s->coat, wo, u, &cs) || cs.wi.z >= 0) return p;
+    if (!base_sample(s, neg(cs.wi), rng, &bs, bw) || bs.wi.z <= 0) return p;
+    return p + coat_density(s, neg(ref_from_mtl(bs.wi)), wi);
 }
 
 ref_estimate ref_stack_albedo(const ref_stack *s, ref_vec wo, long n, uint64_t seed)

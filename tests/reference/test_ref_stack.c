@@ -16,6 +16,14 @@
  *                the sampling-only albedo estimate, coloured bases and
  *                absorption included: two estimators that share only the
  *                interface and the base.
+ *   pdf          ref_stack_pdf against the exits of ref_stack_sample: per bin
+ *                of (mu, forward or back), the mass of the estimated density
+ *                (uniform directions) equals the share of the walks that
+ *                leave there, not by the smooth mirror, with at most one
+ *                base vertex (rough and smooth coats, Lambert, glossy and
+ *                metal bases); the estimate without the base term (the
+ *                coat alone) fails the same comparison; finite and >= 0 at
+ *                grazing and degenerate directions.
  * Every comparison is in units of the combined standard error; a case prints
  * one PASS/FAIL line with both values.
  */
@@ -236,6 +244,165 @@ static void consistency(void)
                      n);
 }
 
+/* ---- pdf ---- */
+
+#define PDF_MU_BINS 8
+#define PDF_BINS (2 * PDF_MU_BINS)
+/* Per bin, the comparison in combined standard errors; 16 bins per case and
+ * 5 cases: a bound with a per-bin false failure rate near 6e-5. */
+#define PDF_SIGMAS 4.0
+
+/* Bin of direction w: PDF_MU_BINS in mu, then forward (x >= 0; wo has
+ * azimuth pi, so its mirror is at x > 0) or back. */
+static int pdf_bin(ref_vec w)
+{
+    int m = (int)(w.z * PDF_MU_BINS);
+    m = m < 0 ? 0 : m >= PDF_MU_BINS ? PDF_MU_BINS - 1 : m;
+    return m + (w.x >= 0 ? 0 : PDF_MU_BINS);
+}
+
+/* The directions at which the density's mass is estimated: a defensive
+ * mixture of the uniform hemisphere and two cosine-power lobes about the
+ * mirror direction r of wo, where a sharp coat (its reflection, and the way
+ * through it and back off a glossy base) puts its peaks; uniform directions
+ * alone give the mass of a peak of alpha 0.04 heavy-tailed errors that the
+ * sample variance does not show. */
+#define PROPOSAL_UNIFORM 0.4
+static const double PROPOSAL_EXPONENT[2] = {30, 400};
+
+static double lobe_density(ref_vec r, ref_vec w, double n)
+{
+    double c = r.x * w.x + r.y * w.y + r.z * w.z;
+    return c > 0 ? (n + 1) / (2 * REF_PI) * pow(c, n) : 0.0;
+}
+
+static double proposal_density(ref_vec r, ref_vec w)
+{
+    double lobes = 0.5 * (lobe_density(r, w, PROPOSAL_EXPONENT[0]) +
+                          lobe_density(r, w, PROPOSAL_EXPONENT[1]));
+    return PROPOSAL_UNIFORM / (2 * REF_PI) + (1 - PROPOSAL_UNIFORM) * lobes;
+}
+
+/* A direction of proposal_density; 0 when it falls below the surface (the
+ * density is then defective, which the estimate allows: it counts 0). */
+static int proposal_sample(ref_vec r, ref_rng *rng, ref_vec *w)
+{
+    double u = ref_rng_next(rng), a = ref_rng_next(rng), b = ref_rng_next(rng);
+    if (u < PROPOSAL_UNIFORM) {
+        *w = ref_dir(a, 2 * REF_PI * b);
+        return 1;
+    }
+    double n = PROPOSAL_EXPONENT[u < PROPOSAL_UNIFORM + 0.5 * (1 - PROPOSAL_UNIFORM) ? 0 : 1];
+    double c = pow(a, 1 / (n + 1)), sn = sqrt(fmax(0.0, 1 - c * c)), phi = 2 * REF_PI * b;
+    /* an orthonormal basis (t, q, r) about r (Duff et al. 2017) */
+    double sg = r.z >= 0 ? 1.0 : -1.0, k = -1 / (sg + r.z), m = r.x * r.y * k;
+    ref_vec t = {1 + sg * r.x * r.x * k, sg * m, -sg * r.x}, q = {m, sg + r.y * r.y * k, -r.y};
+    double x = sn * cos(phi), y = sn * sin(phi);
+    *w = (ref_vec){x * t.x + y * q.x + c * r.x, x * t.y + y * q.y + c * r.y,
+                   x * t.z + y * q.z + c * r.z};
+    return w->z > 0;
+}
+
+/* Largest |z| over the bins of the density's mass (coat_only: without the
+ * base term) against the exit histogram. */
+static double pdf_case_sigmas(const ref_stack *s, ref_vec wo, long n, int coat_only,
+                              double *mass_total, double *hist_total, double *deeper)
+{
+    double m1[PDF_BINS] = {0}, m2[PDF_BINS] = {0}, h[PDF_BINS] = {0};
+    ref_vec r = {-wo.x, -wo.y, wo.z};
+    ref_rng rng;
+    ref_rng_seed(&rng, 901, coat_only ? 2 : 1);
+    *deeper = 0;
+    for (long i = 0; i < n; i++) {
+        ref_stack_exit e;
+        ref_stack_sample(s, wo, &rng, &e);
+        if (!e.ok || e.delta) continue;
+        if (e.vertices <= 1) h[pdf_bin(e.wi)] += 1;
+        else *deeper += 1.0 / (double)n;
+    }
+    for (long i = 0; i < n; i++) {
+        ref_vec wi;
+        if (!proposal_sample(r, &rng, &wi)) continue;
+        double p;
+        if (coat_only) {
+            ref_interface_eval(&s->coat, wo, wi, &p);
+            if (s->coat.smooth) p = 0;
+        } else {
+            p = ref_stack_pdf(s, wo, wi, &rng);
+        }
+        double x = p / proposal_density(r, wi);
+        int b = pdf_bin(wi);
+        m1[b] += x;
+        m2[b] += x * x;
+    }
+    double worst = 0;
+    *mass_total = *hist_total = 0;
+    for (int b = 0; b < PDF_BINS; b++) {
+        double m = m1[b] / (double)n, vm = fmax(m2[b] / (double)n - m * m, 0) / (double)n;
+        double q = h[b] / (double)n, vq = q * (1 - q) / (double)n;
+        double se = sqrt(vm + vq), d = fabs(m - q);
+        worst = fmax(worst, se > 0 ? d / se : (d > 0 ? INFINITY : 0));
+        *mass_total += m;
+        *hist_total += q;
+    }
+    return worst;
+}
+
+static void pdf_case(const char *name, ref_stack s, double mu, long n)
+{
+    ref_vec wo = ref_dir(mu, REF_PI);
+    double mass, hist, deeper, cm, ch, cd;
+    double sig = pdf_case_sigmas(&s, wo, n, 0, &mass, &hist, &deeper);
+    double control = pdf_case_sigmas(&s, wo, n, 1, &cm, &ch, &cd);
+    int ok = sig <= PDF_SIGMAS, control_fails = control > PDF_SIGMAS;
+    printf("%s pdf %s mu=%.2f: mass %.4f, exits with <= 1 base vertex %.4f (deeper %.4f);"
+           " worst bin %.2f sigma; coat alone %.2f sigma (mass %.4f)%s\n",
+           ok && control_fails ? "PASS" : "FAIL", name, mu, mass, hist, deeper, sig, control, cm,
+           control_fails ? "" : " [control does not fail]");
+    CHECK_MSG(ok, "pdf %s: %.3f sigma", name, sig);
+    CHECK_MSG(control_fails, "pdf %s: the coat-only control passes (%.3f sigma)", name, control);
+}
+
+/* Finite, >= 0 at directions where estimates fail: grazing, the horizon,
+ * below, NaN. */
+static void pdf_edges(void)
+{
+    ref_stack st[2] = {make_stack(0.04, 1.5, 0, 0, 0, 0, METAL),
+                       make_stack(0.0, 1.5, 0, 0, 0, 0, WHITE_LAMBERT)};
+    const double mus[] = {1e-6, 1e-3, 0.5, 1.0, 0.0, -0.3, NAN};
+    const int nm = (int)(sizeof mus / sizeof mus[0]);
+    ref_rng rng;
+    ref_rng_seed(&rng, 5, 5);
+    int bad = 0, zero_below = 1;
+    for (int k = 0; k < 2; k++)
+        for (int a = 0; a < nm; a++)
+            for (int b = 0; b < nm; b++)
+                for (int r = 0; r < 50; r++) {
+                    ref_vec wo = ref_dir(mus[a], 0.3), wi = ref_dir(mus[b], 2.0 + r);
+                    double p = ref_stack_pdf(&st[k], wo, wi, &rng);
+                    if (!(p >= 0) || !isfinite(p)) bad++;
+                    if (!(mus[a] > 0 && mus[b] > 0) && p != 0) zero_below = 0;
+                }
+    printf("%s pdf edges: %d non-finite or negative; %s at or below the horizon\n",
+           bad == 0 && zero_below ? "PASS" : "FAIL", bad, zero_below ? "0" : "not 0");
+    CHECK_MSG(bad == 0, "%d bad pdf values", bad);
+    CHECK_MSG(zero_below, "pdf not 0 at or below the horizon");
+}
+
+static void pdf(void)
+{
+    long n = ref_test_count(600000, 150000);
+    pdf_case("a=0.3 eta=1.5 metal", make_stack(0.3, 1.5, 0, 0, 0, 0, METAL), 0.7, n);
+    pdf_case("a=0.3 eta=1.5 metal", make_stack(0.3, 1.5, 0, 0, 0, 0, METAL), 0.2, n);
+    pdf_case("a=0.3 eta=1.5 white lambert", make_stack(0.3, 1.5, 0, 0, 0, 0, WHITE_LAMBERT),
+             0.5, n);
+    pdf_case("a=0.5 eta=1.8 glossy", make_stack(0.5, 1.8, 0, 0, 0, 0, GLOSSY), 0.4, n);
+    pdf_case("smooth eta=1.5 tau red lambert", make_stack(0.0, 1.5, 0.2, 0.1, 0.05, 0,
+             RED_LAMBERT), 0.6, n);
+    pdf_case("smooth eta=1.5 metal", make_stack(0.0, 1.5, 0, 0, 0, 0, METAL), 0.3, n);
+    pdf_edges();
+}
+
 int main(int argc, char **argv)
 {
     const char *part = argc > 1 ? argv[1] : "all";
@@ -244,5 +411,6 @@ int main(int argc, char **argv)
     if (all || !strcmp(part, "identity")) identity();
     if (all || !strcmp(part, "black")) black();
     if (all || !strcmp(part, "consistency")) consistency();
+    if (all || !strcmp(part, "pdf")) pdf();
     return test_summary(part);
 }
