@@ -24,14 +24,22 @@
  *     theta_o = 45 degrees relative to the RMS of the stack's slice; the
  *     stack's f is itself an estimate (ref_stack_f), so its variance is
  *     taken off the mean squared error (E[(x - r)^2] = (x - f)^2 + Var r);
- *   - cost per sample, CPU ns on one thread: one eval plus one sample (what
- *     a path vertex with light sampling and BSDF sampling costs). Fast:
- *     mtl_bsdf_eval + mtl_bsdf_sample on the BSDF prepared as a renderer
- *     prepares a constant block's, with its direction table
- *     (mtl_bsdf_options.tabulate; the albedo and slice are measured on that
- *     BSDF too). Stack: one ref_stack_eval (a
- *     one-sample estimate of f) + one ref_stack_albedo_sample (one sampling
- *     walk). Both over the same table of direction pairs.
+ *   - cost per sample, CPU ns on one thread, what a path vertex with light
+ *     sampling and BSDF sampling costs, combined by multiple importance
+ *     sampling (MIS). Fast: mtl_bsdf_eval (f and pdf of the light's
+ *     direction) + mtl_bsdf_sample (a direction with f and pdf), on the BSDF
+ *     prepared as a renderer prepares a constant block's, with its direction
+ *     table (mtl_bsdf_options.tabulate; the albedo and slice are measured on
+ *     that BSDF too). Stack: a walk gives no pdf, so the vertex also
+ *     estimates the two pdfs MIS weighs by, as pbrt-v4's PathIntegrator
+ *     does for its LayeredBxDF (a pdf that is only proportional): one
+ *     ref_stack_eval (a one-sample estimate of f) + ref_stack_pdf at the
+ *     light's direction + one ref_stack_sample (one sampling walk) +
+ *     ref_stack_pdf at its exit. Also reported, the stack without the pdfs
+ *     (eval + sample alone, what a renderer without MIS would pay). All
+ *     over the same table of direction pairs, in TIMING_ROUNDS rounds that
+ *     alternate the three models, the fastest round of each kept: the
+ *     machine's clock changes between rounds, not within the ratio.
  */
 #include <math.h>
 #include <stdio.h>
@@ -47,6 +55,8 @@
 #define STACK_SLICE_ESTIMATES 2500
 #define FAST_TIMING_CALLS 100000
 #define STACK_TIMING_CALLS 10000
+/* The calls above are split over this many alternating rounds. */
+#define TIMING_ROUNDS 5
 /* Floors of the counts at small --effort: standard errors stay usable. */
 #define MIN_ALBEDO_SAMPLES 4000
 #define MIN_SLICE_ESTIMATES 100
@@ -102,7 +112,8 @@ typedef struct response {
     double albedo_se; /* mean standard error */
     double slice[SLICE_POINTS][3];
     double slice_var[SLICE_POINTS][3];
-    double ns_eval, ns_sample;
+    double ns_eval, ns_sample; /* per call, fastest round */
+    double ns_vertex;          /* per MIS vertex (see the top), fastest round */
 } response;
 
 /* One configuration's results. */
@@ -110,7 +121,8 @@ typedef struct config_result {
     int base, rough, ior;
     double albedo_err[MODE_COUNT], slice_err[MODE_COUNT];
     double mean_albedo[MODE_COUNT + 1]; /* fast off, on, stack: mean over MUS and RGB */
-    double cost[MODE_COUNT + 1];        /* ns per eval + sample: fast off, on, stack */
+    double cost[MODE_COUNT + 1];        /* ns per MIS vertex: fast off, on, stack */
+    double stack_plain;                 /* the stack's ns per eval + sample, no pdfs */
     double stack_albedo_se, stack_slice_noise;
 } config_result;
 
@@ -190,7 +202,11 @@ static double cpu_seconds(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* ns per mtl_bsdf_eval and per mtl_bsdf_sample over the pair table. */
+static void keep_fastest(double *slot, double ns) { *slot = *slot > 0 ? fmin(*slot, ns) : ns; }
+
+/* One round: ns per mtl_bsdf_eval and per mtl_bsdf_sample over the pair
+ * table, into r where faster than its earlier rounds. The fast model's
+ * vertex is the two calls. */
 static void time_fast(const mtl_bsdf *b, const pair_table *t, long calls, response *r)
 {
     volatile float sink = 0;
@@ -209,32 +225,44 @@ static void time_fast(const mtl_bsdf *b, const pair_table *t, long calls, respon
     }
     double t2 = cpu_seconds();
     (void)sink;
-    r->ns_eval = 1e9 * (t1 - t0) / (double)calls;
-    r->ns_sample = 1e9 * (t2 - t1) / (double)calls;
+    keep_fastest(&r->ns_eval, 1e9 * (t1 - t0) / (double)calls);
+    keep_fastest(&r->ns_sample, 1e9 * (t2 - t1) / (double)calls);
+    keep_fastest(&r->ns_vertex, 1e9 * (t2 - t0) / (double)calls);
 }
 
-/* ns per ref_stack_eval (one f estimate) and per ref_stack_albedo_sample
- * (one sampling walk) over the pair table. */
-static void time_stack(const ref_stack *s, const pair_table *t, long calls, response *r)
+/* One round: ns per ref_stack_eval (one f estimate), per ref_stack_sample
+ * (one sampling walk) and per MIS vertex (both, with ref_stack_pdf at the
+ * light's direction and at the walk's exit) over the pair table. */
+static void time_stack(const ref_stack *s, const pair_table *t, long calls, response *r,
+                       ref_rng *rng)
 {
     volatile double sink = 0;
-    ref_rng rng;
     double v[3];
-    ref_rng_seed(&rng, 4242, 9);
+    ref_stack_exit x;
     double t0 = cpu_seconds();
     for (long i = 0; i < calls; i++) {
-        ref_stack_eval(s, t->wo[i % PAIR_COUNT], t->wi[i % PAIR_COUNT], &rng, v);
+        ref_stack_eval(s, t->wo[i % PAIR_COUNT], t->wi[i % PAIR_COUNT], rng, v);
         sink += v[0];
     }
     double t1 = cpu_seconds();
     for (long i = 0; i < calls; i++) {
-        ref_stack_albedo_sample(s, t->wo[i % PAIR_COUNT], &rng, v);
-        sink += v[0];
+        ref_stack_sample(s, t->wo[i % PAIR_COUNT], rng, &x);
+        sink += x.weight[0];
     }
     double t2 = cpu_seconds();
+    for (long i = 0; i < calls; i++) {
+        ref_vec wo = t->wo[i % PAIR_COUNT], wi = t->wi[i % PAIR_COUNT];
+        ref_stack_eval(s, wo, wi, rng, v);
+        sink += v[0] + ref_stack_pdf(s, wo, wi, rng);
+        ref_stack_sample(s, wo, rng, &x);
+        sink += x.weight[0];
+        if (x.ok && !x.delta) sink += ref_stack_pdf(s, wo, x.wi, rng);
+    }
+    double t3 = cpu_seconds();
     (void)sink;
-    r->ns_eval = 1e9 * (t1 - t0) / (double)calls;
-    r->ns_sample = 1e9 * (t2 - t1) / (double)calls;
+    keep_fastest(&r->ns_eval, 1e9 * (t1 - t0) / (double)calls);
+    keep_fastest(&r->ns_sample, 1e9 * (t2 - t1) / (double)calls);
+    keep_fastest(&r->ns_vertex, 1e9 * (t3 - t2) / (double)calls);
 }
 
 static void store_albedo(response *r, int i, const ref_estimate *e)
@@ -243,30 +271,29 @@ static void store_albedo(response *r, int i, const ref_estimate *e)
     r->albedo_se += (e->se[0] + e->se[1] + e->se[2]) / (3.0 * MU_COUNT);
 }
 
-static void measure_fast(const mtl_block *blk, const counts *n, const pair_table *t,
-                         response *r)
+/* Albedo and slice of the fast block, set up into *b (kept for timing). */
+static void measure_fast(const mtl_block *blk, const counts *n, mtl_bsdf *b_out, response *r)
 {
-    mtl_bsdf b;
+    mtl_bsdf *b = b_out;
     mtl_shading_point sp = ref_shading_point();
     mtl_bsdf_options opt;
     memset(&opt, 0, sizeof opt);
     opt.tabulate = 1;
     memset(r, 0, sizeof *r);
-    mtl_bsdf_setup(&b, blk, &sp, &opt);
+    mtl_bsdf_setup(b, blk, &sp, &opt);
     for (int i = 0; i < MU_COUNT; i++) {
-        ref_estimate e = ref_bsdf_albedo(&b, ref_dir(MUS[i], REF_PI), n->fast_albedo, 2000 + i);
+        ref_estimate e = ref_bsdf_albedo(b, ref_dir(MUS[i], REF_PI), n->fast_albedo, 2000 + i);
         store_albedo(r, i, &e);
     }
     for (int k = 0; k < SLICE_POINTS; k++) {
         ref_vec wi = slice_dir(k);
-        ref_bsdf_eval(&b, slice_wo(), wi, r->slice[k]);
+        ref_bsdf_eval(b, slice_wo(), wi, r->slice[k]);
         for (int c = 0; c < 3; c++) r->slice[k][c] *= wi.z;
     }
-    time_fast(&b, t, n->fast_timing, r);
 }
 
-static void measure_stack(const ref_stack *s, const counts *n, const pair_table *t,
-                          response *r)
+/* Albedo and slice of the stack. */
+static void measure_stack(const ref_stack *s, const counts *n, response *r)
 {
     memset(r, 0, sizeof *r);
     for (int i = 0; i < MU_COUNT; i++) {
@@ -281,7 +308,20 @@ static void measure_stack(const ref_stack *s, const counts *n, const pair_table 
             r->slice_var[k][c] = e.se[c] * e.se[c] * wi.z * wi.z;
         }
     }
-    time_stack(s, t, n->stack_timing, r);
+}
+
+/* The timing rounds of one configuration: fast off, fast on, stack. */
+static void time_models(const mtl_bsdf fast[MODE_COUNT], const ref_stack *s, const counts *n,
+                        const pair_table *t, response rs[MODE_COUNT + 1])
+{
+    ref_rng rng;
+    ref_rng_seed(&rng, 4242, 9);
+    long fast_calls = (long)fmax(MIN_TIMING_CALLS, (double)n->fast_timing / TIMING_ROUNDS);
+    long stack_calls = (long)fmax(MIN_TIMING_CALLS, (double)n->stack_timing / TIMING_ROUNDS);
+    for (int round = 0; round < TIMING_ROUNDS; round++) {
+        for (int m = 0; m < MODE_COUNT; m++) time_fast(&fast[m], t, fast_calls, &rs[m]);
+        time_stack(s, t, stack_calls, &rs[MODE_COUNT], &rng);
+    }
 }
 
 static double albedo_error(const response *x, const response *ref)
@@ -338,10 +378,11 @@ static int run_config(const config_result *which, const counts *n, const pair_ta
     const base_kind *base = &bases[which->base];
     double r = COAT_ROUGHNESS[which->rough], eta = COAT_IOR[which->ior];
     mtl_block blk;
+    static mtl_bsdf fast[MODE_COUNT]; /* 18 kB each: not on the stack */
     *res = *which;
     for (int m = 0; m < MODE_COUNT; m++) {
         if (make_fast(base, r, eta, m, &blk)) return -1;
-        measure_fast(&blk, n, t, &rs[m]);
+        measure_fast(&blk, n, &fast[m], &rs[m]);
     }
     static ref_stack stack; /* large (two BSDFs and tables): not on the stack */
     ref_stack_params p = {.coat_alpha = r * r, .coat_eta = eta};
@@ -350,11 +391,13 @@ static int run_config(const config_result *which, const counts *n, const pair_ta
                 r * r, eta);
         return -1;
     }
-    measure_stack(&stack, n, t, &rs[MODE_COUNT]);
+    measure_stack(&stack, n, &rs[MODE_COUNT]);
+    time_models(fast, &stack, n, t, rs);
     for (int m = 0; m <= MODE_COUNT; m++) {
         res->mean_albedo[m] = mean_albedo(&rs[m]);
-        res->cost[m] = rs[m].ns_eval + rs[m].ns_sample;
+        res->cost[m] = rs[m].ns_vertex;
     }
+    res->stack_plain = rs[MODE_COUNT].ns_eval + rs[MODE_COUNT].ns_sample;
     for (int m = 0; m < MODE_COUNT; m++) {
         res->albedo_err[m] = albedo_error(&rs[m], &rs[MODE_COUNT]);
         res->slice_err[m] = slice_error(&rs[m], &rs[MODE_COUNT]);
@@ -368,13 +411,14 @@ static void print_config(const config_result *c, const response rs[MODE_COUNT + 
 {
     printf("  %-11s coat r %-4g (alpha %-6g) IOR %-3g | albedo err off %.4f on %.4f"
            " (stack SE %.4f) | slice err off %.3f on %.3f (floor %.3f) | mean A stack %.4f"
-           " off %.4f on %.4f | ns fast off %.0f+%.0f on %.0f+%.0f stack %.0f+%.0f\n",
+           " off %.4f on %.4f | ns fast off %.0f+%.0f on %.0f+%.0f stack %.0f+%.0f,"
+           " MIS vertex %.0f\n",
            bases[c->base].label, COAT_ROUGHNESS[c->rough],
            COAT_ROUGHNESS[c->rough] * COAT_ROUGHNESS[c->rough], COAT_IOR[c->ior],
            c->albedo_err[0], c->albedo_err[1], c->stack_albedo_se, c->slice_err[0],
            c->slice_err[1], c->stack_slice_noise, c->mean_albedo[2], c->mean_albedo[0],
            c->mean_albedo[1], rs[0].ns_eval, rs[0].ns_sample, rs[1].ns_eval, rs[1].ns_sample,
-           rs[2].ns_eval, rs[2].ns_sample);
+           rs[2].ns_eval, rs[2].ns_sample, rs[2].ns_vertex);
     fflush(stdout);
 }
 
@@ -402,9 +446,9 @@ static void fill_cost_panels(chart_panel *panels, const config_result *res)
 {
     chart_panel *pa = &panels[PANEL_ALBEDO_COST], *ps = &panels[PANEL_SLICE_COST];
     panel_labels(pa, "albedo error vs cost (means over coats)",
-                 "ns per sample (eval + sample, one thread)", "mean |A - A_stack|");
+                 "ns per sample (MIS vertex, one thread)", "mean |A - A_stack|");
     panel_labels(ps, "BRDF-slice error vs cost (means over coats)",
-                 "ns per sample (eval + sample, one thread)", "relative RMSE of f cos");
+                 "ns per sample (MIS vertex, one thread)", "relative RMSE of f cos");
     pa->logx = pa->logy = ps->logx = ps->logy = 1;
     for (int b = 0; b < BASE_COUNT; b++)
         for (int m = 0; m <= MODE_COUNT; m++) {
@@ -508,6 +552,7 @@ static void report(const config_result *res)
 {
     double ea[MODE_COUNT] = {0}, es[MODE_COUNT] = {0}, worst[MODE_COUNT] = {0};
     double fast_ns[MODE_COUNT] = {0}, stack_ns = 0, min_ratio = INFINITY;
+    double plain_ns = 0, fast_plain_ns = 0, min_plain = INFINITY;
     int worst_at[MODE_COUNT] = {0};
     for (int i = 0; i < CONFIG_COUNT; i++) {
         for (int m = 0; m < MODE_COUNT; m++) {
@@ -518,6 +563,9 @@ static void report(const config_result *res)
         }
         stack_ns += res[i].cost[MODE_COUNT] / CONFIG_COUNT;
         min_ratio = fmin(min_ratio, res[i].cost[MODE_COUNT] / res[i].cost[1]);
+        plain_ns += res[i].stack_plain / CONFIG_COUNT;
+        fast_plain_ns += res[i].cost[1] / CONFIG_COUNT;
+        min_plain = fmin(min_plain, res[i].stack_plain / res[i].cost[1]);
     }
     for (int m = 0; m < MODE_COUNT; m++) {
         const config_result *w = &res[worst_at[m]];
@@ -527,10 +575,14 @@ static void report(const config_result *res)
                m == 1 ? (worst[m] <= TARGET_ALBEDO_ERROR ? "  [target 2 %: met]"
                                                          : "  [target 2 %: NOT met]") : "");
     }
-    printf("  cost per sample (eval + sample): fast off %.0f ns, on %.0f ns, stack %.0f ns;"
-           " ratio stack/fast(on) %.1fx (smallest per configuration %.1fx)%s\n", fast_ns[0],
-           fast_ns[1], stack_ns, stack_ns / fast_ns[1], min_ratio,
+    printf("  cost per sample (MIS vertex: fast eval + sample; stack eval + pdf + sample + pdf):"
+           " fast off %.0f ns, on %.0f ns, stack %.0f ns; ratio stack/fast(on) %.1fx (smallest"
+           " per configuration %.1fx)%s\n", fast_ns[0], fast_ns[1], stack_ns,
+           stack_ns / fast_ns[1], min_ratio,
            min_ratio >= TARGET_COST_RATIO ? "  [target 10x: met]" : "  [target 10x: NOT met]");
+    printf("  the stack without its pdfs (eval + sample alone, no MIS): %.0f ns; ratio %.1fx"
+           " (smallest per configuration %.1fx)\n", plain_ns, plain_ns / fast_plain_ns,
+           min_plain);
     report_energy(res);
 }
 
