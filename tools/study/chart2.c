@@ -38,11 +38,15 @@
  *     ref_stack_pdf at its exit. Also reported, the stack without the pdfs
  *     (eval + sample alone, what a renderer without MIS would pay). All
  *     over the same table of direction pairs, in TIMING_ROUNDS rounds that
- *     alternate the three models, the fastest round of each kept: the
- *     machine's clock changes between rounds, not within the ratio.
+ *     alternate the three models. Kept: the fastest round of each (the
+ *     cost), and the median over the rounds of the ratio within a round
+ *     (the machine's clock changes between rounds, and the fastest rounds
+ *     of two models may come from different clocks); the cost target's
+ *     verdict takes the smaller of the two ratios.
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -114,6 +118,7 @@ typedef struct response {
     double slice_var[SLICE_POINTS][3];
     double ns_eval, ns_sample; /* per call, fastest round */
     double ns_vertex;          /* per MIS vertex (see the top), fastest round */
+    double round_vertex;       /* per MIS vertex in the latest round */
 } response;
 
 /* One configuration's results. */
@@ -123,6 +128,8 @@ typedef struct config_result {
     double mean_albedo[MODE_COUNT + 1]; /* fast off, on, stack: mean over MUS and RGB */
     double cost[MODE_COUNT + 1];        /* ns per MIS vertex: fast off, on, stack */
     double stack_plain;                 /* the stack's ns per eval + sample, no pdfs */
+    double round_ratio;                 /* median over the rounds of the stack's vertex
+                                           over fast (on)'s in the same round */
     double stack_albedo_se, stack_slice_noise;
 } config_result;
 
@@ -228,6 +235,7 @@ static void time_fast(const mtl_bsdf *b, const pair_table *t, long calls, respon
     keep_fastest(&r->ns_eval, 1e9 * (t1 - t0) / (double)calls);
     keep_fastest(&r->ns_sample, 1e9 * (t2 - t1) / (double)calls);
     keep_fastest(&r->ns_vertex, 1e9 * (t2 - t0) / (double)calls);
+    r->round_vertex = 1e9 * (t2 - t0) / (double)calls;
 }
 
 /* One round: ns per ref_stack_eval (one f estimate), per ref_stack_sample
@@ -263,6 +271,7 @@ static void time_stack(const ref_stack *s, const pair_table *t, long calls, resp
     keep_fastest(&r->ns_eval, 1e9 * (t1 - t0) / (double)calls);
     keep_fastest(&r->ns_sample, 1e9 * (t2 - t1) / (double)calls);
     keep_fastest(&r->ns_vertex, 1e9 * (t3 - t2) / (double)calls);
+    r->round_vertex = 1e9 * (t3 - t2) / (double)calls;
 }
 
 static void store_albedo(response *r, int i, const ref_estimate *e)
@@ -311,17 +320,32 @@ static void measure_stack(const ref_stack *s, const counts *n, response *r)
 }
 
 /* The timing rounds of one configuration: fast off, fast on, stack. */
-static void time_models(const mtl_bsdf fast[MODE_COUNT], const ref_stack *s, const counts *n,
-                        const pair_table *t, response rs[MODE_COUNT + 1])
+static int compare_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The timing rounds of one configuration: fast off, fast on, stack; returns
+ * the median over the rounds of the stack's vertex over fast (on)'s, the
+ * two taken a few milliseconds apart (a clock change between rounds moves
+ * both; the fastest rounds of each, kept in rs, may come from different
+ * clocks). */
+static double time_models(const mtl_bsdf fast[MODE_COUNT], const ref_stack *s, const counts *n,
+                          const pair_table *t, response rs[MODE_COUNT + 1])
 {
     ref_rng rng;
+    double ratio[TIMING_ROUNDS];
     ref_rng_seed(&rng, 4242, 9);
     long fast_calls = (long)fmax(MIN_TIMING_CALLS, (double)n->fast_timing / TIMING_ROUNDS);
     long stack_calls = (long)fmax(MIN_TIMING_CALLS, (double)n->stack_timing / TIMING_ROUNDS);
     for (int round = 0; round < TIMING_ROUNDS; round++) {
         for (int m = 0; m < MODE_COUNT; m++) time_fast(&fast[m], t, fast_calls, &rs[m]);
         time_stack(s, t, stack_calls, &rs[MODE_COUNT], &rng);
+        ratio[round] = rs[MODE_COUNT].round_vertex / rs[1].round_vertex;
     }
+    qsort(ratio, TIMING_ROUNDS, sizeof ratio[0], compare_double);
+    return ratio[TIMING_ROUNDS / 2];
 }
 
 static double albedo_error(const response *x, const response *ref)
@@ -392,7 +416,7 @@ static int run_config(const config_result *which, const counts *n, const pair_ta
         return -1;
     }
     measure_stack(&stack, n, &rs[MODE_COUNT]);
-    time_models(fast, &stack, n, t, rs);
+    res->round_ratio = time_models(fast, &stack, n, t, rs);
     for (int m = 0; m <= MODE_COUNT; m++) {
         res->mean_albedo[m] = mean_albedo(&rs[m]);
         res->cost[m] = rs[m].ns_vertex;
@@ -412,13 +436,13 @@ static void print_config(const config_result *c, const response rs[MODE_COUNT + 
     printf("  %-11s coat r %-4g (alpha %-6g) IOR %-3g | albedo err off %.4f on %.4f"
            " (stack SE %.4f) | slice err off %.3f on %.3f (floor %.3f) | mean A stack %.4f"
            " off %.4f on %.4f | ns fast off %.0f+%.0f on %.0f+%.0f stack %.0f+%.0f,"
-           " MIS vertex %.0f\n",
+           " MIS vertex %.0f, ratio in a round %.1fx\n",
            bases[c->base].label, COAT_ROUGHNESS[c->rough],
            COAT_ROUGHNESS[c->rough] * COAT_ROUGHNESS[c->rough], COAT_IOR[c->ior],
            c->albedo_err[0], c->albedo_err[1], c->stack_albedo_se, c->slice_err[0],
            c->slice_err[1], c->stack_slice_noise, c->mean_albedo[2], c->mean_albedo[0],
            c->mean_albedo[1], rs[0].ns_eval, rs[0].ns_sample, rs[1].ns_eval, rs[1].ns_sample,
-           rs[2].ns_eval, rs[2].ns_sample, rs[2].ns_vertex);
+           rs[2].ns_eval, rs[2].ns_sample, rs[2].ns_vertex, c->round_ratio);
     fflush(stdout);
 }
 
@@ -553,6 +577,7 @@ static void report(const config_result *res)
     double ea[MODE_COUNT] = {0}, es[MODE_COUNT] = {0}, worst[MODE_COUNT] = {0};
     double fast_ns[MODE_COUNT] = {0}, stack_ns = 0, min_ratio = INFINITY;
     double plain_ns = 0, fast_plain_ns = 0, min_plain = INFINITY;
+    double round_mean = 0, round_min = INFINITY;
     int worst_at[MODE_COUNT] = {0};
     for (int i = 0; i < CONFIG_COUNT; i++) {
         for (int m = 0; m < MODE_COUNT; m++) {
@@ -566,6 +591,8 @@ static void report(const config_result *res)
         plain_ns += res[i].stack_plain / CONFIG_COUNT;
         fast_plain_ns += res[i].cost[1] / CONFIG_COUNT;
         min_plain = fmin(min_plain, res[i].stack_plain / res[i].cost[1]);
+        round_mean += res[i].round_ratio / CONFIG_COUNT;
+        round_min = fmin(round_min, res[i].round_ratio);
     }
     for (int m = 0; m < MODE_COUNT; m++) {
         const config_result *w = &res[worst_at[m]];
@@ -579,7 +606,10 @@ static void report(const config_result *res)
            " fast off %.0f ns, on %.0f ns, stack %.0f ns; ratio stack/fast(on) %.1fx (smallest"
            " per configuration %.1fx)%s\n", fast_ns[0], fast_ns[1], stack_ns,
            stack_ns / fast_ns[1], min_ratio,
-           min_ratio >= TARGET_COST_RATIO ? "  [target 10x: met]" : "  [target 10x: NOT met]");
+           min_ratio >= TARGET_COST_RATIO && round_min >= TARGET_COST_RATIO
+               ? "  [target 10x: met]" : "  [target 10x: NOT met]");
+    printf("  ratio within a round (median over %d rounds per configuration): mean %.1fx,"
+           " smallest %.1fx\n", TIMING_ROUNDS, round_mean, round_min);
     printf("  the stack without its pdfs (eval + sample alone, no MIS): %.0f ns; ratio %.1fx"
            " (smallest per configuration %.1fx)\n", plain_ns, plain_ns / fast_plain_ns,
            min_plain);
