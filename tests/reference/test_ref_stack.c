@@ -18,7 +18,8 @@
  *                interface and the base.
  *   pdf          ref_stack_pdf against the exits of ref_stack_sample: per bin
  *                of (mu, forward or back), the mass of the estimated density
- *                (uniform directions) equals the share of the walks that
+ *                (directions of a defensive mixture, proposal_sample) equals
+ *                the share of the walks that
  *                leave there, not by the smooth mirror, with at most one
  *                base vertex (rough and smooth coats, Lambert, glossy and
  *                metal bases); the estimate without the base term (the
@@ -249,7 +250,7 @@ static void consistency(void)
 #define PDF_MU_BINS 8
 #define PDF_BINS (2 * PDF_MU_BINS)
 /* Per bin, the comparison in combined standard errors; 16 bins per case and
- * 5 cases: a bound with a per-bin false failure rate near 6e-5. */
+ * 6 cases: a bound with a per-bin false failure rate near 6e-5. */
 #define PDF_SIGMAS 4.0
 
 /* Bin of direction w: PDF_MU_BINS in mu, then forward (x >= 0; wo has

@@ -281,9 +281,8 @@ static void store_albedo(response *r, int i, const ref_estimate *e)
 }
 
 /* Albedo and slice of the fast block, set up into *b (kept for timing). */
-static void measure_fast(const mtl_block *blk, const counts *n, mtl_bsdf *b_out, response *r)
+static void measure_fast(const mtl_block *blk, const counts *n, mtl_bsdf *b, response *r)
 {
-    mtl_bsdf *b = b_out;
     mtl_shading_point sp = ref_shading_point();
     mtl_bsdf_options opt;
     memset(&opt, 0, sizeof opt);
@@ -319,7 +318,6 @@ static void measure_stack(const ref_stack *s, const counts *n, response *r)
     }
 }
 
-/* The timing rounds of one configuration: fast off, fast on, stack. */
 static int compare_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -576,7 +574,7 @@ static void report(const config_result *res)
 {
     double ea[MODE_COUNT] = {0}, es[MODE_COUNT] = {0}, worst[MODE_COUNT] = {0};
     double fast_ns[MODE_COUNT] = {0}, stack_ns = 0, min_ratio = INFINITY;
-    double plain_ns = 0, fast_plain_ns = 0, min_plain = INFINITY;
+    double plain_ns = 0, min_plain = INFINITY;
     double round_mean = 0, round_min = INFINITY;
     int worst_at[MODE_COUNT] = {0};
     for (int i = 0; i < CONFIG_COUNT; i++) {
@@ -589,7 +587,6 @@ static void report(const config_result *res)
         stack_ns += res[i].cost[MODE_COUNT] / CONFIG_COUNT;
         min_ratio = fmin(min_ratio, res[i].cost[MODE_COUNT] / res[i].cost[1]);
         plain_ns += res[i].stack_plain / CONFIG_COUNT;
-        fast_plain_ns += res[i].cost[1] / CONFIG_COUNT;
         min_plain = fmin(min_plain, res[i].stack_plain / res[i].cost[1]);
         round_mean += res[i].round_ratio / CONFIG_COUNT;
         round_min = fmin(round_min, res[i].round_ratio);
@@ -611,7 +608,7 @@ static void report(const config_result *res)
     printf("  ratio within a round (median over %d rounds per configuration): mean %.1fx,"
            " smallest %.1fx\n", TIMING_ROUNDS, round_mean, round_min);
     printf("  the stack without its pdfs (eval + sample alone, no MIS): %.0f ns; ratio %.1fx"
-           " (smallest per configuration %.1fx)\n", plain_ns, plain_ns / fast_plain_ns,
+           " (smallest per configuration %.1fx)\n", plain_ns, plain_ns / fast_ns[1],
            min_plain);
     report_energy(res);
 }
