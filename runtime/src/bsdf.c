@@ -91,6 +91,7 @@ typedef union lobe_state_any {
 #define MAX_SCALINGS 3
 /* Fresnel tables: one per lobe of the specular family. */
 #define MAX_FRESNEL_TABLES 3
+#define MAX_KC 3 /* specular, roughSpecular, clearcoat */
 
 /* One set-up lobe of the compact list. */
 typedef struct bsdf_lobe {
@@ -120,6 +121,9 @@ typedef struct bsdf_lobe {
                              shading frame; a flat lobe (0) in the shading frame */
     vec3 bump_t, bump_b, bump_n;
     int ftab;             /* its Fresnel table in FTABS (specular family, tabulated), or -1 */
+    int kc_slot;          /* its Kulla-Conty terms in the direction table: dir_terms.kc[2 s ..
+                             2 s + 1] and MS_ROWS(d)[s] (specular_eval_tab), or -1 */
+    float kc_norm;        /* MS_ROWS(d)[kc_slot].norm */
     lobe_state_any state;
 } bsdf_lobe;
 
@@ -142,6 +146,8 @@ typedef struct dir_terms {
     rgb layer_out[MAX_LAYERS];     /* 1 - specular_energy(layer j, w.z); 1 below the surface */
     float P[MTL_LOBE_REAL_COUNT];  /* select_probabilities(w) */
     int halves;                    /* half is filled in (w above the surface, halves asked) */
+    float kc[2 * MAX_KC + 2];      /* {1 - Et(mu), q(mu)} of each tabulated Kulla-Conty lobe
+                                      (bsdf_lobe.kc_slot; lobe.h); zero below the surface */
     layer_half half[MTL_LOBE_REAL_COUNT][MAX_LAYERS + 1]; /* of lobe k beneath layer j, when
                                       lobes[k].under[j] (layer_half_at); [k][JOINED] when
                                       lobes[k].joined: the product of its halves' h, and
@@ -209,6 +215,10 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
     int ftab_count;                  /* Fresnel tables made (bsdf_lobe.ftab) */
     const fresnel_table *ftab_shared; /* the Fresnel tables of the BSDF this one was set
                                         up from, or NULL: ftab_own (FTABS) */
+    int kc_count;                    /* lobes with a kc_slot (tabulated only) */
+    int tab_kc;                      /* offset of their terms in a record */
+    const specular_ms_row *ms_shared; /* the rows of the BSDF this one was set up from, or
+                                        NULL: ms_own (MS_ROWS) */
     /* From here on, mtl_bsdf_setup_from copies only the rows in use. */
     bsdf_lobe lobes[MTL_LOBE_REAL_COUNT];
     rgb scaling[MAX_SCALINGS][ENERGY_N_TRANSFER_NODES]; /* g of a glossy lobe beneath a
@@ -226,6 +236,9 @@ typedef struct BSDF_MAY_ALIAS bsdf_impl {
      * lobe of the specular family with a physical Fresnel. Not copied by
      * mtl_bsdf_setup_from, whose copies point at them (ftab_shared). */
     fresnel_table ftab_own[MAX_FRESNEL_TABLES];
+    /* The Kulla-Conty rows of the kc_slot lobes when this BSDF made the
+     * table; shared like it (ms_shared). */
+    specular_ms_row ms_own[MAX_KC];
 } bsdf_impl;
 
 _Static_assert(ENERGY_N_TRANSFER_NODES == ENERGY_N_TRANSFER, "transfer nodes");
@@ -237,6 +250,8 @@ _Static_assert(_Alignof(bsdf_impl) <= _Alignof(mtl_bsdf), "mtl_bsdf is under-ali
 #define LOBES(d) ((d)->lobes_shared ? (d)->lobes_shared : (d)->lobes)
 /* The Fresnel tables in use: a copy reads its prepared BSDF's. */
 #define FTABS(d) ((d)->ftab_shared ? (d)->ftab_shared : (d)->ftab_own)
+#define MS_ROWS(d) ((d)->ms_shared ? (d)->ms_shared : (d)->ms_own)
+_Static_assert(SPECULAR_MS_NODES == MTL_BSDF_TABLE_NODES, "the rows lie on the table's nodes");
 
 /* Lobe l's Fresnel table, or NULL: its exact Fresnel. */
 static inline const fresnel_table *lobe_ftab(const bsdf_impl *d, const bsdf_lobe *l)
@@ -743,6 +758,7 @@ static inline void terms_exact(const bsdf_impl *d, vec3 w, float known, int need
         t->layer_out[j] = w.z > 0 ? layer_out_at(d, j, w.z) : rgb_gray(1);
     t->halves = need_eval && w.z > 0 && d->layer_count > 0;
     if (t->halves) halves_of(d, t);
+    if (d->kc_count > 0) memset(t->kc, 0, sizeof t->kc); /* (below the surface) */
     select_probabilities(d, t, t->P);
 }
 
@@ -784,6 +800,14 @@ static float table_node_mu(int n)
     return n == 0 ? 1e-8f : (t * t) * (t * t);
 }
 
+/* A flat, compensated, non-delta lobe of the specular family, whose
+ * Kulla-Conty terms the table can hold. */
+static int lobe_kc_candidate(const bsdf_lobe *l)
+{
+    const specular_state *s = &l->state.specular;
+    return l->direct == LOBE_DIRECT_SPECULAR && !s->is_delta && s->ms_norm > 0;
+}
+
 /* The record layout of d's mixture; 0 when it does not fit. */
 static int table_layout(bsdf_impl *d)
 {
@@ -805,6 +829,13 @@ static int table_layout(bsdf_impl *d)
             r += 4;
         }
     }
+    /* the Kulla-Conty terms, when they fit (else the lobes keep their exact ones) */
+    int kc = 0;
+    for (int k = 0; k < d->count; k++) kc += lobe_kc_candidate(&d->lobes[k]);
+    int kc_room = kc == 0 ? 0 : kc <= 2 ? 4 : 8;
+    d->kc_count = kc <= MAX_KC && r + kc_room <= DIR_TABLE_REC_MAX ? kc : 0;
+    d->tab_kc = r;
+    if (d->kc_count > 0) r += kc_room;
     d->tab_rec = r;
     /* terms_from_table copies P[0 .. MTL_LOBE_REAL_COUNT) and the 3 layers'
      * 1 - E whatever the counts: they must lie within the record's room */
@@ -831,7 +862,20 @@ static void build_table(bsdf_impl *d)
     if (d->count < 2) return; /* a lone lobe has no mixture terms */
     for (int k = 0; k < d->count; k++)
         if (LOBES(d)[k].bumped) return; /* its weight depends on the whole direction */
-    if (!table_layout(d)) return;
+    if (!table_layout(d)) {
+        d->kc_count = 0;
+        return;
+    }
+    float share[MAX_KC][MTL_BSDF_TABLE_NODES]; /* q at the nodes */
+    int slot = 0;
+    for (int k = 0; k < d->count && slot < d->kc_count; k++) {
+        bsdf_lobe *l = &d->lobes[k];
+        if (!lobe_kc_candidate(l)) continue;
+        /* (a zero row when it has no Kulla-Conty part after all: none is added) */
+        (void)specular_ms_row_build(&l->state.specular, &d->ms_own[slot], share[slot]);
+        l->kc_slot = slot;
+        l->kc_norm = d->ms_own[slot++].norm;
+    }
     memset(d->tab_own, 0, sizeof d->tab_own); /* the room past each record too */
     for (int n = 0; n < MTL_BSDF_TABLE_NODES; n++) {
         float mu = table_node_mu(n);
@@ -848,6 +892,10 @@ static void build_table(bsdf_impl *d)
         const layer_half *half = &t.half[0][0];
         for (int p = 0; p < d->tab_pairs; p++)
             memcpy(rec + d->tab_pair_src[p], half + d->tab_pair_dst[p], sizeof *half);
+        for (int q = 0; q < d->kc_count; q++) {
+            rec[d->tab_kc + 2 * q] = d->ms_own[q].g[n];
+            rec[d->tab_kc + 2 * q + 1] = share[q][n];
+        }
     }
     d->tabulated = 1;
 }
@@ -896,6 +944,8 @@ static void terms_from_table(const bsdf_impl *d, vec3 w, dir_terms *t)
         t->P[8] = lerp1(a + p + 8, b + p + 8, f);
         t->P[9] = lerp1(a + p + 9, b + p + 9, f);
     }
+    if (d->kc_count > 0) lerp4(t->kc, a + d->tab_kc, b + d->tab_kc, f);
+    if (d->kc_count > 2) lerp4(t->kc + 4, a + d->tab_kc + 4, b + d->tab_kc + 4, f);
     t->halves = d->layer_count > 0;
     float *half = &t->half[0][0].h.r;
     for (int q = 0; q < d->tab_pairs; q++) {
@@ -913,6 +963,18 @@ static inline void terms_of(const bsdf_impl *d, vec3 w, float known, int need_ev
         terms_from_table(d, w, t);
     else
         terms_exact(d, w, known, need_eval, t);
+}
+
+/* The Kulla-Conty terms of w (dir_terms.kc) alone, as terms_of gives them. */
+static void kc_terms(const bsdf_impl *d, vec3 w, float kc[2 * MAX_KC + 2])
+{
+    memset(kc, 0, (2 * MAX_KC + 2) * sizeof *kc);
+    if (!(d->tabulated && w.z > 0)) return;
+    int i;
+    float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
+    const float *a = dir_table(d) + i * d->tab_rec + d->tab_kc, *b = a + d->tab_rec;
+    lerp4(kc, a, b, f);
+    if (d->kc_count > 2) lerp4(kc + 4, a + 4, b + 4, f);
 }
 
 /* a and b have the same bits (memcmp's answer, compared in registers). */
@@ -1004,6 +1066,8 @@ static void add_lobe(bsdf_impl *d, int kind, const mtl_params *p)
     bsdf_lobe *l = &d->lobes[d->count];
     l->kind = kind;
     l->ftab = -1;
+    l->kc_slot = -1;
+    l->kc_norm = 0;
     l->flags = lobe_setup(l, p);
     if (l->flags == 0) return;
     l->direct = (unsigned char)(kind == MTL_LOBE_DIFFUSE ? LOBE_DIRECT_DIFFUSE
@@ -1200,6 +1264,8 @@ int mtl_bsdf_setup(mtl_bsdf *b, const mtl_block *block, const mtl_shading_point 
     d->lobes_shared = NULL;
     d->ftab_count = 0;
     d->ftab_shared = NULL;
+    d->kc_count = 0;
+    d->ms_shared = NULL;
     d->cache.valid = 0;
     if (!block || !sp || !build_frame(d, sp)) return 0;
     uint32_t active = block->active_lobes;
@@ -1277,6 +1343,7 @@ int mtl_bsdf_setup_from(mtl_bsdf *b, const mtl_bsdf *prepared, const mtl_shading
              * only terms_exact above the surface, which the table replaces */
             d->tab_shared = dir_table(p);
             d->lobes_shared = LOBES(p);
+            d->ms_shared = MS_ROWS(p);
         } else {
             memcpy(d->lobes, p->lobes, (size_t)p->count * sizeof(bsdf_lobe));
             memcpy(d->layer_row, p->layer_row, (size_t)p->layer_count * sizeof d->layer_row[0]);
@@ -1390,6 +1457,10 @@ static inline void mixture_sums(const bsdf_impl *d, const dir_terms *o, const di
          * 2 % slower (a McQueen vertex, callgrind +1.3 % instructions) */
         if (k == skip)
             e[k] = *known;
+        else if (L[k].direct == LOBE_DIRECT_SPECULAR && L[k].kc_slot >= 0)
+            specular_eval_tab(&L[k].state.specular, lobe_ftab(d, &L[k]), o->w, i->w,
+                              &o->kc[2 * L[k].kc_slot], &i->kc[2 * L[k].kc_slot], L[k].kc_norm,
+                              &e[k]);
         else if (L[k].direct == LOBE_DIRECT_SPECULAR)
             specular_eval_ft(&L[k].state.specular, lobe_ftab(d, &L[k]), o->w, i->w, d->opt.mode,
                              &e[k]);
@@ -1539,10 +1610,20 @@ float mtl_bsdf_pdf(const mtl_bsdf *b, mtl_vec3 wo, mtl_vec3 wi)
     const dir_terms *o;
     if (d->density_count == 0 || !(o = wo_terms(d, wo, 0, &own)) || !to_local(d, wi, &li))
         return 0;
-    float pdf = 0.0f;
+    float pdf = 0.0f, kc_i[2 * MAX_KC + 2];
+    if (d->kc_count > 0) kc_terms(d, li, kc_i);
     for (int k = 0; k < d->count; k++) {
         const bsdf_lobe *l = &L[k];
-        if (l->has_density) pdf += o->P[k] * lobe_pdf_call(l, o->w, li, d->opt.mode);
+        if (!l->has_density) continue;
+        if (l->kc_slot >= 0) {
+            lobe_eval e;
+            int q = 2 * l->kc_slot;
+            specular_eval_tab(&l->state.specular, lobe_ftab(d, l), o->w, li, &o->kc[q], &kc_i[q],
+                              l->kc_norm, &e);
+            pdf += o->P[k] * e.pdf;
+        } else {
+            pdf += o->P[k] * lobe_pdf_call(l, o->w, li, d->opt.mode);
+        }
     }
     return sanitize_nonneg(pdf);
 }
@@ -1583,6 +1664,16 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
          * table's, so the sample takes that one too */
         lobe_eval e;
         lobe_eval_at(d, &L[k], o->w, s->wi, o->deficit, ti.deficit, &e);
+        own = *s;
+        own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
+        s = &own;
+    }
+    if (L[k].kc_slot >= 0 && !(s->flags & MTL_BSDF_SPECULAR)) {
+        /* the sampler gave the single-scattering record (specular_sample_tab) */
+        int q = 2 * L[k].kc_slot;
+        lobe_eval e = {s->f, s->pdf, s->pdf_rev};
+        specular_add_ms_tab(&L[k].state.specular, o->w, s->wi, &o->kc[q], &ti.kc[q],
+                            L[k].kc_norm, &e);
         own = *s;
         own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
         s = &own;
@@ -1673,9 +1764,14 @@ static int sample_general(const bsdf_impl *d, mtl_vec3 wo, const float u[3],
     int k = d->count == 1 ? 0 : pick_lobe(o->P, d->count, &uu[0]);
     lobe_sample s;
     float d_i = -1.0f;
-    if (!lobe_sample_call(&L[k], lobe_ftab(d, &L[k]), o, uu, d->opt.mode, &s, &d_i) ||
-        !(s.pdf > 0.0f))
+    if (L[k].kc_slot >= 0) { /* its pdf is known with wi's terms (finish_sample) */
+        if (!specular_sample_tab(&L[k].state.specular, lobe_ftab(d, &L[k]), o->w, uu,
+                                 o->kc[2 * L[k].kc_slot + 1], &MS_ROWS(d)[L[k].kc_slot], &s))
+            return 0;
+    } else if (!lobe_sample_call(&L[k], lobe_ftab(d, &L[k]), o, uu, d->opt.mode, &s, &d_i) ||
+               !(s.pdf > 0.0f)) {
         return 0;
+    }
     if (!(fabsf(v3_dot(s.wi, s.wi) - 1.0f) <= UNIT_TOLERANCE)) { /* unit(s.wi) */
         vec3 wi = v3_normalize(s.wi);
         if (is_zero(wi)) return 0;

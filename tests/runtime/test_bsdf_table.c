@@ -257,6 +257,34 @@ int main(void)
         tabulated += compare_block("McQueen", &blk, &worst);
         multi++;
     }
+    /* Mixtures with the Kulla-Conty compensation on: the table holds its
+     * lobes' 1 - E and sampling share (lobe.h, the Kulla-Conty lobe of a
+     * tabulated mixture), and the lobe is built on the table's grid. */
+    static const struct {
+        const char *file, *label, *set[3][2];
+    } comp[] = {
+        {"CarPaint", "CarPaint compensated",
+         {{"specularEnergyCompensation", "1"}, {"clearcoatRoughness", "0.4"}, {NULL, NULL}}},
+        {"Plastic", "Plastic compensated r 0.6",
+         {{"specularEnergyCompensation", "1"}, {"specularRoughness", "0.6"}, {NULL, NULL}}},
+        {"Rubber", "Rubber compensated beckmann",
+         {{"specularEnergyCompensation", "1"}, {"roughSpecularModelType", "beckmann"},
+          {NULL, NULL}}},
+    };
+    for (size_t c = 0; c < sizeof comp / sizeof comp[0]; c++) {
+        char path[1024];
+        snprintf(path, sizeof path, "%s/%s.mtl", dir, comp[c].file);
+        if (compile_surface_file(path, NULL, &blk) != 0) continue;
+        int ok = 1;
+        for (int k = 0; k < 3 && comp[c].set[k][0]; k++) {
+            mtl_error err;
+            ok &= mtl_block_set_param(&blk, comp[c].set[k][0], comp[c].set[k][1], NULL, &err) == 0;
+        }
+        CHECK_MSG(ok, "%s: the settings apply", comp[c].label);
+        if (!ok) continue;
+        tabulated += compare_block(comp[c].label, &blk, &worst);
+        multi++;
+    }
     printf("%d of %d mixtures tabulated, %d lone lobes; worst relative difference %.2e "
            "(bound %g)\n",
            tabulated, multi, lone_tabulated, worst, MAX_REL);

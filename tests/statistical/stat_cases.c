@@ -357,22 +357,44 @@ static void material_case(stat_case *c, const char *label, const mtl_block *b)
 }
 
 /* Variants through mtl_block_set_param: rough versions of delta-only
- * materials (so that the chi-square sees them), and a brushed metal. */
+ * materials (so that the chi-square sees them), a brushed metal, and
+ * mixtures with the Kulla-Conty compensation on (so that the tabulated runs
+ * judge its lobe on the direction table's grid). settings: "name=value"
+ * pairs separated by ';'. */
 static int material_variants(stat_case *cases, int n, const char *file, const mtl_block *b)
 {
-    static const struct { const char *file, *param, *value, *label; } v[] = {
-        {"Glass.mtl", "glassRoughness", "0.3", "Glass glassRoughness=0.3"},
-        {"SoapFilm.mtl", "iridescenceRoughness", "0.3", "SoapFilm iridescenceRoughness=0.3"},
-        {"Metal.mtl", "specularAnisotropy", "0.9", "Metal specularAnisotropy=0.9"},
+    static const struct { const char *file, *settings, *label; } v[] = {
+        {"Glass.mtl", "glassRoughness=0.3", "Glass glassRoughness=0.3"},
+        {"SoapFilm.mtl", "iridescenceRoughness=0.3", "SoapFilm iridescenceRoughness=0.3"},
+        {"Metal.mtl", "specularAnisotropy=0.9", "Metal specularAnisotropy=0.9"},
+        {"CarPaint.mtl", "specularEnergyCompensation=1", "CarPaint specularEnergyCompensation=1"},
+        {"CarPaint.mtl", "specularEnergyCompensation=1;clearcoatRoughness=0.4",
+         "CarPaint specularEnergyCompensation=1 clearcoatRoughness=0.4"},
+        {"Plastic.mtl",
+         "specularEnergyCompensation=1;specularRoughness=1;specularFaceColor=1;diffuseGain=0.2",
+         "Plastic white specular r=1 specularEnergyCompensation=1 diffuseGain=0.2"},
+        {"Rubber.mtl", "specularEnergyCompensation=1;roughSpecularModelType=beckmann",
+         "Rubber specularEnergyCompensation=1 roughSpecularModelType=beckmann"},
     };
     int added = 0;
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
         if (strcmp(v[i].file, file) != 0) continue;
         mtl_block var = *b;
-        mtl_error err;
-        if (mtl_block_set_param(&var, v[i].param, v[i].value, NULL, &err) != 0) {
-            fprintf(stderr, "%s: %s\n", v[i].label, err.message);
-            return -1;
+        char buf[256];
+        snprintf(buf, sizeof buf, "%s", v[i].settings);
+        for (char *save = NULL, *kv = strtok_r(buf, ";", &save); kv;
+             kv = strtok_r(NULL, ";", &save)) {
+            char *eq = strchr(kv, '=');
+            mtl_error err;
+            if (!eq) {
+                fprintf(stderr, "%s: no '=' in \"%s\"\n", v[i].label, kv);
+                return -1;
+            }
+            *eq = 0;
+            if (mtl_block_set_param(&var, kv, eq + 1, NULL, &err) != 0) {
+                fprintf(stderr, "%s: %s\n", v[i].label, err.message);
+                return -1;
+            }
         }
         material_case(&cases[n + added++], v[i].label, &var);
     }

@@ -103,7 +103,7 @@ typedef struct mtl_shading_point {
 
 /* Bytes of storage of a set-up BSDF (sizeof of the runtime's state, checked
  * when the runtime is built). */
-#define MTL_BSDF_STORAGE 18240
+#define MTL_BSDF_STORAGE 19888
 
 /* A BSDF set up at one shading point. Plain storage: put it on the stack. */
 typedef struct mtl_bsdf {

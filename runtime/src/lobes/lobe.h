@@ -556,6 +556,43 @@ int specular_sample_ft(const specular_state *s, const fresnel_table *ft, vec3 wo
  * [0, 1]. The same record as specular_sample_ft when it takes that branch. */
 int specular_sample_visible(const specular_state *s, const fresnel_table *ft, vec3 wo, float u0,
                             float u1, lobe_sample *out);
+/* ---- the Kulla-Conty lobe of a tabulated mixture ----
+ * A mixture with a direction table (bsdf.c, mtl_bsdf_options.tabulate)
+ * reads a compensated lobe's 1 - E and its sampling share from the table,
+ * which is linear in t = mu^(1/4) between SPECULAR_MS_NODES nodes t_n =
+ * n / (N - 1). Its multiple-scattering lobe is built on that function Et
+ * (E at the nodes, as ms_energy gives it):
+ *   f_ms = ms_color (1 - Et(mu_o)) (1 - Et(mu_i)) norm,
+ *   norm = 1 / (pi (1 - Et_avg)) = 1 / (2 pi total),
+ * and drawn with the density (1 - Et(mu_i)) mu_i norm exactly: no E lookup
+ * nor share division per record, and the pdf is still the sampler's. The
+ * terms of a direction, ko for wo and ki for wi: {1 - Et(mu), q(mu)}, q the
+ * share ms_share interpolated between the nodes. */
+#define SPECULAR_MS_NODES 64
+typedef struct specular_ms_row {
+    float g[SPECULAR_MS_NODES];   /* 1 - E at the nodes, in [0, 1] */
+    float cum[SPECULAR_MS_NODES]; /* int_0^t_n (1 - Et) 4 t^7 dt / total: 0 .. 1 */
+    float total;                  /* int_0^1 (1 - Et(mu)) mu dmu */
+    float norm;                   /* 1 / (2 pi total) */
+} specular_ms_row;
+/* The row of a compensated, non-delta lobe, and the sampling share q at the
+ * nodes; 0 (a zero row and q) when the lobe has no multiple-scattering part. */
+int specular_ms_row_build(const specular_state *s, specular_ms_row *row,
+                          float q[SPECULAR_MS_NODES]);
+/* specular_eval_ft's record with the tabulated Kulla-Conty lobe. */
+void specular_eval_tab(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
+                       const float ko[2], const float ki[2], float norm, lobe_eval *out);
+/* The tabulated Kulla-Conty lobe added to the single-scattering record *e
+ * (f, and the pdfs made the sampler's mixture); zero if not finite. */
+void specular_add_ms_tab(const specular_state *s, vec3 wo, vec3 wi, const float ko[2],
+                         const float ki[2], float norm, lobe_eval *e);
+/* A sample of the tabulated lobe for u in [0, 1): the Kulla-Conty part with
+ * probability q_o (wo's share), else a visible normal. Returns 1 for any wi
+ * above the surface, with the single-scattering record only (its pdf may be
+ * 0): the caller adds the Kulla-Conty part with wi's terms. */
+int specular_sample_tab(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                        const float u[3], float q_o, const specular_ms_row *row,
+                        lobe_sample *out);
 /* Clearcoat Beer-Lambert transmittance for the lobes beneath the coat, for
  * light entering along wi and leaving along wo (1 without absorption). */
 rgb specular_coat_transmittance(const specular_state *s, vec3 wo, vec3 wi);

@@ -16,6 +16,8 @@
  * never enters the coat); it is the transmittance specular_coat_transmittance
  * gives the lobes beneath it.
  */
+#include <string.h>
+
 #include "energy.h"
 
 /* Largest IOR and extinction coefficient kept (schema: n in [0.01, 5], k in
@@ -775,6 +777,162 @@ int specular_sample_visible(const specular_state *s, const fresnel_table *ft, ve
         specular_record(s, ft, wo, wi, c, &e);
     }
     return glossy_reflection_sample(wi, &e, out);
+}
+
+/* ---- the Kulla-Conty lobe on the direction table's grid (lobe.h) ---- */
+
+/* G(t) = t^8 (a / 2 + 4 b t / 9): the integral of 4 t^7 (a + b t), the
+ * density in t = mu^(1/4) of (1 - E) mu dmu where 1 - E = a + b t. */
+static inline float ms_tab_integral(float a, float b, float t)
+{
+    float t2 = t * t, t4 = t2 * t2;
+    return (t4 * t4) * (0.5f * a + (4.0f / 9.0f) * b * t);
+}
+
+int specular_ms_row_build(const specular_state *s, specular_ms_row *row,
+                          float q[SPECULAR_MS_NODES])
+{
+    const int n = SPECULAR_MS_NODES;
+    memset(row, 0, sizeof *row);
+    for (int j = 0; j < n; j++) q[j] = 0;
+    if (s->is_delta || !(s->ms_norm > 0)) return 0;
+    for (int j = 0; j < n; j++) {
+        double t = (double)j / (n - 1);
+        float E = ms_energy(s, (float)((t * t) * (t * t)));
+        row->g[j] = clampf_nan(1 - E, 0, 1, 0);
+    }
+    double cum[SPECULAR_MS_NODES], h = 1.0 / (n - 1);
+    cum[0] = 0;
+    for (int j = 0; j < n - 1; j++) { /* the cell's mass, exactly, in double */
+        double t0 = j * h, t1 = (j + 1) * h, b = (row->g[j + 1] - row->g[j]) / h;
+        double a = row->g[j] - b * t0;
+        double m = a * (pow(t1, 8) - pow(t0, 8)) / 2 + 4 * b * (pow(t1, 9) - pow(t0, 9)) / 9;
+        cum[j + 1] = cum[j] + (m > 0 ? m : 0);
+    }
+    double total = cum[n - 1];
+    if (!(total > 0) || !isfinite(total)) {
+        memset(row, 0, sizeof *row);
+        return 0;
+    }
+    for (int j = 0; j < n; j++) row->cum[j] = (float)(cum[j] / total);
+    for (int j = 0; j < n; j++) q[j] = ms_share(s, 1 - row->g[j]);
+    row->cum[n - 1] = 1;
+    row->total = (float)total;
+    row->norm = (float)(1 / (2 * 3.14159265358979323846 * total));
+    return 1;
+}
+
+/* A direction with density (1 - Et(mu)) mu norm over the upper hemisphere
+ * (Et: the row's function, linear in t = mu^(1/4)): the cell by the row's
+ * cumulative masses, then t inside it by Newton's method on the degree-9
+ * CDF, safeguarded by bisection; the azimuth from u1. */
+static vec3 sample_ms_tab(const specular_ms_row *row, float u0, float u1)
+{
+    const int n = SPECULAR_MS_NODES;
+    const float h = 1.0f / (float)(n - 1);
+    int lo = 0, hi = n - 1; /* the last node with cum <= u0, below n - 1 */
+    while (hi - lo > 1) {
+        int mid = (lo + hi) >> 1;
+        if (row->cum[mid] <= u0) lo = mid; else hi = mid;
+    }
+    int j = lo;
+    float t0 = (float)j * h, t1 = (float)(j + 1) * h;
+    float b = (row->g[j + 1] - row->g[j]) * (float)(n - 1), a = row->g[j] - b * t0;
+    float base = ms_tab_integral(a, b, t0);
+    float mass = ms_tab_integral(a, b, t1) - base;
+    float target = clampf((u0 - row->cum[j]) * row->total, 0, mass > 0 ? mass : 0);
+    float tl = t0, th = t1, t = 0.5f * (t0 + t1);
+    for (int it = 0; it < 8; it++) {
+        float f = ms_tab_integral(a, b, t) - base - target;
+        if (f > 0) th = t; else tl = t;
+        float t3 = t * t * t, d = 4 * (t3 * t3 * t) * (a + b * t);
+        float next = d > 0 ? t - f / d : 0.5f * (tl + th);
+        t = (next > tl && next < th) ? next : 0.5f * (tl + th);
+    }
+    float t2 = t * t, mu = clampf(t2 * t2, 0, 1), sin_t = safe_sqrtf(1 - mu * mu), sp, cp;
+    sincos_turn(u1, &sp, &cp);
+    return v3(sin_t * cp, sin_t * sp, mu);
+}
+
+/* specular_add_ms_tab, inlined in specular_eval_tab. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void add_ms_tab(const specular_state *s, vec3 wo, vec3 wi, const float ko[2],
+                              const float ki[2], float norm, lobe_eval *e)
+{
+    float k = ko[0] * ki[0] * norm;
+    lobe_eval r = *e;
+    r.f = rgb_add(r.f, rgb_scale(s->ms_color, k));
+    r.pdf = (1 - ko[1]) * r.pdf + ko[1] * ki[0] * wi.z * norm;
+    r.pdf_rev = (1 - ki[1]) * r.pdf_rev + ki[1] * ko[0] * wo.z * norm;
+    if (!eval_is_finite(&r)) {
+        lobe_eval zero = {{0, 0, 0}, 0, 0};
+        r = zero;
+    }
+    *e = r;
+}
+
+void specular_add_ms_tab(const specular_state *s, vec3 wo, vec3 wi, const float ko[2],
+                         const float ki[2], float norm, lobe_eval *e)
+{
+    add_ms_tab(s, wo, wi, ko, ki, norm, e);
+}
+
+/* The single-scattering record of a non-delta lobe for wo.z, wi.z > 0, with
+ * the facet Fresnel at c as specular_record takes it. Not tested for
+ * finiteness: add_ms_tab tests the sum, in eval and in the sampler's caller
+ * alike. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void single_record(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                 vec3 wi, float c, lobe_eval *out)
+{
+    lobe_eval e = {{0, 0, 0}, 0, 0};
+    if (s->mf.ndf == MTL_NDF_GGX)
+        specular_eval_ggx(s, ft, wo, wi, c, &e);
+    else
+        specular_eval_general(s, ft, wo, wi, &e);
+    *out = e;
+}
+
+void specular_eval_tab(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
+                       const float ko[2], const float ki[2], float norm, lobe_eval *out)
+{
+    lobe_eval e = {{0, 0, 0}, 0, 0};
+    if (!s->is_delta && wo.z > 0 && wi.z > 0) {
+        single_record(s, ft, wo, wi, -1.0f, &e);
+        add_ms_tab(s, wo, wi, ko, ki, norm, &e);
+    }
+    *out = e;
+}
+
+int specular_sample_tab(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                        const float u[3], float q_o, const specular_ms_row *row, lobe_sample *out)
+{
+    lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
+    *out = zero;
+    if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z) || s->is_delta) return 0;
+    vec3 wi;
+    float c = -1.0f; /* the sampled facet's cosine (visible normals) */
+    if (u[2] < q_o) {
+        wi = sample_ms_tab(row, u[0], u[1]);
+    } else {
+        if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u[0], u[1], &wi, &c))
+            wi = microfacet_sample_reflect(&s->mf, wo, u[0], u[1], &c);
+        if (!(wo.z >= SAMPLE_NEAR_UNIT_MU)) wi = v3_unit_near(wi);
+    }
+    if (!(wi.z > 0)) return 0;
+    lobe_eval e;
+    single_record(s, ft, wo, wi, c, &e);
+    out->wi = wi;
+    out->f = e.f;
+    out->pdf = e.pdf;
+    out->pdf_rev = e.pdf_rev;
+    out->flags = MTL_BSDF_REFLECTION | MTL_BSDF_GLOSSY;
+    out->eta = 1;
+    return 1;
 }
 
 /*
