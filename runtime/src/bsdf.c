@@ -1654,39 +1654,30 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
     /* A lone lobe is its own mixture: the sums would give back s itself. */
     int alone = (s->flags & MTL_BSDF_SPECULAR) || d->opt.no_mis || d->count == 1;
     dir_terms ti;
-    lobe_sample own;
     if (alone && d->count == 1)
         ti.P[0] = 1.0f; /* select_probabilities of a lone lobe, without its terms */
     else
         terms_of(d, s->wi, d_i, !alone || L[k].layered, &ti);
+    lobe_eval known = {s->f, s->pdf, s->pdf_rev};
     if (d->tabulated && k == d->eon && s->wi.z > 0) {
         /* the lobe's value used the exact EON term of wi; eval will see the
          * table's, so the sample takes that one too */
-        lobe_eval e;
-        lobe_eval_at(d, &L[k], o->w, s->wi, o->deficit, ti.deficit, &e);
-        own = *s;
-        own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
-        s = &own;
+        lobe_eval_at(d, &L[k], o->w, s->wi, o->deficit, ti.deficit, &known);
     }
     if (L[k].kc_slot >= 0 && !(s->flags & MTL_BSDF_SPECULAR)) {
         /* the sampler gave the single-scattering record (specular_sample_tab) */
         int q = 2 * L[k].kc_slot;
-        lobe_eval e = {s->f, s->pdf, s->pdf_rev};
         specular_add_ms_tab(&L[k].state.specular, o->w, s->wi, &o->kc[q], &ti.kc[q],
-                            L[k].kc_norm, &e);
-        own = *s;
-        own.f = e.f, own.pdf = e.pdf, own.pdf_rev = e.pdf_rev;
-        s = &own;
+                            L[k].kc_norm, &known);
     }
     if (alone) {
-        rgb t, f = s->f;
+        rgb t, f = known.f;
         if (coat_factor(d, k, o->w, s->wi, &t)) f = rgb_mul(f, t);
         if (L[k].layered) f = rgb_mul(f, layer_product(d, k, o, &ti));
-        put_result(&out->value, &out->pdf, &out->pdf_reverse, f, o->P[k] * s->pdf,
-                   ti.P[k] * s->pdf_rev);
+        put_result(&out->value, &out->pdf, &out->pdf_reverse, f, o->P[k] * known.pdf,
+                   ti.P[k] * known.pdf_rev);
         return;
     }
-    lobe_eval known = {s->f, s->pdf, s->pdf_rev};
     mixture_out m = {&out->value, &out->pdf, &out->pdf_reverse, NULL};
     mixture_sums(d, o, &ti, k, &known, &m);
 }
