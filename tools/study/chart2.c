@@ -57,10 +57,14 @@
 #define FAST_ALBEDO_SAMPLES 100000
 #define STACK_ALBEDO_WALKS 100000
 #define STACK_SLICE_ESTIMATES 2500
-#define FAST_TIMING_CALLS 100000
-#define STACK_TIMING_CALLS 10000
-/* The calls above are split over this many alternating rounds. */
-#define TIMING_ROUNDS 5
+#define FAST_TIMING_CALLS 220000
+#define STACK_TIMING_CALLS 22000
+/* The calls above are split over this many alternating rounds (about 4 ms
+ * of each model per round). With 5 rounds of the same length, the fastest
+ * round of each model swung by +-5 % between runs of the chart (the clock
+ * of this kind of machine changes by up to 1.8x): too few rounds for each
+ * model to meet the fast clock. */
+#define TIMING_ROUNDS 11
 /* Floors of the counts at small --effort: standard errors stay usable. */
 #define MIN_ALBEDO_SAMPLES 4000
 #define MIN_SLICE_ESTIMATES 100
