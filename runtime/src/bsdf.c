@@ -920,6 +920,16 @@ _Static_assert(sizeof(layer_half) == 4 * sizeof(float), "a half is 4 floats of a
 _Static_assert(sizeof(rgb) == 3 * sizeof(float), "rgb is 3 floats");
 _Static_assert(MTL_LOBE_REAL_COUNT == 10, "P is copied as 4 + 4 + 2 floats");
 
+/* The records *a, *b around mu > 0 and the weight of *b. */
+static inline float table_cell(const bsdf_impl *d, float mu, const float **a, const float **b)
+{
+    int i;
+    float f = energy_cell(table_coord(mu), MTL_BSDF_TABLE_NODES, &i);
+    *a = dir_table(d) + i * d->tab_rec;
+    *b = *a + d->tab_rec;
+    return f;
+}
+
 /* The terms of w (above the surface) interpolated from the table: the P and
  * layer parts in whole vectors as far as the counts need them (the entries
  * past count and layer_count, which no call reads, are left as they are; the
@@ -928,9 +938,8 @@ _Static_assert(MTL_LOBE_REAL_COUNT == 10, "P is copied as 4 + 4 + 2 floats");
  * every record, so it gets 0 without the lookup (the same value). */
 static void terms_from_table(const bsdf_impl *d, vec3 w, dir_terms *t)
 {
-    int i;
-    float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
-    const float *a = dir_table(d) + i * d->tab_rec, *b = a + d->tab_rec;
+    const float *a, *b;
+    float f = table_cell(d, w.z, &a, &b);
     t->w = w;
     t->deficit = d->eon >= 0 ? lerp1(a, b, f) : 0.0f;
     float *lo = &t->layer_out[0].r; /* 9 floats: 1 - E of the 3 layers */
@@ -970,11 +979,10 @@ static void kc_terms(const bsdf_impl *d, vec3 w, float kc[2 * MAX_KC + 2])
 {
     memset(kc, 0, (2 * MAX_KC + 2) * sizeof *kc);
     if (!(d->tabulated && w.z > 0)) return;
-    int i;
-    float f = energy_cell(table_coord(w.z), MTL_BSDF_TABLE_NODES, &i);
-    const float *a = dir_table(d) + i * d->tab_rec + d->tab_kc, *b = a + d->tab_rec;
-    lerp4(kc, a, b, f);
-    if (d->kc_count > 2) lerp4(kc + 4, a + 4, b + 4, f);
+    const float *a, *b;
+    float f = table_cell(d, w.z, &a, &b);
+    lerp4(kc, a + d->tab_kc, b + d->tab_kc, f);
+    if (d->kc_count > 2) lerp4(kc + 4, a + d->tab_kc + 4, b + d->tab_kc + 4, f);
 }
 
 /* a and b have the same bits (memcmp's answer, compared in registers). */
@@ -1664,8 +1672,9 @@ static void finish_sample(const bsdf_impl *d, const dir_terms *o, int k, const l
          * table's, so the sample takes that one too */
         lobe_eval_at(d, &L[k], o->w, s->wi, o->deficit, ti.deficit, &known);
     }
-    if (L[k].kc_slot >= 0 && !(s->flags & MTL_BSDF_SPECULAR)) {
-        /* the sampler gave the single-scattering record (specular_sample_tab) */
+    if (L[k].kc_slot >= 0) {
+        /* the sampler gave the single-scattering record (specular_sample_tab,
+         * never a delta event) */
         int q = 2 * L[k].kc_slot;
         specular_add_ms_tab(&L[k].state.specular, o->w, s->wi, &o->kc[q], &ti.kc[q],
                             L[k].kc_norm, &known);

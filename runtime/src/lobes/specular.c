@@ -678,6 +678,25 @@ static inline void add_multiple_scattering(const specular_state *s, vec3 wo, vec
     out->pdf_rev = (1 - qi) * out->pdf_rev + qi * (1 - eo) * wo.z * s->ms_norm;
 }
 
+/* The single-scattering record of a non-delta lobe for wo.z, wi.z > 0, with
+ * the facet Fresnel at c as specular_record takes it (below). Not tested for
+ * finiteness: its callers test the sum with the Kulla-Conty part.
+ * specular_record writes the same two calls into its own record: through
+ * this function's local it ran 0.5 % more instructions per exact vertex. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void single_record(const specular_state *s, const fresnel_table *ft, vec3 wo,
+                                 vec3 wi, float c, lobe_eval *out)
+{
+    lobe_eval e = {{0, 0, 0}, 0, 0};
+    if (s->mf.ndf == MTL_NDF_GGX)
+        specular_eval_ggx(s, ft, wo, wi, c, &e);
+    else
+        specular_eval_general(s, ft, wo, wi, &e);
+    *out = e;
+}
+
 /*
  * BSDF value, pdf and reverse pdf for (wo, wi): zero unless both are strictly
  * above the surface and the lobe is not a delta lobe. The mode is unused
@@ -757,6 +776,19 @@ static int specular_sample_delta(const specular_state *s, const fresnel_table *f
  * (wo.z)^2 / 2 >= 1.2e-4, a hundred times that difference. */
 #define SAMPLE_NEAR_UNIT_MU (1.0f / 64)
 
+/* The mirror direction of a visible normal drawn from u0, u1 in [0, 1] for
+ * wo.z > 0 (GGX in closed form, else or out of its range the general
+ * sampler), with wo's cosine to the facet in *c; made unit to rounding below
+ * SAMPLE_NEAR_UNIT_MU. */
+static inline vec3 visible_direction(const specular_state *s, vec3 wo, float u0, float u1,
+                                     float *c)
+{
+    vec3 wi;
+    if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u0, u1, &wi, c))
+        wi = microfacet_sample_reflect(&s->mf, wo, u0, u1, c);
+    return wo.z >= SAMPLE_NEAR_UNIT_MU ? wi : v3_unit_near(wi);
+}
+
 /* The visible-normal half of specular_sample_ft, for a non-delta lobe and a
  * wo above the surface (wo.z > 0, finite): a visible normal from u0, u1 in
  * [0, 1], then the mirror direction, with specular_eval_ft's record. */
@@ -764,10 +796,7 @@ int specular_sample_visible(const specular_state *s, const fresnel_table *ft, ve
                             float u1, lobe_sample *out)
 {
     float c; /* the sampled facet's cosine */
-    vec3 wi;
-    if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u0, u1, &wi, &c))
-        wi = microfacet_sample_reflect(&s->mf, wo, u0, u1, &c); /* the general NDF, or n out of range */
-    if (!(wo.z >= SAMPLE_NEAR_UNIT_MU)) wi = v3_unit_near(wi);
+    vec3 wi = visible_direction(s, wo, u0, u1, &c);
     lobe_eval e = {{0, 0, 0}, 0, 0};
     if (s->mf.ndf == MTL_NDF_GGX && !(s->ms_norm > 0)) {
         /* specular_record's GGX branch, in this frame (wo.z > 0, not delta) */
@@ -879,24 +908,6 @@ void specular_add_ms_tab(const specular_state *s, vec3 wo, vec3 wi, const float 
     add_ms_tab(s, wo, wi, ko, ki, norm, e);
 }
 
-/* The single-scattering record of a non-delta lobe for wo.z, wi.z > 0, with
- * the facet Fresnel at c as specular_record takes it. Not tested for
- * finiteness: add_ms_tab tests the sum, in eval and in the sampler's caller
- * alike. */
-#if defined(__GNUC__)
-__attribute__((always_inline))
-#endif
-static inline void single_record(const specular_state *s, const fresnel_table *ft, vec3 wo,
-                                 vec3 wi, float c, lobe_eval *out)
-{
-    lobe_eval e = {{0, 0, 0}, 0, 0};
-    if (s->mf.ndf == MTL_NDF_GGX)
-        specular_eval_ggx(s, ft, wo, wi, c, &e);
-    else
-        specular_eval_general(s, ft, wo, wi, &e);
-    *out = e;
-}
-
 void specular_eval_tab(const specular_state *s, const fresnel_table *ft, vec3 wo, vec3 wi,
                        const float ko[2], const float ki[2], float norm, lobe_eval *out)
 {
@@ -914,15 +925,8 @@ int specular_sample_tab(const specular_state *s, const fresnel_table *ft, vec3 w
     lobe_sample zero = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0, 0};
     *out = zero;
     if (!(wo.z > 0) || !isfinite(wo.x + wo.y + wo.z) || s->is_delta) return 0;
-    vec3 wi;
     float c = -1.0f; /* the sampled facet's cosine (visible normals) */
-    if (u[2] < q_o) {
-        wi = sample_ms_tab(row, u[0], u[1]);
-    } else {
-        if (s->mf.ndf != MTL_NDF_GGX || !ggx_sample_reflect(&s->mf, wo, u[0], u[1], &wi, &c))
-            wi = microfacet_sample_reflect(&s->mf, wo, u[0], u[1], &c);
-        if (!(wo.z >= SAMPLE_NEAR_UNIT_MU)) wi = v3_unit_near(wi);
-    }
+    vec3 wi = u[2] < q_o ? sample_ms_tab(row, u[0], u[1]) : visible_direction(s, wo, u[0], u[1], &c);
     if (!(wi.z > 0)) return 0;
     lobe_eval e;
     single_record(s, ft, wo, wi, c, &e);
